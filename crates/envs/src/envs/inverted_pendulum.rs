@@ -1,0 +1,67 @@
+//! InvertedPendulum-v5: a cart on a rail balancing a pole.
+//!
+//! | constructor argument | default | meaning |
+//! |---|---|---|
+//! | `reset_noise_scale` | 0.01 | qpos and qvel start at U(-s, s) |
+//! | `frame_skip` | 2 | MuJoCo steps (0.02 s each) per env step |
+//!
+//! Observation (4): `qpos` (cart x, pole angle), `qvel`. Action (1): cart force in [-3, 3].
+//! Reward: 1 per step. Terminates when an observation is non-finite or |angle| > 0.2.
+
+use mujoco_rs::prelude::MjModel;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::mujoco_env::Task;
+use crate::noise;
+use crate::sim::Sim;
+
+/// Constructor options of InvertedPendulum-v5, with Gymnasium's defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InvertedPendulumConfig {
+    /// Scale of the uniform reset noise on qpos and qvel.
+    pub reset_noise_scale: f64,
+    /// MuJoCo steps per env step.
+    pub frame_skip: usize,
+}
+
+impl Default for InvertedPendulumConfig {
+    fn default() -> Self {
+        Self { reset_noise_scale: 0.01, frame_skip: 2 }
+    }
+}
+
+impl Task for InvertedPendulumConfig {
+    fn id(&self) -> &'static str {
+        "InvertedPendulum-v5"
+    }
+
+    fn frame_skip(&self) -> usize {
+        self.frame_skip
+    }
+
+    fn obs_dim(&self, model: &MjModel) -> usize {
+        (model.ffi().nq + model.ffi().nv) as usize
+    }
+
+    fn observe(&self, sim: &Sim, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend_from_slice(sim.data().qpos());
+        out.extend_from_slice(sim.data().qvel());
+    }
+
+    fn reset_state(&self, sim: &Sim, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+        let qpos = noise::uniform(rng, &sim.init_qpos, self.reset_noise_scale);
+        let qvel = noise::uniform(rng, &sim.init_qvel, self.reset_noise_scale);
+        (qpos, qvel)
+    }
+
+    fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool) {
+        sim.do_simulation(action);
+        let d = sim.data();
+        let finite = d.qpos().iter().chain(d.qvel()).all(|v| v.is_finite());
+        let terminated = !finite || d.qpos()[1].abs() > 0.2;
+        (if terminated { 0.0 } else { 1.0 }, terminated)
+    }
+}

@@ -1,0 +1,7 @@
+//! The Gymnasium-v5 environments, one file each.
+
+pub mod hopper;
+pub mod inverted_double_pendulum;
+pub mod inverted_pendulum;
+mod locomotion;
+pub mod walker2d;

@@ -1,0 +1,48 @@
+//! The crate's error type.
+
+/// Everything that can go wrong when making or driving an env.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// The env id is not one of [`crate::ENV_IDS`].
+    #[error("unknown env `{id}`; valid envs: {}", crate::ENV_IDS.join(", "))]
+    UnknownEnv {
+        /// The id as given.
+        id: String,
+    },
+    /// One or more changes are invalid; every problem is listed.
+    #[error("invalid dynamics change for {env}:\n{}\nvalid parameters of {env}: {valid}\nor the generic form KIND:NAME.ATTR[I] (kinds: {kinds}) or option.ATTR[I]; see `transfer-bench envs`", problems.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"), kinds = crate::changes::ElementKind::names())]
+    InvalidChanges {
+        /// The env.
+        env: String,
+        /// One line per problem, each naming the change.
+        problems: Vec<String>,
+        /// The env's parameters with their defaults.
+        valid: String,
+    },
+    /// A state of the wrong shape was given to the env.
+    #[error("{env}: state has the wrong shape: expected {expected}, got {got}")]
+    StateShape {
+        /// The env.
+        env: String,
+        /// The shapes expected.
+        expected: String,
+        /// The shapes given.
+        got: String,
+    },
+    /// The model files are missing (set-up not run).
+    #[error("model file {path} not found: run `make setup` (scripts/setup.sh), or point TRANSFER_BENCH_ASSETS at Gymnasium's assets folder")]
+    MissingAsset {
+        /// The file looked for.
+        path: String,
+    },
+    /// MuJoCo refused to parse or compile a model.
+    #[error("MuJoCo could not {action} {what}: {message}")]
+    Mujoco {
+        /// `parse` or `compile`.
+        action: &'static str,
+        /// Which model.
+        what: String,
+        /// MuJoCo's message.
+        message: String,
+    },
+}

@@ -1,0 +1,123 @@
+//! # tb-envs
+//!
+//! Gymnasium's MuJoCo v5 environments (InvertedPendulum, InvertedDoublePendulum, Hopper,
+//! Walker2d) reproduced bit for bit on MuJoCo 3.17, with dynamics changes as data.
+//!
+//! ```no_run
+//! use tb_envs::{make, Change, Env};
+//! let changes: Vec<Change> = vec!["pole.mass*=3".parse().unwrap()];
+//! let mut env = make("InvertedPendulum-v5", &changes).unwrap();
+//! let mut obs = env.reset(Some(0));
+//! loop {
+//!     let step = env.step(&[0.0]);
+//!     obs = step.obs;
+//!     if step.terminated || step.truncated { break; }
+//! }
+//! # let _ = obs;
+//! ```
+//!
+//! Model files come from Gymnasium's wheel (`scripts/setup.sh`); see [`model::assets_dir`].
+
+pub mod changes;
+mod env;
+mod error;
+pub mod envs;
+pub mod model;
+mod mujoco_env;
+mod noise;
+mod rng;
+pub mod sim;
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+pub use changes::{Change, Op, Param, Target};
+pub use env::{BoxSpace, Env, EnvState, RngState, Step};
+pub use envs::hopper::HopperConfig;
+pub use envs::inverted_double_pendulum::InvertedDoublePendulumConfig;
+pub use envs::inverted_pendulum::InvertedPendulumConfig;
+pub use envs::walker2d::Walker2dConfig;
+pub use error::EnvError;
+pub use mujoco_env::{MujocoEnv, Task, MAX_EPISODE_STEPS};
+
+/// The env ids this crate provides.
+pub const ENV_IDS: [&str; 4] = ["InvertedPendulum-v5", "InvertedDoublePendulum-v5", "Hopper-v5", "Walker2d-v5"];
+
+/// The constructor options of one env (Gymnasium's keyword arguments), tagged by env id.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "env", deny_unknown_fields)]
+pub enum EnvConfig {
+    /// InvertedPendulum-v5.
+    #[serde(rename = "InvertedPendulum-v5")]
+    InvertedPendulum(InvertedPendulumConfig),
+    /// InvertedDoublePendulum-v5.
+    #[serde(rename = "InvertedDoublePendulum-v5")]
+    InvertedDoublePendulum(InvertedDoublePendulumConfig),
+    /// Hopper-v5.
+    #[serde(rename = "Hopper-v5")]
+    Hopper(HopperConfig),
+    /// Walker2d-v5.
+    #[serde(rename = "Walker2d-v5")]
+    Walker2d(Walker2dConfig),
+}
+
+impl EnvConfig {
+    /// Gymnasium's defaults for env `id`.
+    pub fn default_for(id: &str) -> Result<Self, EnvError> {
+        Ok(match id {
+            "InvertedPendulum-v5" => Self::InvertedPendulum(Default::default()),
+            "InvertedDoublePendulum-v5" => Self::InvertedDoublePendulum(Default::default()),
+            "Hopper-v5" => Self::Hopper(Default::default()),
+            "Walker2d-v5" => Self::Walker2d(Default::default()),
+            _ => return Err(EnvError::UnknownEnv { id: id.to_string() }),
+        })
+    }
+
+    /// The env id.
+    pub fn id(&self) -> &'static str {
+        match self {
+            Self::InvertedPendulum(c) => c.id(),
+            Self::InvertedDoublePendulum(c) => c.id(),
+            Self::Hopper(c) => c.id(),
+            Self::Walker2d(c) => c.id(),
+        }
+    }
+
+    /// Gymnasium's model file for this env.
+    pub fn xml_file(&self) -> &'static str {
+        match self {
+            Self::InvertedPendulum(_) => "inverted_pendulum.xml",
+            Self::InvertedDoublePendulum(_) => "inverted_double_pendulum.xml",
+            Self::Hopper(_) => "hopper.xml",
+            Self::Walker2d(_) => "walker2d_v5.xml",
+        }
+    }
+
+    /// Full path of the model file.
+    pub fn xml_path(&self) -> PathBuf {
+        model::assets_dir().join(self.xml_file())
+    }
+}
+
+/// Makes env `id` with Gymnasium's default options and `changes` applied to its model.
+pub fn make(id: &str, changes: &[Change]) -> Result<Box<dyn Env>, EnvError> {
+    make_with(&EnvConfig::default_for(id)?, changes)
+}
+
+/// Checks that env `id` exists and that `changes` are valid for it, without calling MuJoCo.
+pub fn validate(id: &str, changes: &[Change]) -> Result<(), EnvError> {
+    let config = EnvConfig::default_for(id)?;
+    model::read_and_validate(id, &config.xml_path(), changes).map(|_| ())
+}
+
+/// Makes an env from its options and `changes`.
+pub fn make_with(config: &EnvConfig, changes: &[Change]) -> Result<Box<dyn Env>, EnvError> {
+    let m = model::compile(config.id(), &config.xml_path(), changes)?;
+    Ok(match config.clone() {
+        EnvConfig::InvertedPendulum(c) => Box::new(MujocoEnv::new(c, m)),
+        EnvConfig::InvertedDoublePendulum(c) => Box::new(MujocoEnv::new(c, m)),
+        EnvConfig::Hopper(c) => Box::new(MujocoEnv::new(c, m)),
+        EnvConfig::Walker2d(c) => Box::new(MujocoEnv::new(c, m)),
+    })
+}
