@@ -31,5 +31,9 @@ pub fn compile(id: &str, path: &Path, changes: &[Change]) -> Result<MjModel, Env
     let mut spec = MjSpec::from_xml(path)
         .map_err(|e| EnvError::Mujoco { action: "parse", what: what(), message: e.to_string() })?;
     apply_changes(&mut spec, id, changes)?;
-    spec.compile().map_err(|e| EnvError::Mujoco { action: "compile", what: what(), message: e.to_string() })
+    spec.compile().map_err(|e| {
+        let list: Vec<String> = changes.iter().map(ToString::to_string).collect();
+        let what = if list.is_empty() { what() } else { format!("{} with changes [{}]", what(), list.join(", ")) };
+        EnvError::Mujoco { action: "compile", what, message: e.to_string() }
+    })
 }

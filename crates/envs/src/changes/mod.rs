@@ -129,8 +129,17 @@ impl fmt::Display for Target {
 
 impl fmt::Display for Change {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        // `{}` on f64 is Rust's shortest round-trip form (`3`, `0.5`, `-4.9`).
-        write!(f, "{}{}{}", self.target, self.op.symbol(), self.value)
+        write!(f, "{}{}{}", self.target, self.op.symbol(), fmt_number(self.value))
+    }
+}
+
+/// Shortest round-trip form: `3`, `0.5`, `-4.9`, and exponent form outside [1e-5, 1e16).
+pub fn fmt_number(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || (1e-5..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 

@@ -126,7 +126,7 @@ fn p(name: &str, doc: &str, kind: ParamKind) -> Param {
 fn mass(name: &str, body: &str, geom: &str) -> Param {
     p(
         &format!("{name}.mass"),
-        &format!("mass of the {name} (scales the density of geom `{geom}`; inertia follows)"),
+        &format!("mass of the {name} (density of `{geom}` scaled; inertia follows)"),
         ParamKind::Mass { body: body.into(), geoms: vec![geom.into()] },
     )
 }
@@ -138,7 +138,7 @@ fn strings(v: &[&str]) -> Vec<String> {
 fn length(name: &str, geom: &str, segment: Segment, bodies: &[&str], sites: &[&str], fixed: &str) -> Param {
     p(
         &format!("{name}.length"),
-        &format!("length of the {name} (capsule `{geom}`; {fixed} stays fixed, what hangs on the other end moves with it; mass follows the volume)"),
+        &format!("length of the {name} (`{geom}`): {fixed} stays, what hangs on the other end moves; mass follows the volume"),
         ParamKind::Length { geom: geom.into(), segment, bodies: strings(bodies), sites: strings(sites) },
     )
 }
@@ -148,7 +148,7 @@ fn damping(name: &str, joint: &str) -> Param {
 }
 
 fn gear(name: &str, joint: &str) -> Param {
-    p(&format!("{name}.gear"), &format!("gear of the motor on joint `{joint}` (torque per unit action)"), ParamKind::Gear { joint: joint.into() })
+    p(&format!("{name}.gear"), &format!("gear of the motor on `{joint}` (torque per unit action)"), ParamKind::Gear { joint: joint.into() })
 }
 
 fn gravity() -> Param {
@@ -176,7 +176,7 @@ fn walker(left: bool) -> Vec<Param> {
     let mut v = vec![
         mass("torso", "torso", "torso_geom"),
         length("torso", "torso_geom", Segment::Centred { axis: 2, sign: -1.0 },
-            if left { &["thigh", "thigh_left"] } else { &["thigh"] }, &[], "the centre (hip hinge)"),
+            if left { &["thigh", "thigh_left"] } else { &["thigh"] }, &[], "the centre"),
     ];
     let sides: &[&str] = if left { &["", "_left"] } else { &[""] };
     for s in sides {

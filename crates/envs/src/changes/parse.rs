@@ -109,6 +109,9 @@ mod tests {
             ("geom:foot_geom.size[1]*=0.5", "geom:foot_geom.size[1]*=0.5"),
             ("body:torso.pos[2]+=0.1", "body:torso.pos[2]+=0.1"),
             ("option.timestep*=5e-1", "option.timestep*=0.5"),
+            ("geom:floor.size[0]=1e300", "geom:floor.size[0]=1e300"),
+            ("option.timestep=0.0000001", "option.timestep=1e-7"),
+            ("gravity=-0", "gravity=-0"),
             ("actuator:thigh_joint.gear[0]*=2", "actuator:thigh_joint.gear[0]*=2"),
         ] {
             let c: Change = given.parse().unwrap();

@@ -1,0 +1,65 @@
+//! `transfer-bench envs`: every env with its dimensions and changeable parameters.
+
+use tb_envs::changes::{params_for, ATTRIBUTES};
+use tb_envs::{make, Env, ENV_IDS};
+
+/// List every env with observation and action sizes and its changeable parameters.
+#[derive(clap::Args)]
+#[command(after_help = "Example:\n  transfer-bench envs\n  transfer-bench envs Hopper-v5")]
+pub struct Args {
+    /// Only this env.
+    env: Option<String>,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let ids: Vec<&str> = match &args.env {
+        Some(id) => vec![id.as_str()],
+        None => ENV_IDS.to_vec(),
+    };
+    for id in ids {
+        let env = make(id, &[])?;
+        print_env(env.as_ref());
+    }
+    println!("Generic form (any env): KIND:NAME.ATTR[I] OP VALUE or option.ATTR[I] OP VALUE, OP one of =, *=, +=");
+    let mut kinds: Vec<&str> = Vec::new();
+    for a in ATTRIBUTES {
+        let k = a.kind.map_or("option", |k| k.as_str());
+        if !kinds.contains(&k) {
+            kinds.push(k);
+        }
+    }
+    for k in kinds {
+        let attrs: Vec<String> = ATTRIBUTES
+            .iter()
+            .filter(|a| a.kind.map_or("option", |k| k.as_str()) == k)
+            .map(|a| if a.len > 1 { format!("{}[{}]", a.name, a.len) } else { a.name.to_string() })
+            .collect();
+        println!("  {k}: {}", attrs.join(", "));
+    }
+    Ok(())
+}
+
+fn print_env(env: &dyn Env) {
+    let id = env.id();
+    let a = env.action_space();
+    println!(
+        "{id}: observation {}, action {} in [{}, {}], episode limit {} steps",
+        env.observation_space().dim(),
+        a.dim(),
+        a.low[0],
+        a.high[0],
+        env.max_episode_steps()
+    );
+    for p in params_for(id).expect("known env") {
+        let unit = if p.unit().is_empty() { String::new() } else { format!(" {}", p.unit()) };
+        println!("  {:<20} {:>10}{unit:<10}  {}", p.name, fmt_value(p.current(env.model())), p.doc);
+    }
+    println!();
+}
+
+/// Six significant digits, enough to read; the exact value is in the model.
+pub fn fmt_value(v: f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s.is_empty() || s == "-" { "0".into() } else { s.to_string() }
+}

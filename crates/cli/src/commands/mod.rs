@@ -1,0 +1,5 @@
+//! One module per verb.
+
+pub mod bench_envs;
+pub mod envs;
+pub mod rollout;
