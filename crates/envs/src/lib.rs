@@ -20,8 +20,8 @@
 
 pub mod changes;
 mod env;
-mod error;
 pub mod envs;
+mod error;
 pub mod model;
 mod mujoco_env;
 mod noise;
@@ -42,7 +42,12 @@ pub use error::EnvError;
 pub use mujoco_env::{MujocoEnv, Task, MAX_EPISODE_STEPS};
 
 /// The env ids this crate provides.
-pub const ENV_IDS: [&str; 4] = ["InvertedPendulum-v5", "InvertedDoublePendulum-v5", "Hopper-v5", "Walker2d-v5"];
+pub const ENV_IDS: [&str; 4] = [
+    "InvertedPendulum-v5",
+    "InvertedDoublePendulum-v5",
+    "Hopper-v5",
+    "Walker2d-v5",
+];
 
 /// The constructor options of one env (Gymnasium's keyword arguments), tagged by env id.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -18,8 +18,9 @@ pub fn assets_dir() -> PathBuf {
 
 /// Reads the model file `path` and checks `changes` against it (no MuJoCo call).
 pub fn read_and_validate(id: &str, path: &Path, changes: &[Change]) -> Result<String, EnvError> {
-    let xml = std::fs::read_to_string(path)
-        .map_err(|_| EnvError::MissingAsset { path: path.display().to_string() })?;
+    let xml = std::fs::read_to_string(path).map_err(|_| EnvError::MissingAsset {
+        path: path.display().to_string(),
+    })?;
     validate_changes(id, &xml, changes)?;
     Ok(xml)
 }
@@ -28,12 +29,23 @@ pub fn read_and_validate(id: &str, path: &Path, changes: &[Change]) -> Result<St
 pub fn compile(id: &str, path: &Path, changes: &[Change]) -> Result<MjModel, EnvError> {
     read_and_validate(id, path, changes)?;
     let what = || format!("{} ({id})", path.display());
-    let mut spec = MjSpec::from_xml(path)
-        .map_err(|e| EnvError::Mujoco { action: "parse", what: what(), message: e.to_string() })?;
+    let mut spec = MjSpec::from_xml(path).map_err(|e| EnvError::Mujoco {
+        action: "parse",
+        what: what(),
+        message: e.to_string(),
+    })?;
     apply_changes(&mut spec, id, changes)?;
     spec.compile().map_err(|e| {
         let list: Vec<String> = changes.iter().map(ToString::to_string).collect();
-        let what = if list.is_empty() { what() } else { format!("{} with changes [{}]", what(), list.join(", ")) };
-        EnvError::Mujoco { action: "compile", what, message: e.to_string() }
+        let what = if list.is_empty() {
+            what()
+        } else {
+            format!("{} with changes [{}]", what(), list.join(", "))
+        };
+        EnvError::Mujoco {
+            action: "compile",
+            what,
+            message: e.to_string(),
+        }
     })
 }

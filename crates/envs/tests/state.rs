@@ -28,8 +28,16 @@ fn same_seed_same_numbers() {
         let mut b = make(id, &[]).unwrap();
         assert_eq!(a.reset(Some(7)), b.reset(Some(7)), "{id}");
         let (mut ra, mut rb) = (ChaCha8Rng::seed_from_u64(1), ChaCha8Rng::seed_from_u64(1));
-        assert_eq!(run(a.as_mut(), &mut ra, 300), run(b.as_mut(), &mut rb, 300), "{id}");
-        assert_ne!(a.reset(Some(7)), a.reset(Some(8)), "{id}: different seeds, different starts");
+        assert_eq!(
+            run(a.as_mut(), &mut ra, 300),
+            run(b.as_mut(), &mut rb, 300),
+            "{id}"
+        );
+        assert_ne!(
+            a.reset(Some(7)),
+            a.reset(Some(8)),
+            "{id}: different seeds, different starts"
+        );
     }
 }
 
@@ -51,7 +59,11 @@ fn reset_noise_has_gymnasiums_scale() {
 #[test]
 fn restored_state_continues_bitwise() {
     for id in ENV_IDS {
-        let changes = if id == "Hopper-v5" { vec!["foot.length*=0.75".parse().unwrap()] } else { vec![] };
+        let changes = if id == "Hopper-v5" {
+            vec!["foot.length*=0.75".parse().unwrap()]
+        } else {
+            vec![]
+        };
         let mut a = make(id, &changes).unwrap();
         a.reset(Some(3));
         let mut rng = ChaCha8Rng::seed_from_u64(9);
@@ -76,7 +88,8 @@ fn time_limit_truncates_at_1000_steps() {
     // A PD controller keeps the pole up; the episode must end by truncation at step 1000.
     for t in 1..=1000 {
         let s = env.state();
-        let a = (20.0 * s.qpos[1] + 3.0 * s.qvel[1] + 0.5 * s.qpos[0] + 0.5 * s.qvel[0]).clamp(-3.0, 3.0);
+        let a = (20.0 * s.qpos[1] + 3.0 * s.qvel[1] + 0.5 * s.qpos[0] + 0.5 * s.qvel[0])
+            .clamp(-3.0, 3.0);
         let step = env.step(&[a]);
         assert!(!step.terminated, "fell at step {t}");
         assert_eq!(step.truncated, t == 1000, "step {t}");

@@ -32,7 +32,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let attrs: Vec<String> = ATTRIBUTES
             .iter()
             .filter(|a| a.kind.map_or("option", |k| k.as_str()) == k)
-            .map(|a| if a.len > 1 { format!("{}[{}]", a.name, a.len) } else { a.name.to_string() })
+            .map(|a| {
+                if a.len > 1 {
+                    format!("{}[{}]", a.name, a.len)
+                } else {
+                    a.name.to_string()
+                }
+            })
             .collect();
         println!("  {k}: {}", attrs.join(", "));
     }
@@ -51,8 +57,17 @@ fn print_env(env: &dyn Env) {
         env.max_episode_steps()
     );
     for p in params_for(id).expect("known env") {
-        let unit = if p.unit().is_empty() { String::new() } else { format!(" {}", p.unit()) };
-        println!("  {:<20} {:>10}{unit:<10}  {}", p.name, fmt_value(p.current(env.model())), p.doc);
+        let unit = if p.unit().is_empty() {
+            String::new()
+        } else {
+            format!(" {}", p.unit())
+        };
+        println!(
+            "  {:<20} {:>10}{unit:<10}  {}",
+            p.name,
+            fmt_value(p.current(env.model())),
+            p.doc
+        );
     }
     println!();
 }
@@ -61,5 +76,9 @@ fn print_env(env: &dyn Env) {
 pub fn fmt_value(v: f64) -> String {
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s.is_empty() || s == "-" { "0".into() } else { s.to_string() }
+    if s.is_empty() || s == "-" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
 }

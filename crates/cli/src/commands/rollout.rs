@@ -43,7 +43,10 @@ pub struct Args {
 fn parse_floats(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
     text.split(',')
         .map(|s| {
-            let v: f64 = s.trim().parse().with_context(|| format!("--{flag}: `{s}` is not a number"))?;
+            let v: f64 = s
+                .trim()
+                .parse()
+                .with_context(|| format!("--{flag}: `{s}` is not a number"))?;
             if !v.is_finite() {
                 bail!("--{flag}: `{s}` is not finite");
             }
@@ -54,21 +57,36 @@ fn parse_floats(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
 
 /// Parses change strings, reporting every bad one.
 pub fn parse_changes(texts: &[String]) -> anyhow::Result<Vec<Change>> {
-    let (ok, bad): (Vec<_>, Vec<_>) = texts.iter().map(|t| t.parse::<Change>()).partition(Result::is_ok);
+    let (ok, bad): (Vec<_>, Vec<_>) = texts
+        .iter()
+        .map(|t| t.parse::<Change>())
+        .partition(Result::is_ok);
     if !bad.is_empty() {
-        let lines: Vec<String> = bad.into_iter().map(|e| format!("  - {}", e.unwrap_err())).collect();
+        let lines: Vec<String> = bad
+            .into_iter()
+            .map(|e| format!("  - {}", e.unwrap_err()))
+            .collect();
         bail!("invalid --change:\n{}", lines.join("\n"));
     }
     Ok(ok.into_iter().map(Result::unwrap).collect())
 }
 
 fn read_actions(path: &PathBuf, dim: usize) -> anyhow::Result<Vec<Vec<f64>>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read --actions {}", path.display()))?;
-    let actions: Vec<Vec<f64>> = serde_json::from_str(&text)
-        .with_context(|| format!("{}: expected a JSON array of arrays of numbers", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read --actions {}", path.display()))?;
+    let actions: Vec<Vec<f64>> = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{}: expected a JSON array of arrays of numbers",
+            path.display()
+        )
+    })?;
     for (i, a) in actions.iter().enumerate() {
         if a.len() != dim {
-            bail!("{}: action {i} has {} values; the action space has {dim}", path.display(), a.len());
+            bail!(
+                "{}: action {i} has {} values; the action space has {dim}",
+                path.display(),
+                a.len()
+            );
         }
     }
     Ok(actions)
@@ -77,8 +95,16 @@ fn read_actions(path: &PathBuf, dim: usize) -> anyhow::Result<Vec<Vec<f64>>> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let changes = parse_changes(&args.changes)?;
     validate(&args.env, &changes)?;
-    let qpos = args.qpos.as_deref().map(|t| parse_floats("qpos", t)).transpose()?;
-    let qvel = args.qvel.as_deref().map(|t| parse_floats("qvel", t)).transpose()?;
+    let qpos = args
+        .qpos
+        .as_deref()
+        .map(|t| parse_floats("qpos", t))
+        .transpose()?;
+    let qvel = args
+        .qvel
+        .as_deref()
+        .map(|t| parse_floats("qvel", t))
+        .transpose()?;
     let mut env = make(&args.env, &changes)?;
     let actions = read_actions(&args.actions, env.action_space().dim())?;
     let mut obs = env.reset(Some(args.seed));
@@ -97,10 +123,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ret += s.reward;
         len += 1;
         if args.json {
-            println!("{}", json!({"obs": s.obs, "reward": s.reward, "terminated": s.terminated, "truncated": s.truncated}));
+            println!(
+                "{}",
+                json!({"obs": s.obs, "reward": s.reward, "terminated": s.terminated, "truncated": s.truncated})
+            );
         }
         if s.terminated || s.truncated {
-            end = if s.terminated { "terminated" } else { "truncated" };
+            end = if s.terminated {
+                "terminated"
+            } else {
+                "truncated"
+            };
             break;
         }
     }
@@ -128,18 +161,32 @@ fn print_changed_quantities(id: &str, changes: &[Change], env: &dyn Env) -> anyh
     }
     for (i, (a, b)) in m0.body_mass().iter().zip(m1.body_mass()).enumerate() {
         let name = body_name(m0, i);
-        let shown = params.iter().any(|p| matches!(&p.kind, ParamKind::Mass { body, .. } if *body == name));
+        let shown = params
+            .iter()
+            .any(|p| matches!(&p.kind, ParamKind::Mass { body, .. } if *body == name));
         if a != b && !shown {
-            println!("  {:<22} {:>12} {:>12}", format!("body {name} mass"), fmt_value(*a), fmt_value(*b));
+            println!(
+                "  {:<22} {:>12} {:>12}",
+                format!("body {name} mass"),
+                fmt_value(*a),
+                fmt_value(*b)
+            );
         }
     }
     let (t0, t1) = (m0.opt().timestep, m1.opt().timestep);
     if t0 != t1 {
-        println!("  {:<22} {:>12} {:>12}", "timestep", fmt_value(t0), fmt_value(t1));
+        println!(
+            "  {:<22} {:>12} {:>12}",
+            "timestep",
+            fmt_value(t0),
+            fmt_value(t1)
+        );
     }
     Ok(())
 }
 
 fn body_name(m: &mujoco_rs::prelude::MjModel, i: usize) -> String {
-    m.id_to_name(mujoco_rs::prelude::MjtObjBase::mjOBJ_BODY, i).unwrap_or("?").to_string()
+    m.id_to_name(mujoco_rs::prelude::MjtObjBase::mjOBJ_BODY, i)
+        .unwrap_or("?")
+        .to_string()
 }

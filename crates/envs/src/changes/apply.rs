@@ -11,7 +11,11 @@ use super::{Change, ElementKind, Op, Target};
 use crate::EnvError;
 
 fn valid_params(params: &[Param]) -> String {
-    params.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(", ")
+    params
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Static problems of one change: names, indices, and signs that are wrong whatever the model.
@@ -24,8 +28,18 @@ fn check(change: &Change, params: &[Param], names: &ElementNames) -> Option<Stri
             (Bound::NonNegative, Op::Mul) => c.value < 0.0,
             _ => false,
         };
-        let need = if bound == Bound::Positive { "positive" } else { "zero or more" };
-        bad.then(|| format!("`{c}`: {what} must stay {need}; {} {} is not allowed", c.op.symbol(), c.value))
+        let need = if bound == Bound::Positive {
+            "positive"
+        } else {
+            "zero or more"
+        };
+        bad.then(|| {
+            format!(
+                "`{c}`: {what} must stay {need}; {} {} is not allowed",
+                c.op.symbol(),
+                c.value
+            )
+        })
     };
     match &c.target {
         Target::Param(name) => match params.iter().find(|p| &p.name == name) {
@@ -34,10 +48,18 @@ fn check(change: &Change, params: &[Param], names: &ElementNames) -> Option<Stri
             Some(p) if p.non_negative() => sign_problem(Bound::NonNegative, name),
             Some(_) => None,
         },
-        Target::Element { kind, name, attr, index } => {
+        Target::Element {
+            kind,
+            name,
+            attr,
+            index,
+        } => {
             if !names.contains(*kind, name) {
                 let list = names.of(*kind).join(", ");
-                return Some(format!("`{c}`: no {} named `{name}`; valid: {list}", kind.as_str()));
+                return Some(format!(
+                    "`{c}`: no {} named `{name}`; valid: {list}",
+                    kind.as_str()
+                ));
             }
             check_attr(c, Some(*kind), attr, *index).or_else(|| {
                 let a = generic::find(Some(*kind), attr)?;
@@ -51,14 +73,28 @@ fn check(change: &Change, params: &[Param], names: &ElementNames) -> Option<Stri
     }
 }
 
-fn check_attr(c: &Change, kind: Option<ElementKind>, attr: &str, index: Option<usize>) -> Option<String> {
+fn check_attr(
+    c: &Change,
+    kind: Option<ElementKind>,
+    attr: &str,
+    index: Option<usize>,
+) -> Option<String> {
     let what = kind.map_or("option", ElementKind::as_str);
     let Some(a) = generic::find(kind, attr) else {
-        return Some(format!("`{c}`: unknown {what} attribute `{attr}`; valid: {}", generic::names_of(kind)));
+        return Some(format!(
+            "`{c}`: unknown {what} attribute `{attr}`; valid: {}",
+            generic::names_of(kind)
+        ));
     };
     match index {
-        None if a.len > 1 => Some(format!("`{c}`: `{attr}` has {} values; write `{attr}[I]` with I in 0..{}", a.len, a.len)),
-        Some(i) if i >= a.len => Some(format!("`{c}`: index {i} out of range; `{attr}` has {} value(s), valid indices 0..{}", a.len, a.len)),
+        None if a.len > 1 => Some(format!(
+            "`{c}`: `{attr}` has {} values; write `{attr}[I]` with I in 0..{}",
+            a.len, a.len
+        )),
+        Some(i) if i >= a.len => Some(format!(
+            "`{c}`: index {i} out of range; `{attr}` has {} value(s), valid indices 0..{}",
+            a.len, a.len
+        )),
         _ => None,
     }
 }
@@ -72,17 +108,28 @@ pub fn validate_changes(id: &str, xml: &str, changes: &[Change]) -> Result<(), E
         what: format!("the model of {id}"),
         message,
     })?;
-    let problems: Vec<String> = changes.iter().filter_map(|c| check(c, &params, &names)).collect();
+    let problems: Vec<String> = changes
+        .iter()
+        .filter_map(|c| check(c, &params, &names))
+        .collect();
     if problems.is_empty() {
         Ok(())
     } else {
-        Err(EnvError::InvalidChanges { env: id.to_string(), problems, valid: valid_params(&params) })
+        Err(EnvError::InvalidChanges {
+            env: id.to_string(),
+            problems,
+            valid: valid_params(&params),
+        })
     }
 }
 
 fn invalid(id: &str, change: &Change, msg: String) -> EnvError {
     let valid = params_for(id).map(|p| valid_params(&p)).unwrap_or_default();
-    EnvError::InvalidChanges { env: id.to_string(), problems: vec![format!("`{change}`: {msg}")], valid }
+    EnvError::InvalidChanges {
+        env: id.to_string(),
+        problems: vec![format!("`{change}`: {msg}")],
+        valid,
+    }
 }
 
 /// Applies `changes` in order to `spec` (the model of env `id`). Call
@@ -96,23 +143,43 @@ pub fn apply_changes(spec: &mut MjSpec, id: &str, changes: &[Change]) -> Result<
                 let param = params.iter().find(|p| &p.name == name).expect("validated");
                 apply_param(spec, id, param, change)?;
             }
-            Target::Element { kind, name, attr, index } => {
-                edit(spec, *kind, name, attr, |v| write_slot(v, index.unwrap_or(0), id, change, Some(*kind), attr))
-                    .expect("validated")?;
+            Target::Element {
+                kind,
+                name,
+                attr,
+                index,
+            } => {
+                edit(spec, *kind, name, attr, |v| {
+                    write_slot(v, index.unwrap_or(0), id, change, Some(*kind), attr)
+                })
+                .expect("validated")?;
             }
             Target::Option { attr, index } => {
-                edit_option(spec, attr, |v| write_slot(v, index.unwrap_or(0), id, change, None, attr))
-                    .expect("validated")?;
+                edit_option(spec, attr, |v| {
+                    write_slot(v, index.unwrap_or(0), id, change, None, attr)
+                })
+                .expect("validated")?;
             }
         }
     }
     Ok(())
 }
 
-fn write_slot(slot: &mut [f64], i: usize, id: &str, c: &Change, kind: Option<ElementKind>, attr: &str) -> Result<(), EnvError> {
+fn write_slot(
+    slot: &mut [f64],
+    i: usize,
+    id: &str,
+    c: &Change,
+    kind: Option<ElementKind>,
+    attr: &str,
+) -> Result<(), EnvError> {
     let current = slot[i];
     if current.is_nan() {
-        return Err(invalid(id, c, format!("`{attr}` is not set in this model (it is described another way)")));
+        return Err(invalid(
+            id,
+            c,
+            format!("`{attr}` is not set in this model (it is described another way)"),
+        ));
     }
     let new = c.op.apply(current, c.value);
     let bound = generic::find(kind, attr).expect("validated").bound;
@@ -123,7 +190,11 @@ fn write_slot(slot: &mut [f64], i: usize, id: &str, c: &Change, kind: Option<Ele
             Bound::NonNegative => new >= 0.0,
         };
     if !ok {
-        return Err(invalid(id, c, format!("would make `{attr}` {new} (from {current})")));
+        return Err(invalid(
+            id,
+            c,
+            format!("would make `{attr}` {new} (from {current})"),
+        ));
     }
     slot[i] = new;
     Ok(())
@@ -131,7 +202,13 @@ fn write_slot(slot: &mut [f64], i: usize, id: &str, c: &Change, kind: Option<Ele
 
 /// Runs `f` on the f64 values of a generic attribute (scalars as a one-element slice) and
 /// writes them back; `None` if the element or attribute does not exist.
-fn edit<R>(spec: &mut MjSpec, kind: ElementKind, name: &str, attr: &str, f: impl FnOnce(&mut [f64]) -> R) -> Option<R> {
+fn edit<R>(
+    spec: &mut MjSpec,
+    kind: ElementKind,
+    name: &str,
+    attr: &str,
+    f: impl FnOnce(&mut [f64]) -> R,
+) -> Option<R> {
     macro_rules! scalar {
         ($el:expr, $get:ident, $set:ident) => {{
             let mut v = [$el.$get()];
@@ -219,14 +296,19 @@ fn actuator_mut<'a>(spec: &'a mut MjSpec, name: &str) -> Option<&'a mut MjsActua
     if spec.actuator(name).is_some() {
         return spec.actuator_mut(name);
     }
-    spec.actuator_iter_mut().find(|a| a.name().is_empty() && a.target() == name)
+    spec.actuator_iter_mut()
+        .find(|a| a.name().is_empty() && a.target() == name)
 }
 
 /// Turns an op on a positive quantity into a factor `new / current`.
 fn factor(id: &str, c: &Change, current: f64) -> Result<f64, EnvError> {
     let new = c.op.apply(current, c.value);
     if !(new > 0.0 && new.is_finite()) {
-        return Err(invalid(id, c, format!("would make it {new} (from {current}); it must stay positive")));
+        return Err(invalid(
+            id,
+            c,
+            format!("would make it {new} (from {current}); it must stay positive"),
+        ));
     }
     Ok(match c.op {
         Op::Mul => c.value,
@@ -258,17 +340,29 @@ fn apply_param(spec: &mut MjSpec, id: &str, param: &Param, c: &Change) -> Result
                 }
             }
         }
-        ParamKind::Length { geom, segment, bodies, sites } => scale_length(spec, id, c, geom, segment, bodies, sites)?,
+        ParamKind::Length {
+            geom,
+            segment,
+            bodies,
+            sites,
+        } => scale_length(spec, id, c, geom, segment, bodies, sites)?,
         ParamKind::Damping { joint } => {
-            edit(spec, ElementKind::Joint, joint, "damping", |v| write_slot(v, 0, id, c, Some(ElementKind::Joint), "damping"))
-                .expect("joint of param")?;
+            edit(spec, ElementKind::Joint, joint, "damping", |v| {
+                write_slot(v, 0, id, c, Some(ElementKind::Joint), "damping")
+            })
+            .expect("joint of param")?;
         }
         ParamKind::Gear { joint } => {
-            edit(spec, ElementKind::Actuator, joint, "gear", |v| write_slot(v, 0, id, c, Some(ElementKind::Actuator), "gear"))
-                .expect("actuator of param")?;
+            edit(spec, ElementKind::Actuator, joint, "gear", |v| {
+                write_slot(v, 0, id, c, Some(ElementKind::Actuator), "gear")
+            })
+            .expect("actuator of param")?;
         }
         ParamKind::Gravity => {
-            edit_option(spec, "gravity", |v| write_slot(v, 2, id, c, None, "gravity")).expect("gravity")?;
+            edit_option(spec, "gravity", |v| {
+                write_slot(v, 2, id, c, None, "gravity")
+            })
+            .expect("gravity")?;
         }
         ParamKind::Friction => {
             let mut values: Vec<f64> = Vec::new();
@@ -276,7 +370,11 @@ fn apply_param(spec: &mut MjSpec, id: &str, param: &Param, c: &Change) -> Result
                 values.push(c.op.apply(g.friction()[0], c.value));
             }
             if let Some(bad) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-                return Err(invalid(id, c, format!("would make a geom's friction {bad}; it must stay zero or more")));
+                return Err(invalid(
+                    id,
+                    c,
+                    format!("would make a geom's friction {bad}; it must stay zero or more"),
+                ));
             }
             for (g, v) in spec.geom_iter_mut().zip(values) {
                 g.friction_mut()[0] = v;

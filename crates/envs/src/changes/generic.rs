@@ -17,8 +17,13 @@ pub enum ElementKind {
 
 impl ElementKind {
     /// All kinds, in the order they are listed.
-    pub const ALL: [ElementKind; 5] =
-        [ElementKind::Body, ElementKind::Geom, ElementKind::Joint, ElementKind::Actuator, ElementKind::Site];
+    pub const ALL: [ElementKind; 5] = [
+        ElementKind::Body,
+        ElementKind::Geom,
+        ElementKind::Joint,
+        ElementKind::Actuator,
+        ElementKind::Site,
+    ];
 
     /// The kind as written before the colon.
     pub fn as_str(self) -> &'static str {
@@ -70,8 +75,20 @@ pub struct Attribute {
     pub doc: &'static str,
 }
 
-const fn attr(kind: Option<ElementKind>, name: &'static str, len: usize, bound: Bound, doc: &'static str) -> Attribute {
-    Attribute { kind, name, len, bound, doc }
+const fn attr(
+    kind: Option<ElementKind>,
+    name: &'static str,
+    len: usize,
+    bound: Bound,
+    doc: &'static str,
+) -> Attribute {
+    Attribute {
+        kind,
+        name,
+        len,
+        bound,
+        doc,
+    }
 }
 
 use Bound::*;
@@ -80,15 +97,57 @@ use ElementKind::*;
 /// Every attribute the generic form supports.
 pub const ATTRIBUTES: &[Attribute] = &[
     attr(Some(Body), "pos", 3, Any, "position in the parent frame"),
-    attr(Some(Body), "quat", 4, Any, "orientation (normalised by the compiler)"),
-    attr(Some(Body), "gravcomp", 1, NonNegative, "gravity compensation"),
-    attr(Some(Geom), "size", 3, Positive, "type-specific size (capsule: radius, half-length)"),
+    attr(
+        Some(Body),
+        "quat",
+        4,
+        Any,
+        "orientation (normalised by the compiler)",
+    ),
+    attr(
+        Some(Body),
+        "gravcomp",
+        1,
+        NonNegative,
+        "gravity compensation",
+    ),
+    attr(
+        Some(Geom),
+        "size",
+        3,
+        Positive,
+        "type-specific size (capsule: radius, half-length)",
+    ),
     attr(Some(Geom), "pos", 3, Any, "position in the body frame"),
     attr(Some(Geom), "quat", 4, Any, "orientation"),
-    attr(Some(Geom), "fromto", 6, Any, "segment end points (capsules given by fromto)"),
-    attr(Some(Geom), "friction", 3, NonNegative, "slide, spin, roll friction"),
-    attr(Some(Geom), "density", 1, Positive, "density (mass and inertia follow)"),
-    attr(Some(Geom), "mass", 1, Positive, "explicit mass (overrides density)"),
+    attr(
+        Some(Geom),
+        "fromto",
+        6,
+        Any,
+        "segment end points (capsules given by fromto)",
+    ),
+    attr(
+        Some(Geom),
+        "friction",
+        3,
+        NonNegative,
+        "slide, spin, roll friction",
+    ),
+    attr(
+        Some(Geom),
+        "density",
+        1,
+        Positive,
+        "density (mass and inertia follow)",
+    ),
+    attr(
+        Some(Geom),
+        "mass",
+        1,
+        Positive,
+        "explicit mass (overrides density)",
+    ),
     attr(Some(Geom), "margin", 1, NonNegative, "contact margin"),
     attr(Some(Geom), "solref", 2, Any, "contact solver reference"),
     attr(Some(Geom), "solimp", 5, Any, "contact solver impedance"),
@@ -96,7 +155,13 @@ pub const ATTRIBUTES: &[Attribute] = &[
     attr(Some(Joint), "stiffness", 1, NonNegative, "spring stiffness"),
     attr(Some(Joint), "armature", 1, NonNegative, "armature inertia"),
     attr(Some(Joint), "frictionloss", 1, NonNegative, "dry friction"),
-    attr(Some(Joint), "range", 2, Any, "limits (degrees where the model says angle=\"degree\")"),
+    attr(
+        Some(Joint),
+        "range",
+        2,
+        Any,
+        "limits (degrees where the model says angle=\"degree\")",
+    ),
     attr(Some(Joint), "pos", 3, Any, "anchor position"),
     attr(Some(Joint), "axis", 3, Any, "axis"),
     attr(Some(Joint), "springref", 1, Any, "spring reference"),
@@ -110,7 +175,13 @@ pub const ATTRIBUTES: &[Attribute] = &[
     attr(None, "wind", 3, Any, "wind velocity"),
     attr(None, "density", 1, NonNegative, "medium density"),
     attr(None, "viscosity", 1, NonNegative, "medium viscosity"),
-    attr(None, "impratio", 1, Positive, "friction-to-normal impedance ratio"),
+    attr(
+        None,
+        "impratio",
+        1,
+        Positive,
+        "friction-to-normal impedance ratio",
+    ),
 ];
 
 /// The attribute of `kind` (`None`: option) called `name`.
@@ -123,7 +194,13 @@ pub fn names_of(kind: Option<ElementKind>) -> String {
     ATTRIBUTES
         .iter()
         .filter(|a| a.kind == kind)
-        .map(|a| if a.len > 1 { format!("{}[0..{}]", a.name, a.len) } else { a.name.to_string() })
+        .map(|a| {
+            if a.len > 1 {
+                format!("{}[0..{}]", a.name, a.len)
+            } else {
+                a.name.to_string()
+            }
+        })
         .collect::<Vec<_>>()
         .join(", ")
 }

@@ -12,7 +12,15 @@ pub struct ElementNames {
 }
 
 const ACTUATOR_TAGS: &[&str] = &[
-    "general", "motor", "position", "velocity", "intvelocity", "damper", "cylinder", "muscle", "adhesion",
+    "general",
+    "motor",
+    "position",
+    "velocity",
+    "intvelocity",
+    "damper",
+    "cylinder",
+    "muscle",
+    "adhesion",
 ];
 
 impl ElementNames {
@@ -22,7 +30,9 @@ impl ElementNames {
         let mut names = Self::default();
         for node in doc.descendants().filter(|n| n.is_element()) {
             let tag = node.tag_name().name();
-            let in_actuator = node.parent_element().is_some_and(|p| p.tag_name().name() == "actuator");
+            let in_actuator = node
+                .parent_element()
+                .is_some_and(|p| p.tag_name().name() == "actuator");
             let kind = match tag {
                 "body" => ElementKind::Body,
                 "geom" => ElementKind::Geom,
@@ -35,9 +45,17 @@ impl ElementNames {
             if node.ancestors().any(|a| a.tag_name().name() == "default") {
                 continue;
             }
-            let name = node.attribute("name").or(if kind == ElementKind::Actuator { node.attribute("joint") } else { None });
+            let name = node.attribute("name").or(if kind == ElementKind::Actuator {
+                node.attribute("joint")
+            } else {
+                None
+            });
             if let Some(name) = name {
-                names.by_kind.entry(kind.as_str()).or_default().push(name.to_string());
+                names
+                    .by_kind
+                    .entry(kind.as_str())
+                    .or_default()
+                    .push(name.to_string());
             }
         }
         Ok(names)

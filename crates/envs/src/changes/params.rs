@@ -100,17 +100,25 @@ impl Param {
     /// The value in a compiled model.
     pub fn current(&self, model: &MjModel) -> f64 {
         let id = |obj, name: &str| {
-            model.name_to_id(obj, name).unwrap_or_else(|| panic!("{name} missing from the model"))
+            model
+                .name_to_id(obj, name)
+                .unwrap_or_else(|| panic!("{name} missing from the model"))
         };
         match &self.kind {
             ParamKind::Mass { body, .. } => model.body_mass()[id(MjtObjBase::mjOBJ_BODY, body)],
-            ParamKind::Length { geom, .. } => 2.0 * model.geom_size()[id(MjtObjBase::mjOBJ_GEOM, geom)][1],
+            ParamKind::Length { geom, .. } => {
+                2.0 * model.geom_size()[id(MjtObjBase::mjOBJ_GEOM, geom)][1]
+            }
             ParamKind::Damping { joint } => {
                 model.dof_damping()[model.jnt_dofadr()[id(MjtObjBase::mjOBJ_JOINT, joint)] as usize]
             }
             ParamKind::Gear { joint } => {
                 let j = id(MjtObjBase::mjOBJ_JOINT, joint) as i32;
-                let a = model.actuator_trnid().iter().position(|t| t[0] == j).expect("actuator for joint");
+                let a = model
+                    .actuator_trnid()
+                    .iter()
+                    .position(|t| t[0] == j)
+                    .expect("actuator for joint");
                 model.actuator_gear()[a][0]
             }
             ParamKind::Gravity => model.opt().gravity[2],
@@ -120,14 +128,21 @@ impl Param {
 }
 
 fn p(name: &str, doc: &str, kind: ParamKind) -> Param {
-    Param { name: name.to_string(), doc: doc.to_string(), kind }
+    Param {
+        name: name.to_string(),
+        doc: doc.to_string(),
+        kind,
+    }
 }
 
 fn mass(name: &str, body: &str, geom: &str) -> Param {
     p(
         &format!("{name}.mass"),
         &format!("mass of the {name} (density of `{geom}` scaled; inertia follows)"),
-        ParamKind::Mass { body: body.into(), geoms: vec![geom.into()] },
+        ParamKind::Mass {
+            body: body.into(),
+            geoms: vec![geom.into()],
+        },
     )
 }
 
@@ -135,7 +150,14 @@ fn strings(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
 
-fn length(name: &str, geom: &str, segment: Segment, bodies: &[&str], sites: &[&str], fixed: &str) -> Param {
+fn length(
+    name: &str,
+    geom: &str,
+    segment: Segment,
+    bodies: &[&str],
+    sites: &[&str],
+    fixed: &str,
+) -> Param {
     p(
         &format!("{name}.length"),
         &format!("length of the {name} (`{geom}`): {fixed} stays, what hangs on the other end moves; mass follows the volume"),
@@ -144,27 +166,57 @@ fn length(name: &str, geom: &str, segment: Segment, bodies: &[&str], sites: &[&s
 }
 
 fn damping(name: &str, joint: &str) -> Param {
-    p(&format!("{name}.damping"), &format!("damping of joint `{joint}`"), ParamKind::Damping { joint: joint.into() })
+    p(
+        &format!("{name}.damping"),
+        &format!("damping of joint `{joint}`"),
+        ParamKind::Damping {
+            joint: joint.into(),
+        },
+    )
 }
 
 fn gear(name: &str, joint: &str) -> Param {
-    p(&format!("{name}.gear"), &format!("gear of the motor on `{joint}` (torque per unit action)"), ParamKind::Gear { joint: joint.into() })
+    p(
+        &format!("{name}.gear"),
+        &format!("gear of the motor on `{joint}` (torque per unit action)"),
+        ParamKind::Gear {
+            joint: joint.into(),
+        },
+    )
 }
 
 fn gravity() -> Param {
-    p("gravity", "z component of gravity (x and y stay)", ParamKind::Gravity)
+    p(
+        "gravity",
+        "z component of gravity (x and y stay)",
+        ParamKind::Gravity,
+    )
 }
 
 fn pendulum(double: bool) -> Vec<Param> {
     let mut v = vec![
         mass("pole", "pole", "cpole"),
-        length("pole", "cpole", Segment::FromTo, if double { &["pole2"] } else { &[] }, &[], "the hinge end"),
+        length(
+            "pole",
+            "cpole",
+            Segment::FromTo,
+            if double { &["pole2"] } else { &[] },
+            &[],
+            "the hinge end",
+        ),
         mass("cart", "cart", "cart"),
         damping("hinge", "hinge"),
     ];
     if double {
         v.push(mass("pole2", "pole2", "cpole2"));
-        v.push(length("pole2", "cpole2", Segment::FromTo, &[], &["tip"], "the hinge end"));
+        v.push(length(
+            "pole2",
+            "cpole2",
+            Segment::FromTo,
+            &[],
+            &["tip"],
+            "the hinge end",
+        ));
         v.push(damping("hinge2", "hinge2"));
     }
     v.push(gravity());
@@ -172,22 +224,59 @@ fn pendulum(double: bool) -> Vec<Param> {
 }
 
 fn walker(left: bool) -> Vec<Param> {
-    let top = Segment::FixedEnd { axis: 2, sign: -1.0 };
+    let top = Segment::FixedEnd {
+        axis: 2,
+        sign: -1.0,
+    };
     let mut v = vec![
         mass("torso", "torso", "torso_geom"),
-        length("torso", "torso_geom", Segment::Centred { axis: 2, sign: -1.0 },
-            if left { &["thigh", "thigh_left"] } else { &["thigh"] }, &[], "the centre"),
+        length(
+            "torso",
+            "torso_geom",
+            Segment::Centred {
+                axis: 2,
+                sign: -1.0,
+            },
+            if left {
+                &["thigh", "thigh_left"]
+            } else {
+                &["thigh"]
+            },
+            &[],
+            "the centre",
+        ),
     ];
     let sides: &[&str] = if left { &["", "_left"] } else { &[""] };
     for s in sides {
         let (thigh, leg, foot) = (format!("thigh{s}"), format!("leg{s}"), format!("foot{s}"));
         let geom = |l: &str| format!("{l}_geom");
         v.push(mass(&thigh, &thigh, &geom(&thigh)));
-        v.push(length(&thigh, &geom(&thigh), top.clone(), &[&leg], &[], "the hip end"));
+        v.push(length(
+            &thigh,
+            &geom(&thigh),
+            top.clone(),
+            &[&leg],
+            &[],
+            "the hip end",
+        ));
         v.push(mass(&leg, &leg, &geom(&leg)));
-        v.push(length(&leg, &geom(&leg), top.clone(), &[&foot], &[], "the knee end"));
+        v.push(length(
+            &leg,
+            &geom(&leg),
+            top.clone(),
+            &[&foot],
+            &[],
+            "the knee end",
+        ));
         v.push(mass(&foot, &foot, &geom(&foot)));
-        v.push(length(&foot, &geom(&foot), Segment::FixedEnd { axis: 0, sign: 1.0 }, &[], &[], "the heel"));
+        v.push(length(
+            &foot,
+            &geom(&foot),
+            Segment::FixedEnd { axis: 0, sign: 1.0 },
+            &[],
+            &[],
+            "the heel",
+        ));
     }
     for s in sides {
         for l in ["thigh", "leg", "foot"] {
@@ -196,7 +285,11 @@ fn walker(left: bool) -> Vec<Param> {
             v.push(gear(&link, &format!("{l}{s}_joint")));
         }
     }
-    v.push(p("friction", "sliding friction of every geom, floor included (contacts use the larger of the pair)", ParamKind::Friction));
+    v.push(p(
+        "friction",
+        "sliding friction of every geom, floor included (contacts use the larger of the pair)",
+        ParamKind::Friction,
+    ));
     v.push(gravity());
     v
 }
