@@ -18,6 +18,8 @@
 //!
 //! Model files come from Gymnasium's wheel (`scripts/setup.sh`); see [`model::assets_dir`].
 
+#![warn(missing_docs)]
+
 pub mod changes;
 mod env;
 pub mod envs;

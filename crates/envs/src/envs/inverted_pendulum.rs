@@ -55,9 +55,7 @@ impl Task for InvertedPendulumConfig {
     }
 
     fn reset_state(&self, sim: &Sim, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
-        let qpos = noise::uniform(rng, &sim.init_qpos, self.reset_noise_scale);
-        let qvel = noise::uniform(rng, &sim.init_qvel, self.reset_noise_scale);
-        (qpos, qvel)
+        noise::uniform_state(rng, sim, self.reset_noise_scale)
     }
 
     fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool) {

@@ -1,6 +1,65 @@
-//! What Hopper-v5 and Walker2d-v5 share: observation, forward reward and control cost.
+//! What Hopper-v5 and Walker2d-v5 share: observation, reset noise, forward reward and
+//! control cost. Each implements [`Locomotion`]; the [`Task`] impl is common.
 
+use mujoco_rs::prelude::MjModel;
+use rand_chacha::ChaCha8Rng;
+
+use crate::mujoco_env::Task;
+use crate::noise;
 use crate::sim::Sim;
+
+/// The reward and reset options that Hopper and Walker2d share.
+pub struct Common {
+    pub forward_reward_weight: f64,
+    pub ctrl_cost_weight: f64,
+    pub healthy_reward: f64,
+    pub terminate_when_unhealthy: bool,
+    pub reset_noise_scale: f64,
+    pub exclude_x: bool,
+    pub frame_skip: usize,
+}
+
+/// A planar walker: its id, shared options and health check.
+pub trait Locomotion: Send + 'static {
+    /// Gymnasium id.
+    const ID: &'static str;
+    /// The shared options.
+    fn common(&self) -> Common;
+    /// Gymnasium's `is_healthy`, after the step.
+    fn is_healthy(&self, sim: &Sim) -> bool;
+}
+
+impl<L: Locomotion> Task for L {
+    fn id(&self) -> &'static str {
+        L::ID
+    }
+
+    fn frame_skip(&self) -> usize {
+        self.common().frame_skip
+    }
+
+    fn obs_dim(&self, model: &MjModel) -> usize {
+        (model.ffi().nq + model.ffi().nv) as usize - usize::from(self.common().exclude_x)
+    }
+
+    fn observe(&self, sim: &Sim, out: &mut Vec<f64>) {
+        observe(sim, self.common().exclude_x, out);
+    }
+
+    fn reset_state(&self, sim: &Sim, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+        noise::uniform_state(rng, sim, self.common().reset_noise_scale)
+    }
+
+    fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool) {
+        let c = self.common();
+        let x_velocity = step_x_velocity(sim, action);
+        let healthy = self.is_healthy(sim);
+        let healthy_reward = if healthy { c.healthy_reward } else { 0.0 };
+        let rewards = c.forward_reward_weight * x_velocity + healthy_reward;
+        let reward = rewards - control_cost(c.ctrl_cost_weight, action);
+        (reward, !healthy && c.terminate_when_unhealthy)
+    }
+}
 
 /// `qpos` (without x when `exclude_x`), then `clip(qvel, ±10)`.
 pub fn observe(sim: &Sim, exclude_x: bool, out: &mut Vec<f64>) {

@@ -16,13 +16,9 @@
 //! Reward: `forward_reward_weight·ẋ + healthy_reward·healthy − ctrl_cost_weight·Σa²`.
 //! All bounds are strict (`low < v < high`).
 
-use mujoco_rs::prelude::MjModel;
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::locomotion::{self, within};
-use crate::mujoco_env::Task;
-use crate::noise;
+use super::locomotion::{within, Common, Locomotion};
 use crate::sim::Sim;
 
 /// Constructor options of Walker2d-v5, with Gymnasium's defaults.
@@ -65,43 +61,23 @@ impl Default for Walker2dConfig {
     }
 }
 
-impl Walker2dConfig {
+impl Locomotion for Walker2dConfig {
+    const ID: &'static str = "Walker2d-v5";
+
+    fn common(&self) -> Common {
+        Common {
+            forward_reward_weight: self.forward_reward_weight,
+            ctrl_cost_weight: self.ctrl_cost_weight,
+            healthy_reward: self.healthy_reward,
+            terminate_when_unhealthy: self.terminate_when_unhealthy,
+            reset_noise_scale: self.reset_noise_scale,
+            exclude_x: self.exclude_current_positions_from_observation,
+            frame_skip: self.frame_skip,
+        }
+    }
+
     fn is_healthy(&self, sim: &Sim) -> bool {
         let qpos = sim.data().qpos();
         within(qpos[1], self.healthy_z_range) && within(qpos[2], self.healthy_angle_range)
-    }
-}
-
-impl Task for Walker2dConfig {
-    fn id(&self) -> &'static str {
-        "Walker2d-v5"
-    }
-
-    fn frame_skip(&self) -> usize {
-        self.frame_skip
-    }
-
-    fn obs_dim(&self, model: &MjModel) -> usize {
-        let exclude = usize::from(self.exclude_current_positions_from_observation);
-        (model.ffi().nq + model.ffi().nv) as usize - exclude
-    }
-
-    fn observe(&self, sim: &Sim, out: &mut Vec<f64>) {
-        locomotion::observe(sim, self.exclude_current_positions_from_observation, out);
-    }
-
-    fn reset_state(&self, sim: &Sim, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
-        let qpos = noise::uniform(rng, &sim.init_qpos, self.reset_noise_scale);
-        let qvel = noise::uniform(rng, &sim.init_qvel, self.reset_noise_scale);
-        (qpos, qvel)
-    }
-
-    fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool) {
-        let x_velocity = locomotion::step_x_velocity(sim, action);
-        let healthy = self.is_healthy(sim);
-        let healthy_reward = if healthy { self.healthy_reward } else { 0.0 };
-        let rewards = self.forward_reward_weight * x_velocity + healthy_reward;
-        let reward = rewards - locomotion::control_cost(self.ctrl_cost_weight, action);
-        (reward, !healthy && self.terminate_when_unhealthy)
     }
 }
