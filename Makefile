@@ -7,10 +7,10 @@ CARGO ?= cargo
 setup:
 	@bash scripts/setup.sh
 
+# The main job: figure 4a of the paper (pole mass x2.5/x3/x4, TD3 and DDPG) at 1/10 of its steps.
 demo: setup
 	$(CARGO) build --release -p transfer-bench
-	./target/release/transfer-bench envs
-	./target/release/transfer-bench rollout Hopper-v5 --change foot.length*=0.5 --seed 0 --actions crates/cli/tests/data/hopper_actions.json
+	./target/release/transfer-bench run experiments/paper/fig4a.toml --scale 0.1
 
 test: setup
 	$(CARGO) test --workspace --release

@@ -14,6 +14,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    Run(commands::experiment::RunArgs),
+    Plan(commands::experiment::PlanArgs),
+    Train(commands::train::Args),
+    Export(commands::experiment::ExportArgs),
     Envs(commands::envs::Args),
     Rollout(commands::rollout::Args),
     BenchEnvs(commands::bench_envs::Args),
@@ -41,6 +45,10 @@ fn main() {
     unsafe { mujoco_rs::prelude::install_logging_hook() };
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(a) => commands::experiment::run(a),
+        Command::Plan(a) => commands::experiment::plan(a),
+        Command::Train(a) => commands::train::run(a),
+        Command::Export(a) => commands::experiment::export(a),
         Command::Envs(a) => commands::envs::run(a),
         Command::Rollout(a) => commands::rollout::run(a),
         Command::BenchEnvs(a) => commands::bench_envs::run(a),

@@ -2,4 +2,6 @@
 
 pub mod bench_envs;
 pub mod envs;
+pub mod experiment;
 pub mod rollout;
+pub mod train;

@@ -1,0 +1,113 @@
+//! Training iterations per second, one thread: TD3 and DDPG at the TD3 paper's sizes (400-300,
+//! batch 100) and sfujim HEAD's (256-256, batch 256), for Hopper (obs 11, act 3) and Walker2d
+//! (obs 17, act 6) dimensions. Run: `cargo bench --bench train_step` (add `-- --quick` for a
+//! shorter run). When `tools/.venv-torch` exists, `tools/torch_bench.py` runs the same PyTorch
+//! step (torch.set_num_threads(1)) and the ratio is printed.
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+use tb_agents::rng::{seeded, standard_normal, uniform};
+use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Td3, Td3Config};
+
+fn buffer(obs: usize, act: usize) -> ReplayBuffer {
+    let mut rng = seeded(0);
+    let mut b = ReplayBuffer::new(obs, act, None);
+    for _ in 0..20_000 {
+        let o: Vec<f64> = (0..obs).map(|_| standard_normal(&mut rng)).collect();
+        let a: Vec<f64> = (0..act).map(|_| uniform(&mut rng, -1.0, 1.0)).collect();
+        let n: Vec<f64> = o.iter().map(|x| 0.95 * x).collect();
+        b.add(&o, &a, -o[0].abs(), &n, false);
+    }
+    b
+}
+
+fn time(agent: &mut dyn Agent, buf: &ReplayBuffer, seconds: f64) -> f64 {
+    for _ in 0..20 {
+        agent.train(buf).unwrap();
+    }
+    let t = Instant::now();
+    let mut n = 0u64;
+    while t.elapsed().as_secs_f64() < seconds || n % 2 == 1 {
+        std::hint::black_box(agent.train(buf).unwrap());
+        n += 1;
+    }
+    n as f64 / t.elapsed().as_secs_f64()
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let secs = if quick { 0.5 } else { 2.0 };
+    let envs = [("Hopper", 11usize, 3usize), ("Walker2d", 17, 6)];
+    let presets = [("400-300/b100", false), ("256-256/b256", true)];
+    let torch = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/.venv-torch/bin/python");
+    println!(
+        "{:<6} {:<13} {:<9} {:>10} {:>10} {:>7}",
+        "algo", "net/batch", "env", "rust it/s", "torch it/s", "ratio"
+    );
+    for algo in ["td3", "ddpg"] {
+        for (pname, head) in presets {
+            for (ename, obs, act) in envs {
+                let buf = buffer(obs, act);
+                let max = vec![1.0; act];
+                let mut agent: Box<dyn Agent> = match (algo, head) {
+                    ("td3", false) => {
+                        Box::new(Td3::new(obs, &max, Td3Config::default(), 0).unwrap())
+                    }
+                    ("td3", true) => {
+                        Box::new(Td3::new(obs, &max, Td3Config::sfujim_head(), 0).unwrap())
+                    }
+                    ("ddpg", false) => {
+                        Box::new(Ddpg::new(obs, &max, DdpgConfig::default(), 0).unwrap())
+                    }
+                    _ => Box::new(Ddpg::new(obs, &max, DdpgConfig::sfujim_head(), 0).unwrap()),
+                };
+                let rust = time(agent.as_mut(), &buf, secs);
+                let (hidden, batch) = if head { (256, 256) } else { (400, 100) };
+                let torch_its = torch
+                    .exists()
+                    .then(|| torch_its(&torch, algo, obs, act, hidden, batch, secs))
+                    .flatten();
+                let (t, r) = match torch_its {
+                    Some(t) => (format!("{t:.0}"), format!("{:.2}", rust / t)),
+                    None => ("-".into(), "-".into()),
+                };
+                println!("{algo:<6} {pname:<13} {ename:<9} {rust:>10.0} {t:>10} {r:>7}");
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn torch_its(
+    py: &Path,
+    algo: &str,
+    obs: usize,
+    act: usize,
+    hidden: usize,
+    batch: usize,
+    secs: f64,
+) -> Option<f64> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/torch_bench.py");
+    let out = Command::new(py)
+        .arg(script)
+        .args([
+            "--algo",
+            algo,
+            "--obs",
+            &obs.to_string(),
+            "--act",
+            &act.to_string(),
+        ])
+        .args([
+            "--hidden",
+            &hidden.to_string(),
+            "--batch",
+            &batch.to_string(),
+            "--seconds",
+            &secs.to_string(),
+        ])
+        .output()
+        .ok()?;
+    String::from_utf8_lossy(&out.stdout).trim().parse().ok()
+}

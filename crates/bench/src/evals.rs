@@ -1,0 +1,126 @@
+//! `evals.csv`: one row per evaluation episode, with everything needed to plot it alone.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::fsutil::write_atomic;
+use crate::train::Eval;
+use crate::BenchError;
+
+/// One evaluation episode, as a row of `evals.csv` (and of `transfer-bench export`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalRow {
+    /// Run id.
+    pub run: String,
+    /// `td3` or `ddpg`.
+    pub algorithm: String,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Experiment name from the spec.
+    pub experiment: String,
+    /// Condition within the experiment (`transfer`, `baseline`, `pole.mass*=3`, ...).
+    pub condition: String,
+    /// Phase name (`source`, `target`, `pre`, `post`, `train`, ...).
+    pub phase: String,
+    /// Env id of the phase.
+    pub env: String,
+    /// Dynamics changes of the phase, canonical, joined with `;`.
+    pub changes: String,
+    /// Env steps done in this phase before the evaluation.
+    pub phase_step: u64,
+    /// Env steps done in the whole run (source phases included).
+    pub global_step: u64,
+    /// Episode index within the evaluation.
+    pub episode: usize,
+    /// Undiscounted return.
+    #[serde(rename = "return")]
+    pub ret: f64,
+    /// Episode length.
+    pub length: u32,
+}
+
+/// What every row of one phase shares.
+#[derive(Debug, Clone)]
+pub struct RowContext {
+    /// Run id.
+    pub run: String,
+    /// Algorithm name.
+    pub algorithm: String,
+    /// Seed.
+    pub seed: u64,
+    /// Experiment name.
+    pub experiment: String,
+    /// Condition.
+    pub condition: String,
+    /// Phase name.
+    pub phase: String,
+    /// Env id.
+    pub env: String,
+    /// Changes, canonical, `;`-joined.
+    pub changes: String,
+    /// Global step at the start of the phase.
+    pub step_offset: u64,
+}
+
+impl RowContext {
+    /// The rows of one evaluation.
+    pub fn rows(&self, eval: &Eval) -> Vec<EvalRow> {
+        (0..eval.returns.len())
+            .map(|i| EvalRow {
+                run: self.run.clone(),
+                algorithm: self.algorithm.clone(),
+                seed: self.seed,
+                experiment: self.experiment.clone(),
+                condition: self.condition.clone(),
+                phase: self.phase.clone(),
+                env: self.env.clone(),
+                changes: self.changes.clone(),
+                phase_step: eval.phase_step,
+                global_step: self.step_offset + eval.phase_step,
+                episode: i,
+                ret: eval.returns[i],
+                length: eval.lengths[i],
+            })
+            .collect()
+    }
+}
+
+/// Writes `rows` as CSV to `path`, atomically.
+pub fn write(path: &Path, rows: &[EvalRow]) -> Result<(), BenchError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    if rows.is_empty() {
+        w.write_record(HEADER)
+            .map_err(|e| BenchError::io(path, e))?;
+    }
+    for r in rows {
+        w.serialize(r).map_err(|e| BenchError::io(path, e))?;
+    }
+    let bytes = w.into_inner().map_err(|e| BenchError::io(path, e))?;
+    write_atomic(path, &bytes)
+}
+
+/// Reads an `evals.csv`.
+pub fn read(path: &Path) -> Result<Vec<EvalRow>, BenchError> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| BenchError::io(path, e))?;
+    r.deserialize()
+        .collect::<Result<_, _>>()
+        .map_err(|e| BenchError::io(path, e))
+}
+
+/// The columns of `evals.csv`.
+pub const HEADER: [&str; 13] = [
+    "run",
+    "algorithm",
+    "seed",
+    "experiment",
+    "condition",
+    "phase",
+    "env",
+    "changes",
+    "phase_step",
+    "global_step",
+    "episode",
+    "return",
+    "length",
+];

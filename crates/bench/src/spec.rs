@@ -1,0 +1,808 @@
+//! The experiment spec (TOML): parsed and validated whole before anything runs. Every problem
+//! is reported with its line, field and the valid choices; unknown keys are errors.
+//! The format is documented in docs/spec.md.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+use tb_envs::Change;
+
+use crate::spec_lines::Lines;
+use crate::train::LoopConfig;
+use crate::{Algo, BenchError};
+
+/// An env with dynamics changes.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct EnvRef {
+    /// Env id.
+    pub id: String,
+    /// Changes, in order.
+    pub changes: Vec<Change>,
+}
+
+impl EnvRef {
+    /// `Hopper-v5` or `Hopper-v5[foot.length*=0.5]`.
+    pub fn label(&self) -> String {
+        if self.changes.is_empty() {
+            self.id.clone()
+        } else {
+            format!("{}[{}]", self.id, changes_text(&self.changes))
+        }
+    }
+}
+
+/// Changes in canonical form joined with `;`.
+pub fn changes_text(changes: &[Change]) -> String {
+    changes
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+/// What happens to the replay buffer at a transfer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BufferMode {
+    /// Start the new phase with an empty buffer (the paper).
+    Clear,
+    /// Keep the transitions (needs equal observation and action sizes).
+    Keep,
+}
+
+/// What happens to the optimizer state at a transfer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OptimizerMode {
+    /// Fresh Adam moments and step counts (the paper).
+    Reset,
+    /// Copied tensors keep the source's Adam state.
+    Keep,
+}
+
+/// A layer transfer into a fresh agent.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct TransferSpec {
+    /// Layer patterns, comma-separated (`l2`, `l1,l2`, `actor.l3`).
+    pub layers: String,
+    /// Whether target networks receive the copy too.
+    pub targets: bool,
+    /// Replay buffer handling.
+    pub buffer: BufferMode,
+    /// Optimizer handling.
+    pub optimizer: OptimizerMode,
+}
+
+/// One phase of a `chain` experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ChainPhase {
+    /// Train on an env.
+    Train {
+        /// Phase name.
+        name: String,
+        /// The env.
+        env: EnvRef,
+        /// Env steps.
+        steps: u64,
+    },
+    /// Copy layers into a fresh agent for the next train phase.
+    Transfer(TransferSpec),
+}
+
+/// What an experiment does.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ExperimentKind {
+    /// Train from scratch.
+    Baseline {
+        /// The env.
+        env: EnvRef,
+        /// Env steps.
+        steps: u64,
+    },
+    /// Source task, transfer, target task; plus a from-scratch baseline on the target.
+    MultiTask {
+        /// Source env.
+        source: EnvRef,
+        /// Target env.
+        target: EnvRef,
+        /// Steps on the source.
+        source_steps: u64,
+        /// Steps on the target after the transfer.
+        target_steps: u64,
+        /// The transfer.
+        transfer: TransferSpec,
+        /// Steps of the baseline on the target (0: none).
+        baseline_steps: u64,
+    },
+    /// Train, change the physics, transfer, train on.
+    DynamicsChange {
+        /// Env (with base changes) before the change.
+        env: EnvRef,
+        /// Alternative change lists, one run each.
+        alternatives: Vec<Vec<Change>>,
+        /// Steps before the change.
+        pre_steps: u64,
+        /// Steps after.
+        post_steps: u64,
+        /// The transfer.
+        transfer: TransferSpec,
+        /// Threshold = mean of the last k evaluations before the change.
+        threshold_k: usize,
+        /// Also train from scratch on each changed env for `post_steps`.
+        baseline: bool,
+    },
+    /// Explicit phases.
+    Chain {
+        /// Phases in order; starts with a train phase.
+        phases: Vec<ChainPhase>,
+    },
+}
+
+/// One experiment of a spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Experiment {
+    /// Unique name.
+    pub name: String,
+    /// What it does.
+    pub kind: ExperimentKind,
+}
+
+/// A validated spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Spec {
+    /// Name of the spec.
+    pub name: String,
+    /// Algorithms to run.
+    pub algorithms: Vec<Algo>,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+    /// Agent config overrides per algorithm (common `[agent]` fields merged with `[agent.td3]`).
+    pub agent: BTreeMap<Algo, Map<String, Value>>,
+    /// Loop options.
+    pub loop_config: LoopConfig,
+    /// Experiments.
+    pub experiments: Vec<Experiment>,
+}
+
+/// Collects problems while walking the document.
+struct Check<'a> {
+    lines: &'a Lines,
+    problems: Vec<(usize, String)>,
+}
+
+type Table = toml::Table;
+
+impl Check<'_> {
+    fn problem(&mut self, path: &str, msg: impl Into<String>) {
+        let line = self.lines.get(path).unwrap_or(0);
+        self.problems
+            .push((line, format!("`{path}`: {}", msg.into())));
+    }
+
+    fn keys(&mut self, t: &Table, path: &str, valid: &[&str]) {
+        for k in t.keys() {
+            if !valid.contains(&k.as_str()) {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                self.problem(
+                    &p,
+                    format!("unknown key; valid keys here: {}", valid.join(", ")),
+                );
+            }
+        }
+    }
+
+    fn string(
+        &mut self,
+        t: &Table,
+        path: &str,
+        key: &str,
+        default: Option<&str>,
+    ) -> Option<String> {
+        let p = join(path, key);
+        match t.get(key) {
+            None => match default {
+                Some(d) => Some(d.to_string()),
+                None => {
+                    self.problem(&p, "missing (required)");
+                    None
+                }
+            },
+            Some(toml::Value::String(s)) => Some(s.clone()),
+            Some(v) => {
+                self.problem(&p, format!("expected a string, found {}", v.type_str()));
+                None
+            }
+        }
+    }
+
+    fn steps(&mut self, t: &Table, path: &str, key: &str, default: Option<u64>) -> Option<u64> {
+        let p = join(path, key);
+        match t.get(key) {
+            None if default.is_some() => default,
+            None => {
+                self.problem(&p, "missing (required): a number of env steps");
+                None
+            }
+            Some(toml::Value::Integer(n)) if *n >= 0 => Some(*n as u64),
+            Some(v) => {
+                self.problem(&p, format!("expected a non-negative integer, found {v}"));
+                None
+            }
+        }
+    }
+
+    fn boolean(&mut self, t: &Table, path: &str, key: &str, default: bool) -> bool {
+        match t.get(key) {
+            None => default,
+            Some(toml::Value::Boolean(b)) => *b,
+            Some(v) => {
+                self.problem(
+                    &join(path, key),
+                    format!("expected true or false, found {v}"),
+                );
+                default
+            }
+        }
+    }
+
+    fn env(&mut self, t: &Table, path: &str, key: &str, changes_key: &str) -> Option<EnvRef> {
+        let id = self.string(t, path, key, None)?;
+        let changes = self.change_list(t.get(changes_key), &join(path, changes_key))?;
+        self.check_env(&id, &changes, &join(path, key), &join(path, changes_key))
+    }
+
+    /// Checks env `id` with `changes`; env problems point at `path`, change problems at
+    /// `changes_path`.
+    fn check_env(
+        &mut self,
+        id: &str,
+        changes: &[Change],
+        path: &str,
+        changes_path: &str,
+    ) -> Option<EnvRef> {
+        match tb_envs::validate(id, changes) {
+            Ok(()) => Some(EnvRef {
+                id: id.to_string(),
+                changes: changes.to_vec(),
+            }),
+            Err(e) => {
+                let at = if matches!(e, tb_envs::EnvError::InvalidChanges { .. }) {
+                    changes_path
+                } else {
+                    path
+                };
+                self.problem(at, e.to_string());
+                None
+            }
+        }
+    }
+
+    fn change_list(&mut self, v: Option<&toml::Value>, path: &str) -> Option<Vec<Change>> {
+        let Some(v) = v else { return Some(Vec::new()) };
+        let Some(items) = v.as_array() else {
+            self.problem(
+                path,
+                "expected an array of change strings, e.g. [\"pole.mass*=3\"]",
+            );
+            return None;
+        };
+        let mut out = Vec::new();
+        let mut ok = true;
+        for (i, item) in items.iter().enumerate() {
+            match item.as_str().map(str::parse::<Change>) {
+                Some(Ok(c)) => out.push(c),
+                Some(Err(e)) => {
+                    self.problem(&format!("{path}[{i}]"), e.to_string());
+                    ok = false;
+                }
+                None => {
+                    self.problem(
+                        &format!("{path}[{i}]"),
+                        "expected a change string, e.g. \"pole.mass*=3\"",
+                    );
+                    ok = false;
+                }
+            }
+        }
+        ok.then_some(out)
+    }
+
+    fn transfer(
+        &mut self,
+        t: &Table,
+        path: &str,
+        layers_key: &str,
+        default_layers: &str,
+    ) -> TransferSpec {
+        let layers = self
+            .string(t, path, layers_key, Some(default_layers))
+            .unwrap_or_default();
+        for pat in layers.split(',').map(str::trim) {
+            if !valid_layer_pattern(pat) {
+                self.problem(
+                    &join(path, layers_key),
+                    format!("`{pat}` is not a layer; valid: l1, l2, l3, or NET.lN with NET one of actor, critic, critic1, critic2, actor_target, critic1_target, critic2_target (comma-separated)"),
+                );
+            }
+        }
+        let buffer = match self.string(t, path, "buffer", Some("clear")).as_deref() {
+            Some("keep") => BufferMode::Keep,
+            Some("clear") | None => BufferMode::Clear,
+            Some(other) => {
+                self.problem(
+                    &join(path, "buffer"),
+                    format!("`{other}`; valid: clear, keep"),
+                );
+                BufferMode::Clear
+            }
+        };
+        let optimizer = match self.string(t, path, "optimizer", Some("reset")).as_deref() {
+            Some("keep") => OptimizerMode::Keep,
+            Some("reset") | None => OptimizerMode::Reset,
+            Some(other) => {
+                self.problem(
+                    &join(path, "optimizer"),
+                    format!("`{other}`; valid: reset, keep"),
+                );
+                OptimizerMode::Reset
+            }
+        };
+        TransferSpec {
+            layers,
+            targets: self.boolean(t, path, "targets", true),
+            buffer,
+            optimizer,
+        }
+    }
+}
+
+fn join(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+/// `l2`, `actor.l3`, `critic1_target.l1`, ...
+pub fn valid_layer_pattern(p: &str) -> bool {
+    let layer = p.rsplit('.').next().unwrap_or("");
+    let net_ok = match p.rsplit_once('.') {
+        None => true,
+        Some((net, _)) => ["actor", "critic", "critic1", "critic2"]
+            .iter()
+            .any(|n| net == *n || net == format!("{n}_target")),
+    };
+    net_ok
+        && layer.len() > 1
+        && layer.starts_with('l')
+        && layer[1..].parse::<u32>().is_ok_and(|n| n >= 1)
+}
+
+const TOP_KEYS: &[&str] = &["name", "algorithms", "seeds", "agent", "loop", "experiment"];
+
+impl Spec {
+    /// Reads and validates a spec file.
+    pub fn from_file(path: &Path) -> Result<Self, BenchError> {
+        let text = std::fs::read_to_string(path).map_err(|e| BenchError::io(path, e))?;
+        Self::parse(&text).map_err(|problems| {
+            let list: Vec<String> = problems
+                .iter()
+                .map(|p| format!("  {}:{p}", path.display()))
+                .collect();
+            BenchError::invalid(format!(
+                "{} has {} problem(s):\n{}",
+                path.display(),
+                problems.len(),
+                list.join("\n")
+            ))
+        })
+    }
+
+    /// Parses and validates spec text; on failure, every problem as `line: message`.
+    pub fn parse(text: &str) -> Result<Self, Vec<String>> {
+        let doc: Table = match text.parse() {
+            Ok(d) => d,
+            Err(e) => {
+                return Err(vec![format!(
+                    "{}: {}",
+                    e.span()
+                        .map_or(0, |s| 1 + text[..s.start].matches('\n').count()),
+                    e.message()
+                )])
+            }
+        };
+        let lines = Lines::new(text);
+        let mut c = Check {
+            lines: &lines,
+            problems: Vec::new(),
+        };
+        c.keys(&doc, "", TOP_KEYS);
+        let name = c.string(&doc, "", "name", None).unwrap_or_default();
+        let algorithms = parse_algorithms(&mut c, doc.get("algorithms"));
+        let seeds = parse_seeds(&mut c, doc.get("seeds"));
+        let agent = parse_agent(&mut c, doc.get("agent"), &algorithms);
+        let loop_config = parse_loop(&mut c, doc.get("loop"));
+        let mut experiments = Vec::new();
+        match doc.get("experiment") {
+            None => c.problem(
+                "experiment",
+                "missing: add at least one [[experiment]] table",
+            ),
+            Some(toml::Value::Array(items)) => {
+                let mut names: Vec<&str> = Vec::new();
+                for (i, item) in items.iter().enumerate() {
+                    let path = format!("experiment[{i}]");
+                    match item.as_table() {
+                        Some(t) => {
+                            if let Some(name) = t.get("name").and_then(toml::Value::as_str) {
+                                if names.contains(&name) {
+                                    c.problem(
+                                        &join(&path, "name"),
+                                        format!("`{name}` is used by another experiment"),
+                                    );
+                                }
+                                names.push(name);
+                            }
+                            if let Some(e) = parse_experiment(&mut c, t, &path) {
+                                experiments.push(e);
+                            }
+                        }
+                        None => c.problem(&path, "expected a table ([[experiment]])"),
+                    }
+                }
+            }
+            Some(_) => c.problem("experiment", "expected [[experiment]] tables"),
+        }
+        if c.problems.is_empty() {
+            Ok(Spec {
+                name,
+                algorithms,
+                seeds,
+                agent,
+                loop_config,
+                experiments,
+            })
+        } else {
+            c.problems.sort_by_key(|(l, _)| *l);
+            Err(c
+                .problems
+                .into_iter()
+                .map(|(l, m)| format!("{l}: {m}"))
+                .collect())
+        }
+    }
+}
+
+fn parse_algorithms(c: &mut Check, v: Option<&toml::Value>) -> Vec<Algo> {
+    let Some(v) = v else {
+        return Algo::ALL.to_vec();
+    };
+    let Some(items) = v.as_array() else {
+        c.problem("algorithms", "expected an array, e.g. [\"td3\", \"ddpg\"]");
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (i, a) in items.iter().enumerate() {
+        match a.as_str().map(Algo::parse) {
+            Some(Ok(a)) if !out.contains(&a) => out.push(a),
+            Some(Ok(_)) => c.problem(&format!("algorithms[{i}]"), "listed twice"),
+            _ => c.problem(
+                &format!("algorithms[{i}]"),
+                format!("`{a}` is not an algorithm; valid: td3, ddpg"),
+            ),
+        }
+    }
+    if out.is_empty() && c.problems.is_empty() {
+        c.problem("algorithms", "empty; valid: td3, ddpg");
+    }
+    out
+}
+
+fn parse_seeds(c: &mut Check, v: Option<&toml::Value>) -> Vec<u64> {
+    match v {
+        None => vec![0, 1, 2],
+        Some(toml::Value::Integer(n)) if *n > 0 => (0..*n as u64).collect(),
+        Some(toml::Value::Array(items)) if !items.is_empty() => {
+            let mut out = Vec::new();
+            for (i, s) in items.iter().enumerate() {
+                match s.as_integer() {
+                    Some(n) if n >= 0 && !out.contains(&(n as u64)) => out.push(n as u64),
+                    _ => c.problem(
+                        &format!("seeds[{i}]"),
+                        format!("`{s}`: seeds are distinct non-negative integers"),
+                    ),
+                }
+            }
+            out
+        }
+        Some(v) => {
+            c.problem(
+                "seeds",
+                format!("`{v}`: expected a count (3 means seeds 0, 1, 2) or a list of seeds"),
+            );
+            Vec::new()
+        }
+    }
+}
+
+fn to_json(v: &toml::Value) -> Value {
+    serde_json::to_value(v).expect("TOML is JSON")
+}
+
+fn parse_agent(
+    c: &mut Check,
+    v: Option<&toml::Value>,
+    algorithms: &[Algo],
+) -> BTreeMap<Algo, Map<String, Value>> {
+    let mut common = Map::new();
+    let mut per: BTreeMap<Algo, Map<String, Value>> = BTreeMap::new();
+    if let Some(v) = v {
+        let Some(t) = v.as_table() else {
+            c.problem("agent", "expected a table of agent config fields");
+            return BTreeMap::new();
+        };
+        for (k, v) in t {
+            match (Algo::parse(k), v.as_table()) {
+                (Ok(a), Some(sub)) => {
+                    per.insert(
+                        a,
+                        sub.iter().map(|(k, v)| (k.clone(), to_json(v))).collect(),
+                    );
+                }
+                _ => {
+                    common.insert(k.clone(), to_json(v));
+                }
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    for &a in algorithms {
+        let defaults = a.default_config();
+        let valid: Vec<&str> = defaults
+            .as_object()
+            .expect("object")
+            .keys()
+            .map(String::as_str)
+            .collect();
+        let own = per.remove(&a).unwrap_or_default();
+        let mut unknown = false;
+        for (k, section) in common
+            .keys()
+            .map(|k| (k, "agent".to_string()))
+            .chain(own.keys().map(|k| (k, format!("agent.{}", a.name()))))
+        {
+            if !valid.contains(&k.as_str()) {
+                c.problem(
+                    &format!("{section}.{k}"),
+                    format!(
+                        "unknown {} config field; valid: {}",
+                        a.name(),
+                        valid.join(", ")
+                    ),
+                );
+                unknown = true;
+            }
+        }
+        let mut m = common.clone();
+        m.extend(own);
+        if !unknown {
+            if let Err(e) = a.config(&Value::Object(m.clone())) {
+                c.problem("agent", e.to_string());
+            }
+        }
+        out.insert(a, m);
+    }
+    out
+}
+
+fn parse_loop(c: &mut Check, v: Option<&toml::Value>) -> LoopConfig {
+    let Some(v) = v else {
+        return LoopConfig::default();
+    };
+    match v.clone().try_into::<LoopConfig>() {
+        Ok(l) => l,
+        Err(e) => {
+            c.problem("loop", format!("{}; fields: eval_every, eval_episodes, updates (per_step | episode_end), checkpoint_every, eval_seed_offset", e.message()));
+            LoopConfig::default()
+        }
+    }
+}
+
+const KINDS: &str = "baseline, multi_task, dynamics_change, chain";
+
+fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> {
+    let name = c.string(t, path, "name", None);
+    let kind = c.string(t, path, "kind", None)?;
+    let transfer_keys = ["targets", "buffer", "optimizer"];
+    let kind = match kind.as_str() {
+        "baseline" => {
+            c.keys(t, path, &["name", "kind", "env", "changes", "steps"]);
+            let env = c.env(t, path, "env", "changes");
+            let steps = c.steps(t, path, "steps", None);
+            ExperimentKind::Baseline {
+                env: env?,
+                steps: steps?,
+            }
+        }
+        "multi_task" => {
+            let mut valid = vec![
+                "name",
+                "kind",
+                "source",
+                "source_changes",
+                "target",
+                "target_changes",
+                "source_steps",
+                "target_steps",
+                "transfer",
+                "baseline_steps",
+            ];
+            valid.extend(transfer_keys);
+            c.keys(t, path, &valid);
+            let source = c.env(t, path, "source", "source_changes");
+            let target = c.env(t, path, "target", "target_changes");
+            let source_steps = c.steps(t, path, "source_steps", None);
+            let target_steps = c.steps(t, path, "target_steps", None);
+            let transfer = c.transfer(t, path, "transfer", "l2");
+            let baseline_steps = c.steps(
+                t,
+                path,
+                "baseline_steps",
+                Some(source_steps.unwrap_or(0) + target_steps.unwrap_or(0)),
+            );
+            if let (Some(s), Some(tg)) = (&source, &target) {
+                if transfer.buffer == BufferMode::Keep && s.id != tg.id {
+                    c.problem(&join(path, "buffer"), "`keep` needs the same env (observation sizes) in source and target; use `clear`");
+                }
+            }
+            ExperimentKind::MultiTask {
+                source: source?,
+                target: target?,
+                source_steps: source_steps?,
+                target_steps: target_steps?,
+                transfer,
+                baseline_steps: baseline_steps?,
+            }
+        }
+        "dynamics_change" => {
+            let mut valid = vec![
+                "name",
+                "kind",
+                "env",
+                "base_changes",
+                "changes",
+                "pre_steps",
+                "post_steps",
+                "transfer",
+                "threshold_k",
+                "baseline",
+            ];
+            valid.extend(transfer_keys);
+            c.keys(t, path, &valid);
+            let env = c.env(t, path, "env", "base_changes");
+            let mut alternatives = Vec::new();
+            match t.get("changes").and_then(|v| v.as_array()) {
+                Some(items) if !items.is_empty() => {
+                    for (i, item) in items.iter().enumerate() {
+                        let p = format!("{path}.changes[{i}]");
+                        let list = match item {
+                            toml::Value::String(_) => c.change_list(Some(&toml::Value::Array(vec![item.clone()])), &p),
+                            _ => c.change_list(Some(item), &p),
+                        };
+                        if let (Some(list), Some(env)) = (list, &env) {
+                            let mut all = env.changes.clone();
+                            all.extend(list.iter().cloned());
+                            c.check_env(&env.id, &all, &p, &p);
+                            alternatives.push(list);
+                        }
+                    }
+                }
+                _ => c.problem(&join(path, "changes"), "missing: a list of alternatives, e.g. [\"pole.mass*=3\", [\"pole.mass*=4\", \"gravity=-4.9\"]]"),
+            }
+            let pre_steps = c.steps(t, path, "pre_steps", None);
+            let post_steps = c.steps(t, path, "post_steps", None);
+            let transfer = c.transfer(t, path, "transfer", "l1,l2");
+            let threshold_k = c.steps(t, path, "threshold_k", Some(3)).unwrap_or(3).max(1) as usize;
+            let baseline = c.boolean(t, path, "baseline", false);
+            ExperimentKind::DynamicsChange {
+                env: env?,
+                alternatives,
+                pre_steps: pre_steps?,
+                post_steps: post_steps?,
+                transfer,
+                threshold_k,
+                baseline,
+            }
+        }
+        "chain" => {
+            c.keys(t, path, &["name", "kind", "phases"]);
+            ExperimentKind::Chain {
+                phases: parse_chain(c, t, path)?,
+            }
+        }
+        other => {
+            c.problem(&join(path, "kind"), format!("`{other}`; valid: {KINDS}"));
+            return None;
+        }
+    };
+    Some(Experiment { name: name?, kind })
+}
+
+fn parse_chain(c: &mut Check, t: &Table, path: &str) -> Option<Vec<ChainPhase>> {
+    let p = join(path, "phases");
+    let Some(items) = t.get("phases").and_then(|v| v.as_array()) else {
+        c.problem(
+            &p,
+            "missing: [[experiment.phases]] tables with kind = \"train\" or \"transfer\"",
+        );
+        return None;
+    };
+    let mut phases = Vec::new();
+    let mut ok = true;
+    for (i, item) in items.iter().enumerate() {
+        let path = format!("{p}[{i}]");
+        let Some(t) = item.as_table() else {
+            c.problem(&path, "expected a table");
+            ok = false;
+            continue;
+        };
+        match c.string(t, &path, "kind", None).as_deref() {
+            Some("train") => {
+                c.keys(t, &path, &["kind", "name", "env", "changes", "steps"]);
+                let name = c
+                    .string(t, &path, "name", Some(&format!("train{}", i + 1)))
+                    .unwrap_or_default();
+                match (
+                    c.env(t, &path, "env", "changes"),
+                    c.steps(t, &path, "steps", None),
+                ) {
+                    (Some(env), Some(steps)) => phases.push(ChainPhase::Train { name, env, steps }),
+                    _ => ok = false,
+                }
+            }
+            Some("transfer") => {
+                c.keys(
+                    t,
+                    &path,
+                    &["kind", "layers", "targets", "buffer", "optimizer"],
+                );
+                phases.push(ChainPhase::Transfer(c.transfer(t, &path, "layers", "l2")));
+            }
+            Some(other) => {
+                c.problem(
+                    &join(&path, "kind"),
+                    format!("`{other}`; valid: train, transfer"),
+                );
+                ok = false;
+            }
+            None => ok = false,
+        }
+    }
+    if ok && !matches!(phases.first(), Some(ChainPhase::Train { .. })) {
+        c.problem(&p, "a chain starts with a train phase");
+        ok = false;
+    }
+    if ok
+        && phases.windows(2).any(|w| {
+            matches!(
+                (&w[0], &w[1]),
+                (ChainPhase::Transfer(_), ChainPhase::Transfer(_))
+            )
+        })
+    {
+        c.problem(&p, "two transfers in a row");
+        ok = false;
+    }
+    if ok && matches!(phases.last(), Some(ChainPhase::Transfer(_))) {
+        c.problem(&p, "a chain ends with a train phase");
+        ok = false;
+    }
+    ok.then_some(phases)
+}

@@ -1,0 +1,99 @@
+//! Spec parsing (valid presets, a corpus of invalid files with their messages) and plan
+//! sharing (phases and training steps of every preset).
+
+use std::path::{Path, PathBuf};
+
+use tb_bench::plan::Plan;
+use tb_bench::spec::Spec;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn preset(name: &str) -> Spec {
+    Spec::from_file(&root().join("experiments/paper").join(name))
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+#[test]
+fn invalid_specs_list_every_problem_with_line_field_and_choices() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/specs/bad");
+    let expected = std::fs::read_to_string(dir.join("expected.txt")).unwrap();
+    let mut checked = 0;
+    for line in expected
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+    {
+        let (file, needle) = line.split_once('\t').unwrap();
+        let err = Spec::from_file(&dir.join(file))
+            .expect_err(file)
+            .to_string();
+        assert!(
+            err.contains(needle),
+            "{file}: expected `{needle}` in:\n{err}"
+        );
+        assert!(err.contains(file), "the error names the file: {err}");
+        checked += 1;
+    }
+    assert!(checked >= 15);
+}
+
+#[test]
+fn presets_parse_and_share_source_training() {
+    // (file, runs, nodes, steps with sharing, steps without)
+    let cases = [
+        ("fig2a.toml", 12, 18, 1_800_000, 1_800_000),
+        ("fig2b.toml", 12, 18, 1_800_000, 1_800_000),
+        // DDPG x 3 seeds: two transfer runs each (50k and 1M sources) and two baseline runs
+        // that are the same training.
+        (
+            "fig3.toml",
+            12,
+            15,
+            3 * (50_000 + 100_000 + 1_000_000 + 100_000 + 150_000),
+            3 * (150_000 + 1_100_000 + 2 * 150_000),
+        ),
+        // 2 algorithms x 1 seed x 3 masses; the 50k before the change is trained once per algorithm.
+        ("fig4a.toml", 6, 8, 2 * (50_000 + 3 * 50_000), 6 * 100_000),
+        ("fig4b.toml", 6, 8, 2 * (50_000 + 3 * 50_000), 6 * 100_000),
+    ];
+    for (file, runs, nodes, shared, unshared) in cases {
+        let plan = Plan::new(&preset(file), 1.0).unwrap();
+        assert_eq!(plan.runs.len(), runs, "{file} runs");
+        assert_eq!(plan.nodes.len(), nodes, "{file} nodes");
+        assert_eq!(plan.total_steps(), (shared, unshared), "{file} steps");
+        for n in &plan.nodes {
+            if let Some(p) = &n.parent {
+                let pi = plan.nodes.iter().position(|x| &x.id == p).unwrap();
+                let ni = plan.nodes.iter().position(|x| x.id == n.id).unwrap();
+                assert!(pi < ni, "parents come first");
+            }
+        }
+    }
+}
+
+#[test]
+fn scale_multiplies_steps_intervals_and_start_steps() {
+    let plan = Plan::new(&preset("fig4a.toml"), 0.1).unwrap();
+    assert_eq!(plan.loop_config.eval_every, 500);
+    assert_eq!(plan.loop_config.checkpoint_every, 1000);
+    assert!(plan.nodes.iter().all(|n| n.steps == 5000));
+    assert!(plan.nodes.iter().all(|n| n.agent["start_steps"] == 100));
+    assert_ne!(
+        plan.hash,
+        Plan::new(&preset("fig4a.toml"), 1.0).unwrap().hash
+    );
+    assert!(Plan::new(&preset("fig4a.toml"), 0.0).is_err());
+}
+
+#[test]
+fn strong_transfer_offsets_count_source_steps() {
+    let plan = Plan::new(&preset("fig2a.toml"), 1.0).unwrap();
+    let run = plan
+        .runs
+        .iter()
+        .find(|r| r.condition == "transfer")
+        .unwrap();
+    assert_eq!(run.phases[1].step_offset, 50_000);
+    assert_eq!(run.phases[1].transfer_in.as_ref().unwrap().layers, "l2");
+}

@@ -1,0 +1,161 @@
+//! `transfer-bench train`: one agent on one env, as a one-experiment spec.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use tb_bench::plan::Plan;
+use tb_bench::settings::Settings;
+use tb_bench::spec::{EnvRef, Experiment, ExperimentKind, Spec};
+use tb_bench::store::Store;
+use tb_bench::Algo;
+
+use super::experiment::execute;
+use super::rollout::parse_changes;
+
+/// Train one agent (TD3 or DDPG) on one env, with a progress bar; writes DIR/evals.csv and checkpoints.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:
+  transfer-bench train --env InvertedPendulum-v5 --algo td3 --steps 30000 --out results/ip-td3
+  transfer-bench train --env Hopper-v5 --change 'foot.length*=0.75' --algo ddpg --steps 100000 \\
+      --set batch_size=256 --set loop.eval_every=2000 --out results/hopper-ddpg
+--config FILE is TOML with an [agent] table (fields of the algorithm's config) and a [loop] table
+(eval_every, eval_episodes, updates = per_step | episode_end, checkpoint_every). --set KEY=VALUE
+overrides one field (loop.FIELD for loop options). Rerunning the same command resumes.")]
+pub struct Args {
+    /// Env id (see `transfer-bench envs`).
+    #[arg(long)]
+    env: String,
+    /// A dynamics change (repeatable).
+    #[arg(long = "change", value_name = "C")]
+    changes: Vec<String>,
+    /// td3 or ddpg.
+    #[arg(long, default_value = "td3")]
+    algo: String,
+    /// Env steps.
+    #[arg(long)]
+    steps: u64,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// TOML file with [agent] and [loop] tables.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// KEY=VALUE override (repeatable), e.g. actor_lr=3e-4, loop.eval_every=1000.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Results folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Overwrite results of different settings in --out.
+    #[arg(long)]
+    force: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn spec_text(a: &Args, settings: &Settings) -> String {
+    let mut t = toml::Table::new();
+    t.insert("name".into(), "train".into());
+    t.insert(
+        "algorithms".into(),
+        toml::Value::Array(vec![a.algo.clone().into()]),
+    );
+    t.insert(
+        "seeds".into(),
+        toml::Value::Array(vec![(a.seed as i64).into()]),
+    );
+    let agent: toml::Table =
+        serde_json::from_value(serde_json::Value::Object(settings.agent.clone()))
+            .unwrap_or_default();
+    t.insert("agent".into(), toml::Value::Table(agent));
+    t.insert(
+        "loop".into(),
+        toml::Value::try_from(&settings.loop_config).expect("loop config is TOML"),
+    );
+    let mut e = toml::Table::new();
+    e.insert("name".into(), "train".into());
+    e.insert("kind".into(), "baseline".into());
+    e.insert("env".into(), a.env.clone().into());
+    e.insert(
+        "changes".into(),
+        toml::Value::Array(a.changes.iter().map(|c| c.clone().into()).collect()),
+    );
+    e.insert("steps".into(), (a.steps as i64).into());
+    t.insert(
+        "experiment".into(),
+        toml::Value::Array(vec![toml::Value::Table(e)]),
+    );
+    format!(
+        "# written by `transfer-bench train`; `transfer-bench run` reads it too\n{}",
+        toml::to_string(&t).expect("TOML")
+    )
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let algo = Algo::parse(&a.algo)?;
+    let changes = parse_changes(&a.changes)?;
+    tb_envs::validate(&a.env, &changes)?;
+    let mut settings = match &a.config {
+        Some(p) => Settings::from_file(p)?,
+        None => Settings::default(),
+    };
+    for s in &a.set {
+        settings.set(s)?;
+    }
+    settings.validate(algo)?;
+    let spec = Spec {
+        name: "train".into(),
+        algorithms: vec![algo],
+        seeds: vec![a.seed],
+        agent: BTreeMap::from([(algo, settings.agent.clone())]),
+        loop_config: settings.loop_config.clone(),
+        experiments: vec![Experiment {
+            name: "train".into(),
+            kind: ExperimentKind::Baseline {
+                env: EnvRef {
+                    id: a.env.clone(),
+                    changes,
+                },
+                steps: a.steps,
+            },
+        }],
+    };
+    let plan = Plan::new(&spec, 1.0)?;
+    execute(
+        &plan,
+        &spec_text(&a, &settings),
+        &a.out,
+        1,
+        a.force,
+        !a.quiet,
+    )?;
+    let store = Store::new(&a.out);
+    let run = &plan.runs[0];
+    let rows = store.run_rows(run);
+    tb_bench::evals::write(&a.out.join("evals.csv"), &rows)?;
+    let last = rows
+        .iter()
+        .map(|r| r.phase_step)
+        .max()
+        .context("no evaluation was recorded")?;
+    let rets: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.phase_step == last)
+        .map(|r| r.ret)
+        .collect();
+    let mean = rets.iter().sum::<f64>() / rets.len() as f64;
+    let sd = (rets.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rets.len() as f64).sqrt();
+    let (status, error) = store.run_status(run);
+    println!("{} {} seed {}: final evaluation at step {last}: mean return {mean:.2} ± {sd:.2} over {} episodes ({status:?})", algo.name(), a.env, a.seed, rets.len());
+    if let Some(e) = error {
+        println!("  {e}");
+    }
+    println!(
+        "evaluations: {}; checkpoint: {}",
+        a.out.join("evals.csv").display(),
+        store.run_dir(&run.id).join("checkpoints/train").display()
+    );
+    Ok(())
+}

@@ -1,0 +1,235 @@
+//! The runner as a user drives it: kill -9 mid-phase and rerun gives bitwise the results of an
+//! uninterrupted run; a second runner on the same folder is refused; divergence of one run
+//! does not stop the others; a changed spec is refused.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_transfer-bench"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tb-runner-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const TINY: &str = r#"
+name = "tiny"
+algorithms = ["td3"]
+seeds = [0]
+
+[agent]
+hidden = [32, 32]
+batch_size = 16
+start_steps = 200
+
+[loop]
+eval_every = 500
+eval_episodes = 2
+checkpoint_every = 300
+
+[[experiment]]
+name = "mt"
+kind = "multi_task"
+source = "InvertedPendulum-v5"
+target = "InvertedDoublePendulum-v5"
+source_steps = 2000
+target_steps = 2000
+baseline_steps = 3000
+"#;
+
+fn write_spec(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("spec.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    bin()
+        .arg("run")
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--jobs", "2"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// Every runs/*/evals.csv, by run id.
+fn results(out: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<_> = std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(p.join("evals.csv")).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn some_node_mid_phase(out: &Path) -> bool {
+    let Ok(nodes) = std::fs::read_dir(out.join("nodes")) else {
+        return false;
+    };
+    nodes
+        .filter_map(|e| std::fs::read_to_string(e.ok()?.path().join("status.json")).ok())
+        .any(|s| {
+            let v: serde_json::Value = serde_json::from_str(&s).unwrap_or_default();
+            v["status"] == "running" && v["phase_step"].as_u64().is_some_and(|n| n >= 300)
+        })
+}
+
+#[test]
+fn killed_runner_resumes_to_bitwise_identical_results() {
+    let dir = tmp("kill");
+    let spec = write_spec(&dir, TINY);
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let out = run(&spec, &a, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let mut kills = 0;
+    for _ in 0..2 {
+        let mut child = bin()
+            .arg("run")
+            .arg(&spec)
+            .arg("--out")
+            .arg(&b)
+            .args(["--quiet", "--jobs", "2"])
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while !some_node_mid_phase(&b) && start.elapsed() < Duration::from_secs(60) {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        std::thread::sleep(Duration::from_millis(150));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL
+            kills += 1;
+        }
+        child.wait().unwrap();
+    }
+    assert!(kills >= 1, "the runner finished before it could be killed");
+    let out = run(&spec, &b, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        results(&a),
+        results(&b),
+        "resumed results differ from the uninterrupted run"
+    );
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(b.join("runs/mt.transfer.td3.s0/manifest.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(manifest["status"], "done");
+    assert_eq!(manifest["phases"][1]["step_offset"], 2000);
+}
+
+#[test]
+fn a_second_runner_on_the_same_folder_is_refused() {
+    let dir = tmp("lock");
+    let spec = write_spec(&dir, TINY);
+    let out_dir = dir.join("out");
+    let mut first = bin()
+        .arg("run")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&out_dir)
+        .args(["--quiet"])
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !out_dir.join("plan.json").exists() && start.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let second = run(&spec, &out_dir, &[]);
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(!second.status.success());
+    assert!(
+        err.contains("is in use by another `transfer-bench run`"),
+        "{err}"
+    );
+    assert!(first.wait().unwrap().success());
+    let again = run(&spec, &out_dir, &[]);
+    assert!(
+        again.status.success(),
+        "after the first one ends the folder is free"
+    );
+}
+
+#[test]
+fn divergence_stops_only_its_own_run() {
+    let dir = tmp("diverge");
+    let text = TINY.replace("algorithms = [\"td3\"]", "algorithms = [\"td3\", \"ddpg\"]")
+        + "\n[agent.td3]\nactor_lr = 1e30\ncritic_lr = 1e30\n";
+    let spec = write_spec(&dir, &text);
+    let out_dir = dir.join("out");
+    let out = run(&spec, &out_dir, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let manifest = |run: &str| -> serde_json::Value {
+        serde_json::from_str(
+            &std::fs::read_to_string(out_dir.join("runs").join(run).join("manifest.json")).unwrap(),
+        )
+        .unwrap()
+    };
+    let td3 = manifest("mt.baseline.td3.s0");
+    assert_eq!(td3["status"], "diverged", "{td3}");
+    assert!(td3["error"].as_str().unwrap().contains("diverged at step"));
+    assert_eq!(manifest("mt.transfer.td3.s0")["status"], "diverged");
+    assert_eq!(manifest("mt.baseline.ddpg.s0")["status"], "done");
+    assert_eq!(manifest("mt.transfer.ddpg.s0")["status"], "done");
+    let evals = std::fs::read_to_string(out_dir.join("runs/mt.baseline.td3.s0/evals.csv")).unwrap();
+    assert!(
+        evals.lines().count() >= 3,
+        "evaluations before the divergence are kept:\n{evals}"
+    );
+}
+
+#[test]
+fn a_changed_spec_is_refused_unless_forced() {
+    let dir = tmp("changed");
+    let small = TINY
+        .replace("source_steps = 2000", "source_steps = 300")
+        .replace("target_steps = 2000", "target_steps = 300")
+        .replace("baseline_steps = 3000", "baseline_steps = 300");
+    let spec = write_spec(&dir, &small);
+    let out_dir = dir.join("out");
+    assert!(run(&spec, &out_dir, &[]).status.success());
+    let spec2 = write_spec(
+        &dir,
+        &small.replace("baseline_steps = 300", "baseline_steps = 400"),
+    );
+    let out = run(&spec2, &out_dir, &[]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("holds results of a different spec"));
+    let out = run(&spec2, &out_dir, &["--force"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
