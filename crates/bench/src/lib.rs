@@ -7,10 +7,12 @@
 
 pub mod algo;
 pub mod checkpoint;
+pub mod curve;
 mod error;
 pub mod estimate;
 pub mod evals;
 pub mod fsutil;
+pub mod metrics;
 pub mod node;
 pub mod plan;
 pub mod runner;
