@@ -15,10 +15,12 @@ pub mod fsutil;
 pub mod metrics;
 pub mod node;
 pub mod plan;
+pub mod plot;
 pub mod runner;
 pub mod settings;
 pub mod spec;
 mod spec_lines;
+pub mod stats;
 pub mod store;
 pub mod train;
 
