@@ -1,7 +1,8 @@
 //! Training iterations per second, one thread: TD3 and DDPG at the TD3 paper's sizes (400-300,
 //! batch 100) and sfujim HEAD's (256-256, batch 256), for Hopper (obs 11, act 3) and Walker2d
 //! (obs 17, act 6) dimensions. Run: `cargo bench --bench train_step` (add `-- --quick` for a
-//! shorter run). When `tools/.venv-torch` exists, `tools/torch_bench.py` runs the same PyTorch
+//! shorter run). Printed per wall second and per CPU second of this process (the latter is
+//! steadier on a shared machine). When `tools/.venv-torch` exists, `tools/torch_bench.py` runs the same PyTorch
 //! step (torch.set_num_threads(1)) and the ratio is printed.
 
 use std::path::Path;
@@ -22,17 +23,30 @@ fn buffer(obs: usize, act: usize) -> ReplayBuffer {
     b
 }
 
-fn time(agent: &mut dyn Agent, buf: &ReplayBuffer, seconds: f64) -> f64 {
+/// This process's CPU time in seconds (user + system, from /proc; 10 ms ticks), if readable.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// (iterations per wall second, iterations per CPU second). The second is steadier on a
+/// shared machine, where the process waits for a core.
+fn time(agent: &mut dyn Agent, buf: &ReplayBuffer, seconds: f64) -> (f64, Option<f64>) {
     for _ in 0..20 {
         agent.train(buf).unwrap();
     }
-    let t = Instant::now();
+    let (t, c0) = (Instant::now(), cpu_seconds());
     let mut n = 0u64;
     while t.elapsed().as_secs_f64() < seconds || n % 2 == 1 {
         std::hint::black_box(agent.train(buf).unwrap());
         n += 1;
     }
-    n as f64 / t.elapsed().as_secs_f64()
+    let wall = n as f64 / t.elapsed().as_secs_f64();
+    let cpu = c0.zip(cpu_seconds()).map(|(a, b)| n as f64 / (b - a));
+    (wall, cpu)
 }
 
 fn main() {
@@ -42,8 +56,15 @@ fn main() {
     let presets = [("400-300/b100", false), ("256-256/b256", true)];
     let torch = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/.venv-torch/bin/python");
     println!(
-        "{:<6} {:<13} {:<9} {:>10} {:>10} {:>7}",
-        "algo", "net/batch", "env", "rust it/s", "torch it/s", "ratio"
+        "{:<6} {:<13} {:<9} {:>10} {:>12} {:>10} {:>12} {:>7}",
+        "algo",
+        "net/batch",
+        "env",
+        "rust it/s",
+        "(per cpu-s)",
+        "torch it/s",
+        "(per cpu-s)",
+        "ratio"
     );
     for algo in ["td3", "ddpg"] {
         for (pname, head) in presets {
@@ -68,11 +89,21 @@ fn main() {
                     .exists()
                     .then(|| torch_its(&torch, algo, obs, act, hidden, batch, secs))
                     .flatten();
-                let (t, r) = match torch_its {
-                    Some(t) => (format!("{t:.0}"), format!("{:.2}", rust / t)),
-                    None => ("-".into(), "-".into()),
+                let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.0}"));
+                // The ratio uses CPU time where both sides have it (steadier when shared).
+                let ratio = match (rust, torch_its) {
+                    ((_, Some(rc)), Some((_, Some(tc)))) => format!("{:.2}", rc / tc),
+                    ((rw, _), Some((tw, _))) => format!("{:.2}", rw / tw),
+                    _ => "-".into(),
                 };
-                println!("{algo:<6} {pname:<13} {ename:<9} {rust:>10.0} {t:>10} {r:>7}");
+                let (tw, tc) = torch_its.map_or((None, None), |(w, c)| (Some(w), c));
+                println!(
+                    "{algo:<6} {pname:<13} {ename:<9} {:>10} {:>12} {:>10} {:>12} {ratio:>7}",
+                    f(Some(rust.0)),
+                    f(rust.1),
+                    f(tw),
+                    f(tc)
+                );
             }
         }
     }
@@ -87,7 +118,7 @@ fn torch_its(
     hidden: usize,
     batch: usize,
     secs: f64,
-) -> Option<f64> {
+) -> Option<(f64, Option<f64>)> {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/torch_bench.py");
     let out = Command::new(py)
         .arg(script)
@@ -109,5 +140,7 @@ fn torch_its(
         ])
         .output()
         .ok()?;
-    String::from_utf8_lossy(&out.stdout).trim().parse().ok()
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut v = text.split_whitespace().map(|x| x.parse::<f64>().ok());
+    Some((v.next()??, v.next().flatten()))
 }

@@ -3,7 +3,7 @@
 use crate::error::Result;
 use crate::nets::Actor;
 use crate::nn::{Adam, Mlp};
-use crate::replay::ReplayBuffer;
+use crate::replay::{Batch, ReplayBuffer};
 use crate::rng::{standard_normal, uniform, Rng};
 use rand_core::RngCore;
 use serde::{Deserialize, Serialize};
@@ -90,8 +90,12 @@ pub trait Agent: Send {
     /// Restore counters and generator state.
     fn set_train_state(&mut self, state: TrainState);
     /// One training iteration on a batch sampled from `buffer`; a non-finite loss, Q value or
-    /// (on checked iterations) weight returns [`crate::AgentError::Diverged`].
+    /// (on checked iterations) weight returns [`crate::AgentError::Diverged`]. After that error
+    /// the weights may hold NaN: restore a checkpoint or start again.
     fn train(&mut self, buffer: &ReplayBuffer) -> Result<TrainStats>;
+    /// One training iteration on a given batch of `batch_size` rows (what [`Agent::train`] does
+    /// after sampling): for tests, or callers that sample themselves.
+    fn train_batch(&mut self, batch: &Batch) -> Result<TrainStats>;
 
     /// Observation width.
     fn obs_dim(&self) -> usize {
@@ -113,7 +117,7 @@ pub trait Agent: Send {
     fn iterations(&self) -> u64 {
         self.train_state().iterations
     }
-    /// The deterministic policy `pi(obs)`.
+    /// The deterministic policy `pi(obs)`, within the action bounds.
     fn select_action(&mut self, obs: &[f64]) -> Vec<f64> {
         assert_eq!(
             obs.len(),
@@ -121,10 +125,12 @@ pub trait Agent: Send {
             "select_action: observation length"
         );
         let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
-        self.actor_mut()
-            .forward(&x, 1)
-            .iter()
-            .map(|&a| a as f64)
+        let actor = self.actor_mut();
+        let a: Vec<f64> = actor.forward(&x, 1).iter().map(|&a| a as f64).collect();
+        // Clamp to the f64 bounds: `max_action` rounded to f32 may lie just outside them.
+        a.iter()
+            .zip(actor.bounds())
+            .map(|(a, m)| a.clamp(-m, *m))
             .collect()
     }
     /// `pi(obs) + N(0, expl_noise * max_action)`, clipped to the action bounds (sfujim's main.py).

@@ -191,9 +191,23 @@ impl Agent for Ddpg {
     }
 
     fn train(&mut self, replay_buffer: &ReplayBuffer) -> Result<TrainStats> {
+        let mut batch = std::mem::take(&mut self.batch); // moved out and back: no allocation
+        let sampled = replay_buffer.sample(&mut self.rng, &mut batch);
+        let stats = sampled.and_then(|_| self.train_batch(&batch));
+        self.batch = batch;
+        stats
+    }
+
+    fn train_batch(&mut self, batch: &Batch) -> Result<TrainStats> {
+        let b = self.config.batch_size;
+        if batch.size != b {
+            return Err(AgentError::Dimension(format!(
+                "batch of {} rows, config batch_size is {b}",
+                batch.size
+            )));
+        }
         self.total_it += 1;
-        let (it, b) = (self.total_it, self.config.batch_size);
-        replay_buffer.sample(&mut self.rng, &mut self.batch)?;
+        let it = self.total_it;
         let Batch {
             obs: state,
             action,
@@ -201,7 +215,7 @@ impl Agent for Ddpg {
             next_obs: next_state,
             not_done,
             ..
-        } = &self.batch;
+        } = batch;
 
         // Target: y = r + gamma * not_done * Q'(s', pi'(s')).
         let next_action = self.actor_target.forward(next_state, b);
@@ -236,7 +250,7 @@ impl Agent for Ddpg {
         self.actor_target.net.soft_update_from(&self.actor.net, tau);
 
         let every = self.config.check_weights_every;
-        if every > 0 && it % every == 0 {
+        if every > 0 && it.is_multiple_of(every) {
             check_weights(self, it)?;
         }
         Ok(TrainStats {

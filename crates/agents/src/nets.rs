@@ -9,6 +9,7 @@ use crate::rng::Rng;
 pub struct Actor {
     /// The underlying network (`tanh` output, before scaling).
     pub net: Mlp,
+    bounds: Vec<f64>, // max_action as given
     max_action: Vec<f32>,
     action: Vec<f32>, // scaled output, [cap x act]
     grad: Vec<f32>,   // scratch for dLoss/d tanh-output
@@ -36,15 +37,21 @@ impl Actor {
         let cap = batch_capacity.max(1) * max_action.len();
         Actor {
             net,
+            bounds: max_action.to_vec(),
             max_action: max_action.iter().map(|&m| m as f32).collect(),
             action: vec![0.0; cap],
             grad: vec![0.0; cap],
         }
     }
 
-    /// `max_action` per dimension, as f32.
+    /// `max_action` per dimension, as f32 (what the network computes with).
     pub fn max_action(&self) -> &[f32] {
         &self.max_action
+    }
+
+    /// `max_action` per dimension, exactly as given.
+    pub fn bounds(&self) -> &[f64] {
+        &self.bounds
     }
 
     /// Actions for `batch` observations (`[batch x obs_dim]`), `[batch x act_dim]`.

@@ -20,7 +20,7 @@ pub struct ReplayBuffer {
 }
 
 /// One sampled mini-batch, row-major, in buffers allocated once by [`Batch::new`].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Batch {
     /// Rows in the batch.
     pub size: usize,
@@ -171,6 +171,16 @@ impl ReplayBuffer {
             batch.not_done[r] = self.not_done[i];
         }
         Ok(())
+    }
+
+    /// Save the buffer's full state to a safetensors file (atomically).
+    pub fn save(&self, path: &std::path::Path) -> Result<()> {
+        crate::checkpoint::save_replay(self, path)
+    }
+
+    /// Load a buffer written by [`ReplayBuffer::save`].
+    pub fn load(path: &std::path::Path) -> Result<Self> {
+        crate::checkpoint::load_replay(path)
     }
 
     /// Rebuild from stored columns (used by checkpoint restore); checks every length.

@@ -237,9 +237,23 @@ impl Agent for Td3 {
     }
 
     fn train(&mut self, replay_buffer: &ReplayBuffer) -> Result<TrainStats> {
+        let mut batch = std::mem::take(&mut self.batch); // moved out and back: no allocation
+        let sampled = replay_buffer.sample(&mut self.rng, &mut batch);
+        let stats = sampled.and_then(|_| self.train_batch(&batch));
+        self.batch = batch;
+        stats
+    }
+
+    fn train_batch(&mut self, batch: &Batch) -> Result<TrainStats> {
+        let b = self.config.batch_size;
+        if batch.size != b {
+            return Err(AgentError::Dimension(format!(
+                "batch of {} rows, config batch_size is {b}",
+                batch.size
+            )));
+        }
         self.total_it += 1;
-        let (it, b) = (self.total_it, self.config.batch_size);
-        replay_buffer.sample(&mut self.rng, &mut self.batch)?;
+        let it = self.total_it;
         let Batch {
             obs: state,
             action,
@@ -247,7 +261,7 @@ impl Agent for Td3 {
             next_obs: next_state,
             not_done,
             ..
-        } = &self.batch;
+        } = batch;
 
         // Target policy smoothing: a' = clip(pi'(s') + clip(N(0, sigma), -c, c), -max, max).
         let pi_next = self.actor_target.forward(next_state, b);
@@ -271,7 +285,8 @@ impl Agent for Td3 {
             .forward(next_state, &self.next_action, b);
         let gamma = self.config.gamma as f32;
         for i in 0..b {
-            self.target_q[i] = reward[i] + not_done[i] * gamma * target_q1[i].min(target_q2[i]);
+            let min_q = nan_min(target_q1[i], target_q2[i]);
+            self.target_q[i] = reward[i] + not_done[i] * gamma * min_q;
         }
 
         // Critic loss mse(Q1, y) + mse(Q2, y); backward and Adam step for each critic.
@@ -293,7 +308,7 @@ impl Agent for Td3 {
 
         // Delayed policy update: actor loss -Q1(s, pi(s)).mean(), then the soft target updates.
         let mut actor_loss = None;
-        if it % self.config.policy_freq == 0 {
+        if it.is_multiple_of(self.config.policy_freq) {
             let pi = self.actor.forward(state, b);
             self.critic1.forward(state, pi, b);
             let (loss, dq_da) = self.critic1.neg_mean_action_grad();
@@ -311,7 +326,7 @@ impl Agent for Td3 {
             self.actor_target.net.soft_update_from(&self.actor.net, tau);
         }
         let every = self.config.check_weights_every;
-        if every > 0 && it % every == 0 {
+        if every > 0 && it.is_multiple_of(every) {
             check_weights(self, it)?;
         }
         Ok(TrainStats {
@@ -320,5 +335,14 @@ impl Agent for Td3 {
             actor_loss,
             q_mean,
         })
+    }
+}
+
+/// `torch.min(a, b)`: NaN if either is NaN (`f32::min` would hide it).
+fn nan_min(a: f32, b: f32) -> f32 {
+    if a.is_nan() || b.is_nan() {
+        f32::NAN
+    } else {
+        a.min(b)
     }
 }

@@ -1,6 +1,7 @@
 //! The MLP engine against PyTorch: `tests/data/torch_golden.json`, written by
 //! `tools/torch_golden.py` with torch (version recorded in the file). Outputs, MSE gradients
-//! for every parameter, three Adam steps, and the TD3 actor-loss gradient through a critic.
+//! for every parameter, three Adam steps, the TD3 actor-loss gradient through a critic, and
+//! two whole TD3 and DDPG iterations (every network, targets included, after each).
 
 use serde_json::Value;
 use tb_agents::nn::{mse_loss, Activation, Adam, Mlp};
@@ -159,4 +160,101 @@ fn policy_gradient_through_critic_matches_torch() {
     assert!((loss - pg["actor_loss"].as_f64().unwrap()).abs() < 1e-5 * loss.abs().max(1e-3));
     actor.backward(&dq_da);
     check_grads(&actor.net, &pg["actor_grads"], "policy gradient");
+}
+
+/// Load every network of `agent` from `params` (a map net -> tensor name -> nested list).
+fn load_nets(agent: &mut dyn tb_agents::Agent, params: &Value) {
+    for net in agent.nets_mut() {
+        set(net.mlp, &params[net.name]);
+    }
+}
+
+fn batch_from(case: &Value) -> tb_agents::Batch {
+    let (obs, act) = (flat(&case["obs"]), flat(&case["action"]));
+    let n = case["batch"].as_u64().unwrap() as usize;
+    tb_agents::Batch {
+        size: n,
+        obs,
+        action: act,
+        reward: flat(&case["reward"]),
+        next_obs: flat(&case["next_obs"]),
+        not_done: flat(&case["not_done"]),
+    }
+}
+
+/// Two whole iterations on a fixed batch against sfujim-style PyTorch code.
+fn check_iterations(agent: &mut dyn tb_agents::Agent, case: &Value, what: &str) {
+    load_nets(agent, &case["start"]);
+    let batch = batch_from(case);
+    for (k, after) in case["after"].as_array().unwrap().iter().enumerate() {
+        let stats = agent.train_batch(&batch).unwrap();
+        let cl = after["critic_loss"].as_f64().unwrap();
+        assert!(
+            (stats.critic_loss - cl).abs() <= 1e-5 * cl.abs(),
+            "{what} iteration {}: critic loss {} vs {cl}",
+            k + 1,
+            stats.critic_loss
+        );
+        match (stats.actor_loss, after["actor_loss"].as_f64()) {
+            (Some(a), Some(b)) => assert!(
+                (a - b).abs() <= 1e-5 * b.abs().max(1e-3),
+                "{what}: actor loss {a} vs {b}"
+            ),
+            (None, None) => {}
+            (a, b) => panic!(
+                "{what} iteration {}: actor update {a:?} vs torch {b:?}",
+                k + 1
+            ),
+        }
+        for net in agent.nets() {
+            for (name, _, r) in net.mlp.tensors() {
+                let want = flat(&after["params"][net.name][&name]);
+                let label = format!("{what} iteration {} {}.{name}", k + 1, net.name);
+                close_abs(&net.mlp.params()[r], &want, &label);
+            }
+        }
+    }
+}
+
+/// Parameters after Adam steps: 2e-5 relative, with a floor of 1e-6 absolute.
+fn close_abs(got: &[f32], want: &[f32], what: &str) {
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        assert!(
+            (g - w).abs() <= 2e-5 * w.abs() + 1e-6,
+            "{what}[{i}]: got {g}, torch {w}"
+        );
+    }
+}
+
+#[test]
+fn td3_iterations_match_torch() {
+    let doc = golden();
+    let case = &doc["td3_iterations"];
+    let cfg = tb_agents::Td3Config {
+        hidden: vec![6, 5],
+        batch_size: 4,
+        actor_lr: 0.05,
+        critic_lr: 0.05,
+        tau: 0.1,
+        noise_clip: 0.0, // zero target noise, as in the golden
+        ..tb_agents::Td3Config::default()
+    };
+    let mut agent = tb_agents::Td3::new(3, &[2.0, 0.5], cfg, 0).unwrap();
+    check_iterations(&mut agent, case, "TD3");
+}
+
+#[test]
+fn ddpg_iterations_match_torch() {
+    let doc = golden();
+    let case = &doc["ddpg_iterations"];
+    let cfg = tb_agents::DdpgConfig {
+        hidden: vec![6, 5],
+        batch_size: 4,
+        actor_lr: 0.05,
+        critic_lr: 0.05,
+        tau: 0.1,
+        ..tb_agents::DdpgConfig::default()
+    };
+    let mut agent = tb_agents::Ddpg::new(3, &[2.0, 0.5], cfg, 0).unwrap();
+    check_iterations(&mut agent, case, "DDPG");
 }

@@ -5,6 +5,7 @@ Usage: tools/.venv-torch/bin/python tools/torch_bench.py --algo td3 --obs 11 --a
            --hidden 400 --batch 100 [--seconds 2]
 The first hidden layer has --hidden units and the second 300 (400-300) or --hidden (256-256).
 Sampling from a replay buffer is included (numpy randint + tensor indexing, as sfujim's).
+Prints iterations per wall second and per CPU second.
 """
 import argparse
 import copy
@@ -102,12 +103,13 @@ def main():
 
     for _ in range(20):
         step()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     k = 0
     while time.perf_counter() - t0 < args.seconds or k % 2:
         step()
         k += 1
-    print(f"{k / (time.perf_counter() - t0):.1f}")
+    # iterations per wall second, then per CPU second of this process
+    print(f"{k / (time.perf_counter() - t0):.1f} {k / (time.process_time() - c0):.1f}")
 
 
 if __name__ == "__main__":

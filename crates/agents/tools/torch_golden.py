@@ -10,7 +10,14 @@ the Rust test reads, so the formula need not be repeated there):
 For each: outputs, gradients of F.mse_loss w.r.t. every parameter, and every parameter after
 each of three torch.optim.Adam steps on that loss (same batch each step). Also the gradient of
 the TD3 actor loss -critic(s, actor(s)).mean() w.r.t. the actor's parameters.
+
+Then whole training iterations, written as sfujim's TD3.py / OurDDPG.py (one Adam over both
+critics, as his Critic module): TD3 and DDPG, two iterations each on one fixed batch, every
+network's parameters after each. noise_clip = 0 makes the target policy noise exactly zero, so
+no random numbers need to be shared; everything else (clipped double Q, delayed actor update,
+soft updates) runs as in the paper.
 """
+import copy
 import json
 import math
 import os
@@ -86,6 +93,56 @@ def grid(rows, cols, salt):
                         dtype=torch.float32)
 
 
+def train_case(td3):
+    obs, act, batch = 3, 2, 4
+    max_action = torch.tensor([2.0, 0.5])
+    lr, tau, gamma, policy_freq = 0.05, 0.1, 0.99, 2
+    actor = Actor([obs, 6, 5, act], max_action)
+    init(actor, 1.0)
+    critics = [Critic([obs + act, 6, 5, 1]) for _ in range(2 if td3 else 1)]
+    for k, c in enumerate(critics):
+        init(c, 5.0 + 2.0 * k)
+    actor_t = copy.deepcopy(actor)
+    critics_t = [copy.deepcopy(c) for c in critics]
+    actor_opt = torch.optim.Adam(actor.parameters(), lr=lr)
+    critic_opt = torch.optim.Adam([p for c in critics for p in c.parameters()], lr=lr)
+    s, a = grid(batch, obs, 0.5), 0.9 * grid(batch, act, 0.6)
+    r, s2 = grid(batch, 1, 0.7), grid(batch, obs, 0.8)
+    nd = torch.tensor([[1.0], [0.0], [1.0], [1.0]])
+    nets = lambda: dict([("actor", actor)] + [(f"critic{k + 1}", c) for k, c in enumerate(critics)]
+                        + [("actor_target", actor_t)]
+                        + [(f"critic{k + 1}_target", c) for k, c in enumerate(critics_t)])
+    start = {n: tensors(m) for n, m in nets().items()}
+    after = []
+    for total_it in (1, 2):
+        with torch.no_grad():
+            noise = (torch.randn_like(a) * 0.2 * max_action).clamp(-0.0, 0.0)
+            next_action = torch.max(torch.min(actor_t(s2) + noise, max_action), -max_action)
+            target_q = torch.min(*[c(s2, next_action) for c in critics_t]) if td3 else critics_t[0](s2, next_action)
+            target_q = r + nd * gamma * target_q
+        critic_loss = sum(F.mse_loss(c(s, a), target_q) for c in critics)
+        critic_opt.zero_grad()
+        critic_loss.backward()
+        critic_opt.step()
+        actor_loss = None
+        if not td3 or total_it % policy_freq == 0:
+            actor_loss = -critics[0](s, actor(s)).mean()
+            actor_opt.zero_grad()
+            actor_loss.backward()
+            actor_opt.step()
+            with torch.no_grad():
+                for net, tgt in list(zip(critics, critics_t)) + [(actor, actor_t)]:
+                    for p, tp in zip(net.parameters(), tgt.parameters()):
+                        tp.data.copy_(tau * p.data + (1 - tau) * tp.data)
+        after.append(dict(critic_loss=critic_loss.item(),
+                          actor_loss=None if actor_loss is None else actor_loss.item(),
+                          params={n: tensors(m) for n, m in nets().items()}))
+    return dict(obs_dim=obs, max_action=max_action.tolist(), hidden=[6, 5], batch=batch, lr=lr, tau=tau,
+                gamma=gamma, policy_freq=policy_freq, obs=s.tolist(), action=a.tolist(),
+                reward=r.squeeze(1).tolist(), next_obs=s2.tolist(), not_done=nd.squeeze(1).tolist(),
+                start=start, after=after)
+
+
 def main():
     batch, obs, act = 4, 3, 2
     max_action = torch.tensor([2.0, 0.5])
@@ -129,7 +186,8 @@ def main():
     policy_case = dict(actor_loss=actor_loss.item(), actor_grads=grads(actor2))
 
     doc = dict(generator="tools/torch_golden.py", torch_version=torch.__version__, actor=actor_case,
-               critic=critic_case, policy_gradient=policy_case)
+               critic=critic_case, policy_gradient=policy_case,
+               td3_iterations=train_case(True), ddpg_iterations=train_case(False))
     here = os.path.dirname(os.path.abspath(__file__))
     path = os.path.join(here, "..", "tests", "data", "torch_golden.json")
     with open(path, "w") as f:

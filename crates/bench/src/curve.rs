@@ -26,13 +26,19 @@ impl Curve {
     pub fn from_rows<'a>(rows: impl IntoIterator<Item = &'a EvalRow>, phase: &str) -> Self {
         let mut by_step: std::collections::BTreeMap<u64, (u64, f64, usize)> = Default::default();
         for r in rows.into_iter().filter(|r| r.phase == phase) {
-            let e = by_step.entry(r.phase_step).or_insert((r.global_step, 0.0, 0));
+            let e = by_step
+                .entry(r.phase_step)
+                .or_insert((r.global_step, 0.0, 0));
             e.1 += r.ret;
             e.2 += 1;
         }
         let points = by_step
             .into_iter()
-            .map(|(s, (g, sum, n))| Point { phase_step: s as f64, global_step: g as f64, value: sum / n as f64 })
+            .map(|(s, (g, sum, n))| Point {
+                phase_step: s as f64,
+                global_step: g as f64,
+                value: sum / n as f64,
+            })
             .collect();
         Curve { points }
     }
@@ -64,7 +70,10 @@ impl Curve {
             .map(|i| {
                 let lo = (i + 1).saturating_sub(w);
                 let slice = &self.points[lo..=i];
-                Point { value: slice.iter().map(|p| p.value).sum::<f64>() / slice.len() as f64, ..self.points[i] }
+                Point {
+                    value: slice.iter().map(|p| p.value).sum::<f64>() / slice.len() as f64,
+                    ..self.points[i]
+                }
             })
             .collect();
         Curve { points }

@@ -16,6 +16,7 @@ pub mod metrics;
 pub mod node;
 pub mod plan;
 pub mod plot;
+pub mod report;
 pub mod runner;
 pub mod settings;
 pub mod spec;

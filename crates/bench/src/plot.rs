@@ -26,6 +26,8 @@ pub struct Series {
     pub band: Vec<(f64, f64, f64)>,
     /// Marker at the last point (`x` for a divergence).
     pub end_marker: Option<char>,
+    /// Draw a dot at every point.
+    pub dots: bool,
 }
 
 /// A vertical or horizontal reference line.
@@ -54,6 +56,8 @@ pub struct Panel {
     pub vlines: Vec<Rule>,
     /// Horizontal lines (e.g. thresholds).
     pub hlines: Vec<Rule>,
+    /// Labels of y = 0, 1, 2, ... instead of numeric ticks (a forest plot).
+    pub y_categories: Vec<String>,
 }
 
 /// A figure of panels side by side.
@@ -67,7 +71,9 @@ pub struct Figure {
 
 /// A colour per index, readable on white and for common colour blindness (Okabe-Ito).
 pub fn color(i: usize) -> String {
-    const C: [&str; 8] = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"];
+    const C: [&str; 8] = [
+        "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442",
+    ];
     C[i % C.len()].to_string()
 }
 
@@ -76,7 +82,11 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     let span = (hi - lo).max(1e-12);
     let raw = span / 5.0;
     let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 2.5, 5.0, 10.0].iter().map(|m| m * mag).find(|s| span / s <= 6.0).unwrap_or(10.0 * mag);
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| span / s <= 6.0)
+        .unwrap_or(10.0 * mag);
     let mut t = (lo / step).ceil() * step;
     let mut out = Vec::new();
     while t <= hi + 1e-9 * span {
@@ -103,12 +113,15 @@ fn trim(v: f64) -> String {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 const PW: f64 = 520.0;
 const PH: f64 = 340.0;
 const ML: f64 = 70.0;
+const ML_CATEGORIES: f64 = 190.0;
 const MR: f64 = 20.0;
 const MT: f64 = 60.0;
 const MB: f64 = 55.0;
@@ -118,14 +131,27 @@ impl Figure {
     /// The figure as SVG text (with `<text>` elements in DejaVu Sans).
     pub fn to_svg(&self) -> String {
         let n = self.panels.len().max(1) as f64;
-        let (w, h) = (n * (ML + PW + MR) + LEGEND_W, MT + PH + MB);
+        let ml = if self.panels.iter().any(|p| !p.y_categories.is_empty()) {
+            ML_CATEGORIES
+        } else {
+            ML
+        };
+        let (w, h) = (n * (ml + PW + MR) + LEGEND_W, MT + PH + MB);
         let mut s = String::new();
-        let _ = write!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans" font-size="13">"#);
+        let _ = write!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans" font-size="13">"#
+        );
         let _ = write!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-        let _ = write!(s, r#"<text x="{}" y="24" font-size="17" text-anchor="middle" font-weight="bold">{}</text>"#, (w - LEGEND_W) / 2.0, esc(&self.title));
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="24" font-size="17" text-anchor="middle" font-weight="bold">{}</text>"#,
+            (w - LEGEND_W) / 2.0,
+            esc(&self.title)
+        );
         let mut legend: Vec<&Series> = Vec::new();
         for (i, p) in self.panels.iter().enumerate() {
-            let x0 = i as f64 * (ML + PW + MR) + ML;
+            let x0 = i as f64 * (ml + PW + MR) + ml;
             draw_panel(&mut s, p, x0, MT);
             for se in &p.series {
                 if !se.label.is_empty() && !legend.iter().any(|l| l.label == se.label) {
@@ -133,11 +159,24 @@ impl Figure {
                 }
             }
         }
-        let lx = n * (ML + PW + MR) + 5.0;
+        let lx = n * (ml + PW + MR) + 5.0;
         for (i, se) in legend.iter().enumerate() {
             let y = MT + 10.0 + i as f64 * 20.0;
-            let _ = write!(s, r#"<line x1="{lx}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="{}" stroke-dasharray="{}"/>"#, lx + 28.0, se.color, se.width.max(1.5), se.dash);
-            let _ = write!(s, r#"<text x="{}" y="{}" font-size="12">{}</text>"#, lx + 34.0, y + 4.0, esc(&se.label));
+            let _ = write!(
+                s,
+                r#"<line x1="{lx}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="{}" stroke-dasharray="{}"/>"#,
+                lx + 28.0,
+                se.color,
+                se.width.max(1.5),
+                se.dash
+            );
+            let _ = write!(
+                s,
+                r#"<text x="{}" y="{}" font-size="12">{}</text>"#,
+                lx + 34.0,
+                y + 4.0,
+                esc(&se.label)
+            );
         }
         s.push_str("</svg>");
         s
@@ -149,13 +188,23 @@ impl Figure {
         let mut db = usvg::fontdb::Database::new();
         db.load_font_data(FONT.to_vec());
         db.set_sans_serif_family("DejaVu Sans");
-        let opt = usvg::Options { fontdb: Arc::new(db), ..Default::default() };
-        let tree = usvg::Tree::from_str(&svg, &opt).map_err(|e| BenchError::invalid(format!("plot SVG: {e}")))?;
+        let opt = usvg::Options {
+            fontdb: Arc::new(db),
+            ..Default::default()
+        };
+        let tree = usvg::Tree::from_str(&svg, &opt)
+            .map_err(|e| BenchError::invalid(format!("plot SVG: {e}")))?;
         let size = tree.size().to_int_size();
         let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
             .ok_or_else(|| BenchError::invalid("plot has zero size"))?;
-        resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
-        let png = pixmap.encode_png().map_err(|e| BenchError::invalid(format!("PNG: {e}")))?;
+        resvg::render(
+            &tree,
+            resvg::tiny_skia::Transform::default(),
+            &mut pixmap.as_mut(),
+        );
+        let png = pixmap
+            .encode_png()
+            .map_err(|e| BenchError::invalid(format!("PNG: {e}")))?;
         let outlined = tree.to_string(&usvg::WriteOptions::default());
         Ok((png, outlined))
     }
@@ -171,10 +220,21 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
     }
     xs.extend(p.vlines.iter().map(|r| r.at));
     ys.extend(p.hlines.iter().map(|r| r.at));
-    let finite = |v: &Vec<f64>| v.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>();
+    let finite = |v: &Vec<f64>| {
+        v.iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .collect::<Vec<_>>()
+    };
     let (xs, ys) = (finite(&xs), finite(&ys));
-    let (mut xlo, mut xhi) = (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
-    let (mut ylo, mut yhi) = (ys.iter().copied().fold(f64::INFINITY, f64::min), ys.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let (mut xlo, mut xhi) = (
+        xs.iter().copied().fold(f64::INFINITY, f64::min),
+        xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    let (mut ylo, mut yhi) = (
+        ys.iter().copied().fold(f64::INFINITY, f64::min),
+        ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
     if !xlo.is_finite() {
         (xlo, xhi, ylo, yhi) = (0.0, 1.0, 0.0, 1.0);
     }
@@ -185,49 +245,180 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
         (ylo, yhi) = (ylo - 1.0, yhi + 1.0);
     }
     let pad = 0.05 * (yhi - ylo);
-    let (ylo, yhi) = (ylo - pad, yhi + pad);
+    let (ylo, yhi) = if p.y_categories.is_empty() {
+        (ylo - pad, yhi + pad)
+    } else {
+        (-0.6, p.y_categories.len() as f64 - 0.4)
+    };
+    if !p.y_categories.is_empty() {
+        // Forest plots: room around the dots.
+        let xpad = 0.06 * (xhi - xlo).max(1e-9);
+        (xlo, xhi) = (xlo - xpad, xhi + xpad);
+    }
     let sx = |x: f64| x0 + (x - xlo) / (xhi - xlo) * PW;
     let sy = |y: f64| y0 + PH - (y.clamp(ylo, yhi) - ylo) / (yhi - ylo) * PH;
-    let _ = write!(s, r#"<text x="{}" y="{}" font-size="14" text-anchor="middle">{}</text>"#, x0 + PW / 2.0, y0 - 12.0, esc(&p.title));
-    let _ = write!(s, r##"<rect x="{x0}" y="{y0}" width="{PW}" height="{PH}" fill="none" stroke="#444"/>"##);
+    let _ = write!(
+        s,
+        r#"<text x="{}" y="{}" font-size="14" text-anchor="middle">{}</text>"#,
+        x0 + PW / 2.0,
+        y0 - 12.0,
+        esc(&p.title)
+    );
+    let _ = write!(
+        s,
+        r##"<rect x="{x0}" y="{y0}" width="{PW}" height="{PH}" fill="none" stroke="#444"/>"##
+    );
     for t in ticks(xlo, xhi) {
         let x = sx(t);
-        let _ = write!(s, r##"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="#e6e6e6"/><text x="{x}" y="{}" text-anchor="middle" font-size="11">{}</text>"##, y0 + PH, y0 + PH + 16.0, fmt_tick(t));
+        let _ = write!(
+            s,
+            r##"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="#e6e6e6"/><text x="{x}" y="{}" text-anchor="middle" font-size="11">{}</text>"##,
+            y0 + PH,
+            y0 + PH + 16.0,
+            fmt_tick(t)
+        );
     }
-    for t in ticks(ylo, yhi) {
+    for (i, label) in p.y_categories.iter().enumerate() {
+        let y = sy(i as f64);
+        let _ = write!(
+            s,
+            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="11">{}</text>"##,
+            x0 + PW,
+            x0 - 6.0,
+            y + 4.0,
+            esc(label)
+        );
+    }
+    for t in ticks(ylo, yhi)
+        .into_iter()
+        .filter(|_| p.y_categories.is_empty())
+    {
         let y = sy(t);
-        let _ = write!(s, r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="11">{}</text>"##, x0 + PW, x0 - 6.0, y + 4.0, fmt_tick(t));
+        let _ = write!(
+            s,
+            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="11">{}</text>"##,
+            x0 + PW,
+            x0 - 6.0,
+            y + 4.0,
+            fmt_tick(t)
+        );
     }
-    let _ = write!(s, r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#, x0 + PW / 2.0, y0 + PH + 40.0, esc(&p.x_label));
-    let _ = write!(s, r#"<text x="{}" y="{}" text-anchor="middle" transform="rotate(-90 {} {})">{}</text>"#, x0 - 52.0, y0 + PH / 2.0, x0 - 52.0, y0 + PH / 2.0, esc(&p.y_label));
+    let _ = write!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+        x0 + PW / 2.0,
+        y0 + PH + 40.0,
+        esc(&p.x_label)
+    );
+    if p.y_categories.is_empty() {
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="{}" text-anchor="middle" transform="rotate(-90 {} {})">{}</text>"#,
+            x0 - 52.0,
+            y0 + PH / 2.0,
+            x0 - 52.0,
+            y0 + PH / 2.0,
+            esc(&p.y_label)
+        );
+    }
     for se in &p.series {
         if se.band.len() > 1 {
             let mut d = String::new();
             for (i, b) in se.band.iter().enumerate() {
-                let _ = write!(d, "{}{:.2},{:.2}", if i == 0 { "M" } else { " L" }, sx(b.0), sy(b.2));
+                let _ = write!(
+                    d,
+                    "{}{:.2},{:.2}",
+                    if i == 0 { "M" } else { " L" },
+                    sx(b.0),
+                    sy(b.2)
+                );
             }
             for b in se.band.iter().rev() {
                 let _ = write!(d, " L{:.2},{:.2}", sx(b.0), sy(b.1));
             }
-            let _ = write!(s, r#"<path d="{d} Z" fill="{}" fill-opacity="0.18" stroke="none"/>"#, se.color);
+            let _ = write!(
+                s,
+                r#"<path d="{d} Z" fill="{}" fill-opacity="0.18" stroke="none"/>"#,
+                se.color
+            );
         }
     }
     for r in &p.hlines {
         let y = sy(r.at);
-        let _ = write!(s, r#"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-dasharray="2 3" stroke-width="1.5"/><text x="{}" y="{}" font-size="11" fill="{}">{}</text>"#, x0 + PW, r.color, x0 + 4.0, y - 4.0, r.color, esc(&r.label));
+        let _ = write!(
+            s,
+            r#"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-dasharray="2 3" stroke-width="1.5"/><text x="{}" y="{}" font-size="11" fill="{}">{}</text>"#,
+            x0 + PW,
+            r.color,
+            x0 + 4.0,
+            y - 4.0,
+            r.color,
+            esc(&r.label)
+        );
     }
     for r in &p.vlines {
         let x = sx(r.at);
-        let _ = write!(s, r#"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="{}" stroke-dasharray="5 3"/><text x="{}" y="{}" font-size="11" fill="{}">{}</text>"#, y0 + PH, r.color, x + 4.0, y0 + 14.0, r.color, esc(&r.label));
+        let _ = write!(
+            s,
+            r#"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="{}" stroke-dasharray="5 3"/><text x="{}" y="{}" font-size="11" fill="{}">{}</text>"#,
+            y0 + PH,
+            r.color,
+            x + 4.0,
+            y0 + 14.0,
+            r.color,
+            esc(&r.label)
+        );
     }
     for se in &p.series {
-        let pts: Vec<String> = se.points.iter().filter(|q| q.1.is_finite()).map(|q| format!("{:.2},{:.2}", sx(q.0), sy(q.1))).collect();
+        let pts: Vec<String> = se
+            .points
+            .iter()
+            .filter(|q| q.1.is_finite())
+            .map(|q| format!("{:.2},{:.2}", sx(q.0), sy(q.1)))
+            .collect();
         if !pts.is_empty() {
-            let _ = write!(s, r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-dasharray="{}" stroke-linejoin="round"/>"#, pts.join(" "), se.color, se.width, se.dash);
+            let _ = write!(
+                s,
+                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-dasharray="{}" stroke-linejoin="round"/>"#,
+                pts.join(" "),
+                se.color,
+                se.width,
+                se.dash
+            );
         }
-        if let (Some('x'), Some(last)) = (se.end_marker, se.points.iter().rev().find(|q| q.1.is_finite())) {
+        if se.dots {
+            for q in se
+                .points
+                .iter()
+                .filter(|q| q.1.is_finite() && q.0.is_finite())
+            {
+                let _ = write!(
+                    s,
+                    r#"<circle cx="{:.2}" cy="{:.2}" r="4" fill="{}"/>"#,
+                    sx(q.0),
+                    sy(q.1),
+                    se.color
+                );
+            }
+        }
+        if let (Some('x'), Some(last)) = (
+            se.end_marker,
+            se.points.iter().rev().find(|q| q.1.is_finite()),
+        ) {
             let (x, y) = (sx(last.0), sy(last.1));
-            let _ = write!(s, r#"<path d="M{},{} L{},{} M{},{} L{},{}" stroke="{}" stroke-width="2.5"/>"#, x - 6.0, y - 6.0, x + 6.0, y + 6.0, x - 6.0, y + 6.0, x + 6.0, y - 6.0, se.color);
+            let _ = write!(
+                s,
+                r#"<path d="M{},{} L{},{} M{},{} L{},{}" stroke="{}" stroke-width="2.5"/>"#,
+                x - 6.0,
+                y - 6.0,
+                x + 6.0,
+                y + 6.0,
+                x - 6.0,
+                y + 6.0,
+                x + 6.0,
+                y - 6.0,
+                se.color
+            );
         }
     }
 }
@@ -251,9 +442,26 @@ mod tests {
                 title: "p".into(),
                 x_label: "steps".into(),
                 y_label: "return".into(),
-                series: vec![Series { label: "a".into(), color: color(0), width: 2.0, points: vec![(0.0, 1.0), (1.0, 2.0)], band: vec![(0.0, 0.5, 1.5), (1.0, 1.5, 2.5)], end_marker: Some('x'), ..Default::default() }],
-                vlines: vec![Rule { at: 0.5, label: "transfer".into(), color: "#555".into() }],
-                hlines: vec![Rule { at: 1.8, label: "threshold".into(), color: "#555".into() }],
+                series: vec![Series {
+                    label: "a".into(),
+                    color: color(0),
+                    width: 2.0,
+                    points: vec![(0.0, 1.0), (1.0, 2.0)],
+                    band: vec![(0.0, 0.5, 1.5), (1.0, 1.5, 2.5)],
+                    end_marker: Some('x'),
+                    ..Default::default()
+                }],
+                vlines: vec![Rule {
+                    at: 0.5,
+                    label: "transfer".into(),
+                    color: "#555".into(),
+                }],
+                hlines: vec![Rule {
+                    at: 1.8,
+                    label: "threshold".into(),
+                    color: "#555".into(),
+                }],
+                y_categories: Vec::new(),
             }],
         };
         let (png, svg) = fig.render().unwrap();

@@ -164,6 +164,8 @@ pub struct Spec {
     pub loop_config: LoopConfig,
     /// Experiments.
     pub experiments: Vec<Experiment>,
+    /// Metric options of the report (`[report]`).
+    pub report: crate::metrics::MetricsConfig,
 }
 
 /// Collects problems while walking the document.
@@ -385,7 +387,15 @@ pub fn valid_layer_pattern(p: &str) -> bool {
         && layer[1..].parse::<u32>().is_ok_and(|n| n >= 1)
 }
 
-const TOP_KEYS: &[&str] = &["name", "algorithms", "seeds", "agent", "loop", "experiment"];
+const TOP_KEYS: &[&str] = &[
+    "name",
+    "algorithms",
+    "seeds",
+    "agent",
+    "loop",
+    "report",
+    "experiment",
+];
 
 impl Spec {
     /// Reads and validates a spec file.
@@ -429,6 +439,18 @@ impl Spec {
         let seeds = parse_seeds(&mut c, doc.get("seeds"));
         let agent = parse_agent(&mut c, doc.get("agent"), &algorithms);
         let loop_config = parse_loop(&mut c, doc.get("loop"));
+        let report = match doc
+            .get("report")
+            .cloned()
+            .map(toml::Value::try_into::<crate::metrics::MetricsConfig>)
+        {
+            None => Default::default(),
+            Some(Ok(r)) => r,
+            Some(Err(e)) => {
+                c.problem("report", format!("{}; fields: asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_tolerance", e.message()));
+                Default::default()
+            }
+        };
         let mut experiments = Vec::new();
         match doc.get("experiment") {
             None => c.problem(
@@ -468,6 +490,7 @@ impl Spec {
                 agent,
                 loop_config,
                 experiments,
+                report,
             })
         } else {
             c.problems.sort_by_key(|(l, _)| *l);

@@ -308,13 +308,10 @@ pub fn probability_of_improvement_ci(
     confidence: f64,
 ) -> (f64, f64) {
     let mut g = rng::seeded(seed);
-    let replicates = independent_bootstrap_replicates_with(
-        x,
-        y,
-        probability_of_improvement_tasks,
-        reps,
-        |n| rng::below(&mut g, n),
-    );
+    let replicates =
+        independent_bootstrap_replicates_with(x, y, probability_of_improvement_tasks, reps, |n| {
+            rng::below(&mut g, n)
+        });
     percentile_interval(&replicates, confidence)
 }
 
@@ -353,7 +350,8 @@ mod tests {
     #[test]
     fn iqm_cuts_floor_of_a_quarter() {
         let x: Vec<f64> = (1..=8).map(f64::from).rev().collect();
-        assert_eq!(iqm(&x), 4.5); // mean of 3, 4, 5, 6
+        // 8 values: 2 cut from each end, mean of 3, 4, 5, 6
+        assert_eq!(iqm(&x), 4.5);
         // 10 values: int(2.5) = 2 cut from each end, mean of 3..=8
         let x: Vec<f64> = (1..=10).map(f64::from).collect();
         assert_eq!(iqm(&x), 5.5);

@@ -17,6 +17,7 @@ enum Command {
     Run(commands::experiment::RunArgs),
     Plan(commands::experiment::PlanArgs),
     Train(commands::train::Args),
+    Report(commands::experiment::ReportArgs),
     Export(commands::experiment::ExportArgs),
     Envs(commands::envs::Args),
     Rollout(commands::rollout::Args),
@@ -28,7 +29,8 @@ struct StderrLog;
 
 impl log::Log for StderrLog {
     fn enabled(&self, m: &log::Metadata) -> bool {
-        m.level() <= log::Level::Warn
+        // Only MuJoCo's messages; the plot renderer's are noise.
+        m.level() <= log::Level::Warn && m.target().starts_with("mujoco")
     }
     fn log(&self, r: &log::Record) {
         if self.enabled(r.metadata()) {
@@ -48,6 +50,7 @@ fn main() {
         Command::Run(a) => commands::experiment::run(a),
         Command::Plan(a) => commands::experiment::plan(a),
         Command::Train(a) => commands::train::run(a),
+        Command::Report(a) => commands::experiment::report(a),
         Command::Export(a) => commands::experiment::export(a),
         Command::Envs(a) => commands::envs::run(a),
         Command::Rollout(a) => commands::rollout::run(a),

@@ -59,6 +59,27 @@ pub struct PlanArgs {
     json: bool,
 }
 
+/// Write report.html, report.md, metrics.csv and plots/ for a results folder.
+#[derive(clap::Args)]
+#[command(
+    after_help = "Example:\n  transfer-bench report results/fig4a-x0.1\nThe report reads only the results folder, so it can be redrawn from old or merged results."
+)]
+pub struct ReportArgs {
+    /// Results folder.
+    dir: PathBuf,
+}
+
+pub fn report(a: ReportArgs) -> anyhow::Result<()> {
+    let r = tb_bench::report::write_report(&a.dir)?;
+    eprintln!(
+        "report of {} runs ({} not done): {}",
+        r.runs,
+        r.unfinished,
+        r.html.display()
+    );
+    Ok(())
+}
+
 /// Write one tidy CSV of every evaluation in a results folder.
 #[derive(clap::Args)]
 #[command(
@@ -137,6 +158,10 @@ pub fn execute(
     }
     if s.unfinished > 0 {
         eprintln!("unfinished: rerun the same command to resume");
+    }
+    match tb_bench::report::write_report(out) {
+        Ok(r) => eprintln!("report: {}", r.html.display()),
+        Err(e) => eprintln!("could not write the report: {e}"),
     }
     if !s.failed.is_empty() {
         bail!("{} phase(s) failed", s.failed.len());

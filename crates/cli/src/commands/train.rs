@@ -121,6 +121,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 steps: a.steps,
             },
         }],
+        report: Default::default(),
     };
     let plan = Plan::new(&spec, 1.0)?;
     execute(

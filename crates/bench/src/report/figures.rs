@@ -1,0 +1,417 @@
+//! The report's figures: learning curves per experiment like the paper's figures 2 to 4, and
+//! an aggregate plot of metric estimates with intervals per algorithm.
+
+use std::collections::BTreeMap;
+
+use super::data::{ReportData, RunData, Summary};
+use crate::metrics::is_stuck;
+use crate::plot::{color, Figure, Panel, Rule, Series};
+use crate::stats;
+use crate::store::Status;
+use crate::BenchError;
+
+/// A rendered figure.
+pub struct RenderedFigure {
+    /// File stem under `plots/`.
+    pub name: String,
+    /// Caption.
+    pub caption: String,
+    /// PNG bytes.
+    pub png: Vec<u8>,
+    /// SVG with outlined text.
+    pub svg: String,
+}
+
+/// Mean curve across runs at each x, with a 95% interval of the mean (normal approximation
+/// with the sample standard deviation; a single run has no band).
+/// A line and its band.
+type LineBand = (Vec<(f64, f64)>, Vec<(f64, f64, f64)>);
+
+fn mean_band(curves: &[Vec<(f64, f64)>]) -> LineBand {
+    let mut by_x: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
+    for c in curves {
+        for (x, y) in c {
+            by_x.entry(*x as i64).or_default().push(*y);
+        }
+    }
+    let mut line = Vec::new();
+    let mut band = Vec::new();
+    for (x, ys) in by_x {
+        let m = stats::mean(&ys);
+        line.push((x as f64, m));
+        if ys.len() > 1 {
+            let half = 1.96 * stats::std_dev(&ys) / (ys.len() as f64).sqrt();
+            band.push((x as f64, m - half, m + half));
+        }
+    }
+    (line, band)
+}
+
+fn points(run: &RunData, phase: &str, global: bool) -> Vec<(f64, f64)> {
+    run.curve(phase)
+        .points
+        .iter()
+        .map(|p| (if global { p.global_step } else { p.phase_step }, p.value))
+        .collect()
+}
+
+/// Adds thin individual lines for stuck and diverged runs.
+fn flagged(series: &mut Vec<Series>, runs: &[&RunData], phase: &str, col: &str, data: &ReportData) {
+    for r in runs {
+        let stuck = is_stuck(&r.curve(phase), data.metrics_config.stuck_tolerance);
+        let diverged = r.status == Status::Diverged;
+        if stuck || diverged {
+            series.push(Series {
+                label: if diverged {
+                    "diverged run (x: stop)".into()
+                } else {
+                    "stuck run".into()
+                },
+                color: col.into(),
+                width: 0.8,
+                dash: "1 2".into(),
+                points: points(r, phase, true),
+                end_marker: diverged.then_some('x'),
+                ..Default::default()
+            });
+        }
+    }
+}
+
+fn group<'a>(runs: &[&'a RunData], condition: &str, algo: &str) -> Vec<&'a RunData> {
+    runs.iter()
+        .copied()
+        .filter(|r| r.plan.condition == condition && r.plan.algo.name() == algo)
+        .collect()
+}
+
+fn algorithms(runs: &[&RunData]) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in runs {
+        let a = r.plan.algo.name().to_string();
+        if !v.contains(&a) {
+            v.push(a);
+        }
+    }
+    v
+}
+
+fn curves_figure(data: &ReportData, exp: &str) -> Figure {
+    let runs: Vec<&RunData> = data.experiment_runs(exp).collect();
+    let kind = runs
+        .first()
+        .map_or("", |r| r.plan.kind.as_str())
+        .to_string();
+    let mut panels = Vec::new();
+    for (ai, algo) in algorithms(&runs).iter().enumerate() {
+        let mut p = Panel {
+            title: format!("{exp}: {}", algo.to_uppercase()),
+            x_label: "env steps (source steps counted)".into(),
+            y_label: "evaluation return".into(),
+            ..Default::default()
+        };
+        match kind.as_str() {
+            "multi_task" => {
+                let tr = group(&runs, "transfer", algo);
+                let bl = group(&runs, "baseline", algo);
+                let col = color(ai);
+                if let Some(r) = tr.first() {
+                    let env = &r.plan.phases[1].env;
+                    p.title = format!(
+                        "{} -> {} ({})",
+                        r.plan.phases[0].env.label(),
+                        env.label(),
+                        algo.to_uppercase()
+                    );
+                    p.vlines.push(Rule {
+                        at: r.plan.phases[1].step_offset as f64,
+                        label: format!(
+                            "transfer ({})",
+                            r.plan.phases[1]
+                                .transfer_in
+                                .as_ref()
+                                .map_or("", |t| t.layers.as_str())
+                        ),
+                        color: "#555".into(),
+                    });
+                }
+                let (line, band) = mean_band(
+                    &tr.iter()
+                        .map(|r| points(r, "source", true))
+                        .collect::<Vec<_>>(),
+                );
+                p.series.push(Series {
+                    label: "source task (with transfer)".into(),
+                    color: "#999999".into(),
+                    width: 1.2,
+                    dash: "4 3".into(),
+                    points: line,
+                    band,
+                    ..Default::default()
+                });
+                let (line, band) = mean_band(
+                    &tr.iter()
+                        .map(|r| points(r, "target", true))
+                        .collect::<Vec<_>>(),
+                );
+                p.series.push(Series {
+                    label: format!("{algo} transfer (n={})", tr.len()),
+                    color: col.clone(),
+                    width: 2.2,
+                    points: line,
+                    band,
+                    ..Default::default()
+                });
+                let (line, band) = mean_band(
+                    &bl.iter()
+                        .map(|r| points(r, "baseline", true))
+                        .collect::<Vec<_>>(),
+                );
+                p.series.push(Series {
+                    label: format!("{algo} baseline, from scratch (n={})", bl.len()),
+                    color: "#444444".into(),
+                    width: 1.8,
+                    dash: "7 4".into(),
+                    points: line,
+                    band,
+                    ..Default::default()
+                });
+                flagged(&mut p.series, &tr, "target", &col, data);
+                flagged(&mut p.series, &bl, "baseline", "#444444", data);
+            }
+            "dynamics_change" => {
+                let conds: Vec<String> = {
+                    let mut v: Vec<String> = Vec::new();
+                    for r in runs.iter().filter(|r| {
+                        r.plan.algo.name() == algo && !r.plan.condition.starts_with("scratch:")
+                    }) {
+                        if !v.contains(&r.plan.condition) {
+                            v.push(r.plan.condition.clone());
+                        }
+                    }
+                    v
+                };
+                p.x_label = "env steps (before and after the change)".into();
+                if let Some(first) = conds
+                    .first()
+                    .and_then(|c| group(&runs, c, algo).first().copied())
+                {
+                    let pre_runs = group(&runs, first.plan.condition.as_str(), algo);
+                    let pre: Vec<_> = pre_runs.iter().map(|r| points(r, "pre", true)).collect();
+                    let (line, band) = mean_band(&pre);
+                    p.series.push(Series {
+                        label: "before the change".into(),
+                        color: "#444444".into(),
+                        width: 2.0,
+                        points: line,
+                        band,
+                        ..Default::default()
+                    });
+                    flagged(&mut p.series, &pre_runs, "pre", "#444444", data);
+                    let k = first.plan.threshold_k.unwrap_or(3);
+                    let th: Vec<f64> = group(&runs, first.plan.condition.as_str(), algo)
+                        .iter()
+                        .filter_map(|r| r.curve("pre").last_mean(k))
+                        .collect();
+                    if !th.is_empty() {
+                        p.hlines.push(Rule {
+                            at: stats::mean(&th),
+                            label: format!("threshold: pre-change performance (last {k} evals)"),
+                            color: "#444444".into(),
+                        });
+                    }
+                    p.vlines.push(Rule {
+                        at: first.plan.phases[1].step_offset as f64,
+                        label: "change".into(),
+                        color: "#555".into(),
+                    });
+                }
+                for (ci, c) in conds.iter().enumerate() {
+                    let g = group(&runs, c, algo);
+                    let (line, band) = mean_band(
+                        &g.iter()
+                            .map(|r| points(r, "post", true))
+                            .collect::<Vec<_>>(),
+                    );
+                    let col = color(ci);
+                    p.series.push(Series {
+                        label: format!("{c} (n={})", g.len()),
+                        color: col.clone(),
+                        width: 2.0,
+                        points: line,
+                        band,
+                        ..Default::default()
+                    });
+                    flagged(&mut p.series, &g, "post", &col, data);
+                    let sc = group(&runs, &format!("scratch:{c}"), algo);
+                    if !sc.is_empty() {
+                        let (line, band) = mean_band(
+                            &sc.iter()
+                                .map(|r| points(r, "scratch", true))
+                                .collect::<Vec<_>>(),
+                        );
+                        p.series.push(Series {
+                            label: format!("{c} from scratch"),
+                            color: col,
+                            width: 1.2,
+                            dash: "7 4".into(),
+                            points: line,
+                            band,
+                            ..Default::default()
+                        });
+                    }
+                }
+            }
+            _ => {
+                let mut conds: Vec<String> = Vec::new();
+                for r in runs.iter().filter(|r| r.plan.algo.name() == algo) {
+                    if !conds.contains(&r.plan.condition) {
+                        conds.push(r.plan.condition.clone());
+                    }
+                }
+                for (ci, c) in conds.iter().enumerate() {
+                    let g = group(&runs, c, algo);
+                    for (pi, ph) in g[0].plan.phases.iter().enumerate() {
+                        let (line, band) = mean_band(
+                            &g.iter()
+                                .map(|r| points(r, &ph.name, true))
+                                .collect::<Vec<_>>(),
+                        );
+                        p.series.push(Series {
+                            label: format!("{} {} (n={})", ph.name, ph.env.label(), g.len()),
+                            color: color(ci + pi),
+                            width: 2.0,
+                            points: line,
+                            band,
+                            ..Default::default()
+                        });
+                        if pi > 0 {
+                            p.vlines.push(Rule {
+                                at: ph.step_offset as f64,
+                                label: "transfer".into(),
+                                color: "#555".into(),
+                            });
+                        }
+                        flagged(&mut p.series, &g, &ph.name, &color(ci + pi), data);
+                    }
+                }
+            }
+        }
+        panels.push(p);
+    }
+    Figure {
+        title: format!("{}: {exp}", data.plan.name),
+        panels,
+    }
+}
+
+/// Metric estimates with 95% intervals: one row per condition and algorithm, one panel per
+/// metric (a forest plot).
+fn aggregate_figure(
+    data: &ReportData,
+    summaries: &[Summary],
+    exp: &str,
+    kind: &str,
+) -> Option<Figure> {
+    let wanted: &[(&str, &str, &str)] = match kind {
+        "multi_task" => &[
+            ("strong", "jumpstart", "jumpstart (strong)"),
+            ("strong", "asymptotic", "asymptotic (strong)"),
+            ("strong", "transfer_ratio", "transfer ratio (strong)"),
+        ],
+        "dynamics_change" => &[
+            ("weak", "jumpstart", "jumpstart vs threshold"),
+            ("weak", "asymptotic", "asymptotic vs threshold"),
+            ("weak", "time_to_threshold", "steps to threshold"),
+        ],
+        _ => return None,
+    };
+    let mut rows: Vec<(String, String)> = Vec::new();
+    for s in summaries
+        .iter()
+        .filter(|s| s.experiment == exp && s.metric == wanted[0].1 && s.convention == wanted[0].0)
+    {
+        rows.push((s.condition.clone(), s.algorithm.clone()));
+    }
+    if rows.is_empty() {
+        return None;
+    }
+    let mut panels = Vec::new();
+    for (conv, metric, title) in wanted {
+        let mut p = Panel {
+            title: title.to_string(),
+            x_label: "mean across seeds and 95% bootstrap interval".into(),
+            y_categories: rows
+                .iter()
+                .map(|(c, a)| format!("{c} · {}", a.to_uppercase()))
+                .collect(),
+            ..Default::default()
+        };
+        for (i, (c, a)) in rows.iter().enumerate() {
+            let Some(s) = summaries.iter().find(|s| {
+                s.experiment == exp
+                    && &s.condition == c
+                    && &s.algorithm == a
+                    && s.convention == *conv
+                    && s.metric == *metric
+            }) else {
+                continue;
+            };
+            if s.defined == 0 {
+                continue;
+            }
+            let col = color(if a == "td3" { 0 } else { 1 });
+            let y = i as f64;
+            if s.defined > 1 {
+                p.series.push(Series {
+                    label: String::new(),
+                    color: col.clone(),
+                    width: 4.0,
+                    points: vec![(s.ci.0, y), (s.ci.1, y)],
+                    ..Default::default()
+                });
+            }
+            p.series.push(Series {
+                label: a.to_uppercase(),
+                color: col,
+                width: 0.0,
+                points: vec![(s.mean, y)],
+                dots: true,
+                ..Default::default()
+            });
+        }
+        if *metric != "time_to_threshold" {
+            p.vlines.push(Rule {
+                at: 0.0,
+                label: "no effect".into(),
+                color: "#888".into(),
+            });
+        }
+        panels.push(p);
+    }
+    Some(Figure {
+        title: format!("{}: {exp}, transfer metrics", data.plan.name),
+        panels,
+    })
+}
+
+/// Every figure of the report.
+pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, BenchError> {
+    let rows = data.metric_rows();
+    let summaries = super::data::summarize(&rows, &data.metrics_config);
+    let mut out = Vec::new();
+    for exp in data.experiments() {
+        let fig = curves_figure(data, &exp);
+        let (png, svg) = fig.render()?;
+        out.push(RenderedFigure { name: format!("{exp}_curves"), caption: format!("Learning curves of `{exp}`: mean evaluation return across seeds with a 95% interval of the mean; thin dotted lines are stuck or diverged runs."), png, svg });
+        let kind = data
+            .experiment_runs(&exp)
+            .next()
+            .map_or(String::new(), |r| r.plan.kind.clone());
+        if let Some(fig) = aggregate_figure(data, &summaries, &exp, &kind) {
+            let (png, svg) = fig.render()?;
+            out.push(RenderedFigure { name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% bootstrap interval of the mean (with two or more seeds)."), png, svg });
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,344 @@
+//! The report as one self-contained HTML file (plots inline) and as Markdown.
+
+use std::fmt::Write;
+
+use base64::Engine;
+
+use super::data::{ReportData, Summary};
+use super::figures::RenderedFigure;
+use crate::estimate::fmt_duration;
+use crate::stats;
+use crate::store::{versions, Status};
+
+/// (convention, metric, column title) per experiment kind.
+fn columns(kind: &str) -> Vec<(&'static str, &'static str, &'static str)> {
+    match kind {
+        "multi_task" => vec![
+            ("strong", "jumpstart", "jumpstart (strong)"),
+            ("strong", "asymptotic", "asymptotic (strong)"),
+            ("strong", "time_to_threshold", "time to threshold (strong)"),
+            ("strong", "transfer_ratio", "transfer ratio (strong)"),
+            ("weak", "jumpstart", "jumpstart (weak)"),
+            ("weak", "asymptotic", "asymptotic (weak)"),
+            ("weak", "time_to_threshold", "time to threshold (weak)"),
+            ("weak", "transfer_ratio", "transfer ratio (weak)"),
+        ],
+        "dynamics_change" => vec![
+            ("weak", "threshold", "threshold (pre-change)"),
+            ("weak", "jumpstart", "jumpstart"),
+            ("weak", "asymptotic", "asymptotic"),
+            (
+                "weak",
+                "time_to_threshold",
+                "steps to threshold after the change",
+            ),
+            ("weak", "area", "area above threshold"),
+            ("weak", "transfer_ratio", "transfer ratio vs scratch"),
+        ],
+        _ => vec![
+            ("final", "jumpstart", "first evaluation"),
+            ("final", "asymptotic", "final (last k evals)"),
+            ("final", "area", "area under curve"),
+        ],
+    }
+}
+
+fn num(v: f64) -> String {
+    if !v.is_finite() {
+        "–".into()
+    } else if v.abs() >= 1000.0 {
+        format!("{v:.0}")
+    } else if v.abs() >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+fn cell(s: Option<&Summary>) -> String {
+    match s {
+        None => "–".into(),
+        Some(s) if s.defined == 0 => format!("not reached (0/{})", s.n),
+        Some(s) => {
+            let reach = if s.defined < s.n {
+                format!(" ({}/{} reached)", s.defined, s.n)
+            } else {
+                String::new()
+            };
+            if s.defined > 1 {
+                format!("{} [{}, {}]{reach}", num(s.mean), num(s.ci.0), num(s.ci.1))
+            } else {
+                format!("{}{reach}", num(s.mean))
+            }
+        }
+    }
+}
+
+/// Experiment, kind, header, rows.
+type Table = (String, String, Vec<String>, Vec<Vec<String>>);
+
+/// One table per experiment: rows (condition, algorithm), a column per metric.
+fn tables(data: &ReportData, sums: &[Summary]) -> Vec<Table> {
+    let mut out = Vec::new();
+    for exp in data.experiments() {
+        let kind = data
+            .experiment_runs(&exp)
+            .next()
+            .map_or(String::new(), |r| r.plan.kind.clone());
+        let cols = columns(&kind);
+        let mut header = vec![
+            "condition".to_string(),
+            "algorithm".into(),
+            "runs".into(),
+            "stuck".into(),
+            "diverged".into(),
+        ];
+        header.extend(cols.iter().map(|c| c.2.to_string()));
+        let mut keys: Vec<(String, String)> = Vec::new();
+        for s in sums.iter().filter(|s| s.experiment == exp) {
+            let k = (s.condition.clone(), s.algorithm.clone());
+            if !keys.contains(&k) {
+                keys.push(k);
+            }
+        }
+        let mut rows = Vec::new();
+        for (cond, algo) in keys {
+            let find = |conv: &str, m: &str| {
+                sums.iter().find(|s| {
+                    s.experiment == exp
+                        && s.condition == cond
+                        && s.algorithm == algo
+                        && s.convention == conv
+                        && s.metric == m
+                })
+            };
+            let any = sums
+                .iter()
+                .find(|s| s.experiment == exp && s.condition == cond && s.algorithm == algo)
+                .expect("group exists");
+            let mut row = vec![
+                cond.clone(),
+                algo.clone(),
+                any.n.to_string(),
+                any.stuck.to_string(),
+                any.diverged.to_string(),
+            ];
+            row.extend(cols.iter().map(|(conv, m, _)| cell(find(conv, m))));
+            rows.push(row);
+        }
+        out.push((exp, kind, header, rows));
+    }
+    out
+}
+
+/// Probability that TD3 beats DDPG on the final performance, tasks = conditions.
+fn improvement(data: &ReportData, exp: &str) -> Option<String> {
+    let mut td3: Vec<Vec<f64>> = Vec::new();
+    let mut ddpg: Vec<Vec<f64>> = Vec::new();
+    let mut conds: Vec<String> = Vec::new();
+    for r in data.experiment_runs(exp) {
+        if !conds.contains(&r.plan.condition) {
+            conds.push(r.plan.condition.clone());
+        }
+    }
+    let k = data.metrics_config.asymptote_k;
+    for c in &conds {
+        let finals = |algo: &str| -> Vec<f64> {
+            data.experiment_runs(exp)
+                .filter(|r| &r.plan.condition == c && r.plan.algo.name() == algo)
+                .filter_map(|r| r.curve(r.last_phase()).last_mean(k))
+                .collect()
+        };
+        let (a, b) = (finals("td3"), finals("ddpg"));
+        if !a.is_empty() && !b.is_empty() {
+            td3.push(a);
+            ddpg.push(b);
+        }
+    }
+    if td3.is_empty() {
+        return None;
+    }
+    let iv = stats::probability_of_improvement_interval(
+        &td3,
+        &ddpg,
+        data.metrics_config.bootstrap_reps,
+        data.metrics_config.bootstrap_seed,
+    );
+    Some(format!("P(TD3 > DDPG) on the final performance (mean of the last {k} evaluations of the last phase), averaged over {} condition(s): {:.2} [{:.2}, {:.2}]", td3.len(), iv.point, iv.lo, iv.hi))
+}
+
+fn missing(data: &ReportData) -> Vec<String> {
+    data.runs
+        .iter()
+        .filter(|r| r.status != Status::Done)
+        .map(|r| {
+            let total: u64 = r.plan.phases.iter().map(|p| p.steps).sum();
+            let err = r
+                .error
+                .as_deref()
+                .map(|e| format!(": {e}"))
+                .unwrap_or_default();
+            format!(
+                "{} is {:?} ({} of {} steps){err}",
+                r.plan.id, r.status, r.steps_done, total
+            )
+            .replace("Pending", "pending")
+            .replace("Running", "unfinished")
+        })
+        .collect()
+}
+
+const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal line is the threshold (the performance before the change). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% bootstrap intervals of the mean across seeds. Stuck runs (never above their first evaluation) and diverged runs are counted in the tables and drawn as thin dotted lines; they are never dropped.";
+
+fn header_lines(data: &ReportData) -> Vec<String> {
+    let done = data
+        .runs
+        .iter()
+        .filter(|r| r.status == Status::Done)
+        .count();
+    let diverged = data
+        .runs
+        .iter()
+        .filter(|r| r.status == Status::Diverged)
+        .count();
+    vec![
+        format!("spec `{}`, plan {}, scale {}", data.plan.name, data.plan.hash, data.plan.scale),
+        format!("{} runs: {done} done, {diverged} diverged, {} not finished; {} training phases; training wall time {} (sum over jobs)", data.runs.len(), data.runs.len() - done - diverged, data.plan.nodes.len(), fmt_duration(data.wall_s)),
+        format!("versions: {}", versions()),
+    ]
+}
+
+fn hyperparameters(data: &ReportData) -> String {
+    let mut seen = Vec::new();
+    let mut s = String::new();
+    for r in &data.runs {
+        if !seen.contains(&r.plan.algo) {
+            seen.push(r.plan.algo);
+            let _ = writeln!(s, "{}: {}", r.plan.algo.name(), r.plan.agent);
+        }
+    }
+    let _ = writeln!(
+        s,
+        "loop: {}",
+        serde_json::to_string(&data.plan.loop_config).unwrap_or_default()
+    );
+    let _ = writeln!(
+        s,
+        "report: {}",
+        serde_json::to_string(&data.metrics_config).unwrap_or_default()
+    );
+    s
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The HTML report.
+pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> String {
+    let mut h = String::new();
+    let _ = write!(h, "<!doctype html><html><head><meta charset=\"utf-8\"><title>transfer-bench: {}</title><style>body{{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em;color:#222}}table{{border-collapse:collapse;margin:1em 0;font-size:14px}}td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}td:first-child,td:nth-child(2){{text-align:left}}th{{background:#f3f3f3}}img{{max-width:100%}}pre{{background:#f6f6f6;padding:1em;overflow-x:auto}}.warn{{color:#b00}}</style></head><body>", esc(&data.plan.name));
+    let _ = write!(
+        h,
+        "<h1>transfer-bench report: {}</h1>",
+        esc(&data.plan.name)
+    );
+    for l in header_lines(data) {
+        let _ = write!(h, "<p>{}</p>", esc(&l));
+    }
+    let miss = missing(data);
+    if !miss.is_empty() {
+        let _ = write!(h, "<h2 class=\"warn\">Missing: {} run(s) not done</h2><p>Rerun the same <code>transfer-bench run</code> command to resume.</p><ul>", miss.len());
+        for m in miss {
+            let _ = write!(h, "<li>{}</li>", esc(&m));
+        }
+        h.push_str("</ul>");
+    }
+    let _ = write!(
+        h,
+        "<h2>How to read this report</h2><p>{}</p>",
+        esc(HOW_TO_READ)
+    );
+    for (exp, kind, header, rows) in tables(data, sums) {
+        let _ = write!(
+            h,
+            "<h2>Experiment <code>{}</code> ({})</h2>",
+            esc(&exp),
+            esc(&kind)
+        );
+        for f in figs
+            .iter()
+            .filter(|f| f.name.starts_with(&format!("{exp}_")))
+        {
+            let b64 = base64::engine::general_purpose::STANDARD.encode(&f.png);
+            let _ = write!(h, "<figure><img alt=\"{}\" src=\"data:image/png;base64,{b64}\"><figcaption>{}</figcaption></figure>", esc(&f.name), esc(&f.caption));
+        }
+        h.push_str("<table><tr>");
+        for c in &header {
+            let _ = write!(h, "<th>{}</th>", esc(c));
+        }
+        h.push_str("</tr>");
+        for r in rows {
+            h.push_str("<tr>");
+            for c in r {
+                let _ = write!(h, "<td>{}</td>", esc(&c));
+            }
+            h.push_str("</tr>");
+        }
+        h.push_str("</table>");
+        if let Some(p) = improvement(data, &exp) {
+            let _ = write!(h, "<p>{}</p>", esc(&p));
+        }
+    }
+    let _ = write!(
+        h,
+        "<h2>Hyperparameters</h2><pre>{}</pre>",
+        esc(&hyperparameters(data))
+    );
+    let _ = write!(h, "<h2>Spec</h2><pre>{}</pre>", esc(&data.spec_text));
+    h.push_str("<p>Per-run data: <code>runs/&lt;run&gt;/evals.csv</code>, per-run metrics: <code>metrics.csv</code>, plots: <code>plots/</code>.</p></body></html>");
+    h
+}
+
+/// The Markdown report (plots linked from `plots/`).
+pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> String {
+    let mut m = format!("# transfer-bench report: {}\n\n", data.plan.name);
+    for l in header_lines(data) {
+        let _ = writeln!(m, "{l}  ");
+    }
+    let miss = missing(data);
+    if !miss.is_empty() {
+        let _ = writeln!(m, "\n## Missing: {} run(s) not done\n", miss.len());
+        for x in miss {
+            let _ = writeln!(m, "- {x}");
+        }
+    }
+    let _ = writeln!(m, "\n## How to read this report\n\n{HOW_TO_READ}\n");
+    for (exp, kind, header, rows) in tables(data, sums) {
+        let _ = writeln!(m, "## Experiment `{exp}` ({kind})\n");
+        for f in figs
+            .iter()
+            .filter(|f| f.name.starts_with(&format!("{exp}_")))
+        {
+            let _ = writeln!(m, "![{}](plots/{}.png)\n\n{}\n", f.name, f.name, f.caption);
+        }
+        let _ = writeln!(m, "| {} |", header.join(" | "));
+        let _ = writeln!(m, "|{}|", vec!["---"; header.len()].join("|"));
+        for r in rows {
+            let _ = writeln!(m, "| {} |", r.join(" | "));
+        }
+        if let Some(p) = improvement(data, &exp) {
+            let _ = writeln!(m, "\n{p}");
+        }
+        m.push('\n');
+    }
+    let _ = writeln!(
+        m,
+        "## Hyperparameters\n\n```\n{}```\n\n## Spec\n\n```toml\n{}\n```",
+        hyperparameters(data),
+        data.spec_text.trim_end()
+    );
+    m
+}
