@@ -17,6 +17,8 @@ test: setup
 
 bench: setup
 	$(CARGO) run --release -p transfer-bench -- bench-envs
+	$(CARGO) bench -p tb-agents --bench train_step
+	$(CARGO) run --release -p transfer-bench -- bench-loop
 
 lint:
 	$(CARGO) fmt --all --check

@@ -7,17 +7,17 @@ use crate::Algo;
 /// this project's machine, 400-300 networks, batch 100. See docs/benchmarks.md.
 pub fn steps_per_s(algo: Algo, env: &str) -> f64 {
     let base = match env {
-        "InvertedPendulum-v5" => 330.0,
-        "InvertedDoublePendulum-v5" => 320.0,
-        "Hopper-v5" => 300.0,
-        "Walker2d-v5" => 285.0,
-        _ => 280.0,
+        // Hopper measured (bench-loop); the others scaled by their env step cost.
+        "InvertedPendulum-v5" => 235.0,
+        "InvertedDoublePendulum-v5" => 230.0,
+        "Hopper-v5" => 215.0,
+        "Walker2d-v5" => 205.0,
+        _ => 200.0,
     };
-    // DDPG trains one critic and updates the actor every step: about the same cost as TD3's two
-    // critics with a delayed actor.
+    // DDPG trains one critic and updates the actor every step (measured 1.13x TD3's speed).
     match algo {
         Algo::Td3 => base,
-        Algo::Ddpg => base * 1.1,
+        Algo::Ddpg => base * 1.13,
     }
 }
 

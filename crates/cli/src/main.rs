@@ -22,6 +22,7 @@ enum Command {
     Envs(commands::envs::Args),
     Rollout(commands::rollout::Args),
     BenchEnvs(commands::bench_envs::Args),
+    BenchLoop(commands::bench_loop::Args),
 }
 
 /// Sends MuJoCo's warnings to stderr, so that `--json` output on stdout stays clean.
@@ -55,6 +56,7 @@ fn main() {
         Command::Envs(a) => commands::envs::run(a),
         Command::Rollout(a) => commands::rollout::run(a),
         Command::BenchEnvs(a) => commands::bench_envs::run(a),
+        Command::BenchLoop(a) => commands::bench_loop::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -126,6 +126,33 @@ fn killed_runner_resumes_to_bitwise_identical_results() {
         child.wait().unwrap();
     }
     assert!(kills >= 1, "the runner finished before it could be killed");
+    // Ctrl-C (SIGINT): the jobs write a checkpoint and the runner exits cleanly.
+    let mut child = bin()
+        .arg("run")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&b)
+        .args(["--quiet", "--jobs", "2"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(400));
+    let interrupted = child.try_wait().unwrap().is_none();
+    if interrupted {
+        Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    if interrupted {
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "Ctrl-C exits cleanly: {err}");
+        assert!(
+            err.contains("stopping") || err.contains("phases done"),
+            "{err}"
+        );
+    }
     let out = run(&spec, &b, &[]);
     assert!(
         out.status.success(),
@@ -231,5 +258,109 @@ fn a_changed_spec_is_refused_unless_forced() {
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn train_writes_evals_and_checkpoints_and_report_redraws() {
+    let dir = tmp("train");
+    let out_dir = dir.join("out");
+    let args = [
+        "train",
+        "--env",
+        "InvertedPendulum-v5",
+        "--change",
+        "pole.mass*=2",
+        "--algo",
+        "ddpg",
+        "--steps",
+        "600",
+        "--seed",
+        "3",
+        "--set",
+        "hidden=[32, 32]",
+        "--set",
+        "start_steps=100",
+        "--set",
+        "loop.eval_every=200",
+        "--set",
+        "loop.eval_episodes=2",
+        "--quiet",
+        "--out",
+    ];
+    let out = bin().args(args).arg(&out_dir).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("final evaluation at step 600"), "{text}");
+    let evals = std::fs::read_to_string(out_dir.join("evals.csv")).unwrap();
+    assert!(evals.starts_with("run,algorithm,seed,experiment,condition,phase,env,changes,phase_step,global_step,episode,return,length"));
+    assert_eq!(
+        evals.lines().count(),
+        1 + 4 * 2,
+        "evaluations at 0, 200, 400, 600, two episodes each"
+    );
+    assert!(evals.contains("pole.mass*=2"));
+    assert!(out_dir
+        .join("runs/train.baseline.ddpg.s3/checkpoints/train/agent/agent.json")
+        .exists());
+    // The same command again finds everything done and gives the same numbers.
+    let again = bin().args(args).arg(&out_dir).output().unwrap();
+    assert!(again.status.success());
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join("evals.csv")).unwrap(),
+        evals
+    );
+    // Bad input is refused before training.
+    let bad = bin()
+        .args([
+            "train",
+            "--env",
+            "InvertedPendulum-v5",
+            "--algo",
+            "sac",
+            "--steps",
+            "10",
+            "--out",
+        ])
+        .arg(dir.join("bad"))
+        .output()
+        .unwrap();
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("unknown algorithm `sac`; valid: td3, ddpg")
+    );
+    let bad = bin()
+        .args([
+            "train",
+            "--env",
+            "InvertedPendulum-v5",
+            "--set",
+            "batch_sise=3",
+            "--steps",
+            "10",
+            "--out",
+        ])
+        .arg(dir.join("bad"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown td3 config field `batch_sise`"));
+    assert!(
+        !dir.join("bad").join("runs").exists(),
+        "nothing written for bad input"
+    );
+    // The report reads the folder alone.
+    let rep = bin().arg("report").arg(&out_dir).output().unwrap();
+    assert!(
+        rep.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rep.stderr)
+    );
+    let html = std::fs::read_to_string(out_dir.join("report.html")).unwrap();
+    assert!(html.contains("data:image/png;base64,") && html.contains("Hyperparameters"));
+    assert!(
+        out_dir.join("metrics.csv").exists() && out_dir.join("plots/train_curves.svg").exists()
     );
 }

@@ -56,9 +56,11 @@ fn num(v: f64) -> String {
 }
 
 fn cell(s: Option<&Summary>) -> String {
+    let timed = s.is_some_and(|s| s.metric.contains("time_to_threshold"));
     match s {
         None => "–".into(),
-        Some(s) if s.defined == 0 => format!("not reached (0/{})", s.n),
+        Some(s) if s.defined == 0 && timed => format!("not reached (0/{})", s.n),
+        Some(s) if s.defined == 0 => "–".into(),
         Some(s) => {
             let reach = if s.defined < s.n {
                 format!(" ({}/{} reached)", s.defined, s.n)
@@ -170,7 +172,7 @@ fn improvement(data: &ReportData, exp: &str) -> Option<String> {
 fn missing(data: &ReportData) -> Vec<String> {
     data.runs
         .iter()
-        .filter(|r| r.status != Status::Done)
+        .filter(|r| !matches!(r.status, Status::Done | Status::Diverged))
         .map(|r| {
             let total: u64 = r.plan.phases.iter().map(|p| p.steps).sum();
             let err = r

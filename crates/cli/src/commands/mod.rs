@@ -1,6 +1,7 @@
 //! One module per verb.
 
 pub mod bench_envs;
+pub mod bench_loop;
 pub mod envs;
 pub mod experiment;
 pub mod rollout;
