@@ -99,6 +99,27 @@ fn style(template: &str) -> ProgressStyle {
         .progress_chars("=> ")
 }
 
+/// `run-id phase env` of a node (its first run; shared nodes say how many runs share them).
+fn job_label(plan: &Plan, node: &crate::plan::Node) -> String {
+    let run = node
+        .runs
+        .first()
+        .and_then(|id| plan.runs.iter().find(|r| &r.id == id));
+    let phase = run
+        .and_then(|r| r.phases.iter().find(|p| p.node == node.id))
+        .map_or("", |p| p.name.as_str());
+    let shared = if node.runs.len() > 1 {
+        format!(" (+{} runs)", node.runs.len() - 1)
+    } else {
+        String::new()
+    };
+    format!(
+        "{} {phase}{shared} {}",
+        node.runs.first().map_or("", String::as_str),
+        node.env.label()
+    )
+}
+
 /// Runs every node of `plan` that is not done yet.
 pub fn run(plan: &Plan, store: &Store, opts: &RunOptions) -> Result<RunSummary, BenchError> {
     let started = Instant::now();
@@ -140,13 +161,29 @@ pub fn run(plan: &Plan, store: &Store, opts: &RunOptions) -> Result<RunSummary, 
         .map(|n| n.steps)
         .sum();
     overall.set_position(done_steps);
+    let phases_done = Arc::new(std::sync::atomic::AtomicUsize::new(
+        plan.nodes
+            .iter()
+            .filter(|n| sched.status[&n.id] == Status::Done)
+            .count(),
+    ));
+    overall.set_message(format!(
+        "{}/{} phases done",
+        phases_done.load(Ordering::Relaxed),
+        plan.nodes.len()
+    ));
     let state = Arc::new((Mutex::new(sched), Condvar::new()));
     let failures: Arc<Mutex<Vec<(String, String)>>> = Arc::default();
     let jobs = opts.jobs.max(1);
     std::thread::scope(|scope| {
         for _ in 0..jobs {
-            let (state, failures, multi, overall) =
-                (state.clone(), failures.clone(), &multi, &overall);
+            let (state, failures, multi, overall, phases_done) = (
+                state.clone(),
+                failures.clone(),
+                &multi,
+                &overall,
+                phases_done.clone(),
+            );
             scope.spawn(move || loop {
                 let node = {
                     let (lock, cvar) = &*state;
@@ -191,12 +228,16 @@ pub fn run(plan: &Plan, store: &Store, opts: &RunOptions) -> Result<RunSummary, 
                     }
                 };
                 let bar = multi.add(ProgressBar::new(node.steps));
-                bar.set_style(style("  {prefix:<44!} [{bar:30}] {pos:>7}/{len:7} {msg}"));
-                bar.set_prefix(format!("{} {}", node.id, node.env.label()));
+                bar.set_style(style("  {prefix:<60!} [{bar:30}] {pos:>7}/{len:7} {msg}"));
+                bar.set_prefix(job_label(plan, node));
                 let before = store.node_status(&node.id).phase_step;
                 let result = run_node(plan, store, node, opts.stop.clone(), Some(bar.clone()));
                 let after = store.node_status(&node.id).phase_step;
                 overall.inc(after.saturating_sub(before));
+                if matches!(result, Ok(Outcome::Done)) {
+                    let n = phases_done.fetch_add(1, Ordering::Relaxed) + 1;
+                    overall.set_message(format!("{n}/{} phases done", plan.nodes.len()));
+                }
                 bar.finish_and_clear();
                 let status = match result {
                     Ok(Outcome::Done) => Status::Done,
