@@ -63,6 +63,10 @@ struct NodeObserver<'a> {
     evals: Vec<Eval>,
     stop: Arc<AtomicBool>,
     bar: Option<ProgressBar>,
+    /// The runner's overall bar, advanced as steps are done.
+    overall: Option<ProgressBar>,
+    /// Phase step last added to the overall bar.
+    reported: u64,
     last_return: Option<f64>,
     started: Instant,
     first_step: Option<u64>,
@@ -94,6 +98,10 @@ impl Observer for NodeObserver<'_> {
                     .map_or("-".to_string(), |r| format!("{r:.1}"));
                 bar.set_position(phase_step);
                 bar.set_message(format!("{:>5.0} steps/s  last eval {ret}", rate));
+                if let Some(o) = &self.overall {
+                    o.inc(phase_step.saturating_sub(self.reported));
+                    self.reported = phase_step;
+                }
             }
         }
     }
@@ -125,6 +133,7 @@ pub fn run_node(
     node: &Node,
     stop: Arc<AtomicBool>,
     bar: Option<ProgressBar>,
+    overall: Option<ProgressBar>,
 ) -> Result<Outcome, BenchError> {
     let mut status = store.node_status(&node.id);
     let mut trainer = fresh_trainer(plan, store, node)?;
@@ -145,6 +154,8 @@ pub fn run_node(
         evals: trainer.state.evals.clone(),
         stop,
         bar,
+        overall,
+        reported: trainer.state.phase_step,
         last_return: trainer.state.evals.last().map(Eval::mean_return),
         started,
         first_step: None,

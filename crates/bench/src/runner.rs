@@ -154,11 +154,11 @@ pub fn run(plan: &Plan, store: &Store, opts: &RunOptions) -> Result<RunSummary, 
         "{prefix:.bold} [{elapsed_precise}] [{wide_bar}] {pos}/{len} steps  ETA {eta}  {msg}",
     ));
     overall.set_prefix(plan.name.clone());
+    // Steps already done, finished nodes and the checkpointed part of unfinished ones.
     let done_steps: u64 = plan
         .nodes
         .iter()
-        .filter(|n| sched.status[&n.id] == Status::Done)
-        .map(|n| n.steps)
+        .map(|n| store.node_status(&n.id).phase_step.min(n.steps))
         .sum();
     overall.set_position(done_steps);
     let phases_done = Arc::new(std::sync::atomic::AtomicUsize::new(
@@ -230,10 +230,14 @@ pub fn run(plan: &Plan, store: &Store, opts: &RunOptions) -> Result<RunSummary, 
                 let bar = multi.add(ProgressBar::new(node.steps));
                 bar.set_style(style("  {prefix:<60!} [{bar:30}] {pos:>7}/{len:7} {msg}"));
                 bar.set_prefix(job_label(plan, node));
-                let before = store.node_status(&node.id).phase_step;
-                let result = run_node(plan, store, node, opts.stop.clone(), Some(bar.clone()));
-                let after = store.node_status(&node.id).phase_step;
-                overall.inc(after.saturating_sub(before));
+                let result = run_node(
+                    plan,
+                    store,
+                    node,
+                    opts.stop.clone(),
+                    Some(bar.clone()),
+                    Some(overall.clone()),
+                );
                 if matches!(result, Ok(Outcome::Done)) {
                     let n = phases_done.fetch_add(1, Ordering::Relaxed) + 1;
                     overall.set_message(format!("{n}/{} phases done", plan.nodes.len()));
