@@ -100,14 +100,6 @@ pub fn write(path: &Path, rows: &[EvalRow]) -> Result<(), BenchError> {
     write_atomic(path, &bytes)
 }
 
-/// Reads an `evals.csv`.
-pub fn read(path: &Path) -> Result<Vec<EvalRow>, BenchError> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| BenchError::io(path, e))?;
-    r.deserialize()
-        .collect::<Result<_, _>>()
-        .map_err(|e| BenchError::io(path, e))
-}
-
 /// The columns of `evals.csv`.
 pub const HEADER: [&str; 13] = [
     "run",
