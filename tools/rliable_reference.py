@@ -37,7 +37,7 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 VENV = os.path.join(HERE, ".venv-rliable")
 DEFAULT_OUT = os.path.normpath(
-    os.path.join(HERE, "..", "crates", "bench", "tests", "data", "rliable_reference.json"))
+    os.path.join(HERE, "..", "crates", "report", "tests", "data", "rliable_reference.json"))
 
 # What pip resolved for `pip install rliable numpy scipy` on Python 3.11, except pandas: arch
 # 7.2.0 (the newest for Python 3.11) does not import with pandas 3, so pandas is held at 2.3.3.

@@ -11,12 +11,14 @@
 //! | `replay.safetensors` | (training state only) replay columns `obs`, `action`, `reward`, `next_obs`, `not_done` |
 //! | `agent.json` | algorithm, sizes, config, iteration counter, generator state, Adam step counts |
 //!
+//! `actor.safetensors` and `critic.safetensors` are written for agents with those nets.
 //! Every file is written atomically, and `agent.json` last, so a directory with `agent.json`
 //! is complete. Restoring and training on gives bitwise the same numbers as never stopping.
 
 use crate::agent::{Agent, TrainState};
 use crate::error::{AgentError, Result};
 use crate::io::{atomic_write, create_dir, read, read_safetensors, write_safetensors, Tensor};
+use crate::params::{net_of, Param};
 use crate::replay::ReplayBuffer;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -49,91 +51,93 @@ struct AgentMeta {
     adam_steps: BTreeMap<String, Vec<u64>>,
 }
 
-type Owned = (String, Vec<usize>, Vec<f32>);
-
-fn borrow(v: &[Owned]) -> Vec<(String, Vec<usize>, &[f32])> {
-    v.iter()
-        .map(|(n, s, d)| (n.clone(), s.clone(), d.as_slice()))
+/// The tensors of online net `net` with the net prefix dropped (`l1.weight`, ...).
+fn net_tensors<'a>(params: &'a [Param<'a>], net: &str) -> Vec<(String, Vec<usize>, &'a [f32])> {
+    params
+        .iter()
+        .filter(|p| net_of(&p.name) == net)
+        .map(|p| (p.name[net.len() + 1..].to_string(), p.shape.clone(), p.data))
         .collect()
 }
 
-/// Write the online actor as sfujim's `Actor` state dict (`l1.weight [h1, obs]`, ...).
-pub fn export_actor<A: Agent + ?Sized>(agent: &A, path: &Path) -> Result<()> {
-    let nets = agent.nets();
-    let actor = nets
-        .iter()
-        .find(|n| n.name == "actor")
-        .expect("every agent has an actor");
-    let t: Vec<_> = actor
-        .mlp
-        .tensors()
-        .into_iter()
-        .map(|(n, s, r)| (n, s, &actor.mlp.params()[r]))
-        .collect();
-    write_safetensors(path, &t, BTreeMap::from([("format".into(), "pt".into())]))
+/// `lN` -> N.
+fn layer_number(layer: &str) -> Option<usize> {
+    layer.strip_prefix('l')?.parse().ok()
 }
 
-/// Write the online critics as sfujim's `Critic` state dict: critic1's layers as `l1..lN`,
-/// critic2's (TD3) as `l(N+1)..l(2N)`.
-pub fn export_critic<A: Agent + ?Sized>(agent: &A, path: &Path) -> Result<()> {
+/// Write the online actor as sfujim's `Actor` state dict (`l1.weight [h1, obs]`, ...); false
+/// (nothing written) when the agent has no `actor` net.
+pub fn export_actor<A: Agent + ?Sized>(agent: &A, path: &Path) -> Result<bool> {
+    let params = agent.params();
+    let t = net_tensors(&params, "actor");
+    if t.is_empty() {
+        return Ok(false);
+    }
+    write_safetensors(path, &t, BTreeMap::from([("format".into(), "pt".into())]))?;
+    Ok(true)
+}
+
+/// Write the online critics `critic1`, `critic2`, ... as sfujim's `Critic` state dict:
+/// critic1's layers as `l1..lN`, critic2's (TD3) as `l(N+1)..l(2N)`. False (nothing written)
+/// when the agent has no such critics with `lN` layers.
+pub fn export_critic<A: Agent + ?Sized>(agent: &A, path: &Path) -> Result<bool> {
+    let params = agent.params();
     let mut t = Vec::new();
     let mut offset = 0;
-    for net in agent
-        .nets()
-        .iter()
-        .filter(|n| n.name.starts_with("critic") && !n.name.ends_with("_target"))
-    {
-        for (l, pair) in net.mlp.tensors().chunks(2).enumerate() {
-            for (name, shape, r) in pair {
-                let kind = name.rsplit('.').next().unwrap();
-                t.push((
-                    format!("l{}.{kind}", offset + l + 1),
-                    shape.clone(),
-                    &net.mlp.params()[r.clone()],
-                ));
-            }
+    for i in 1.. {
+        let tensors = net_tensors(&params, &format!("critic{i}"));
+        if tensors.is_empty() {
+            break;
         }
-        offset += net.mlp.num_layers();
+        let mut layers = 0;
+        for (name, shape, data) in tensors {
+            let (layer, kind) = name.split_once('.').unwrap_or((&name, ""));
+            let Some(k) = layer_number(layer) else {
+                return Ok(false);
+            };
+            layers = layers.max(k);
+            t.push((format!("l{}.{kind}", offset + k), shape, data));
+        }
+        offset += layers;
     }
-    write_safetensors(path, &t, BTreeMap::from([("format".into(), "pt".into())]))
+    if t.is_empty() {
+        return Ok(false);
+    }
+    write_safetensors(path, &t, BTreeMap::from([("format".into(), "pt".into())]))?;
+    Ok(true)
 }
 
 /// Save an agent's full state (not its replay buffer) into `dir`, creating it.
 pub fn save_agent<A: Agent + ?Sized>(agent: &A, dir: &Path) -> Result<()> {
     create_dir(dir)?;
-    let mut params: Vec<Owned> = Vec::new();
-    let mut moments: Vec<Owned> = Vec::new();
-    let mut adam_steps = BTreeMap::new();
-    for net in agent.nets() {
-        for (name, shape, r) in net.mlp.tensors() {
-            let full = format!("{}.{name}", net.name);
-            params.push((
-                full.clone(),
-                shape.clone(),
-                net.mlp.params()[r.clone()].to_vec(),
+    let params = agent.params();
+    let mut tensors: Vec<(String, Vec<usize>, &[f32])> = Vec::new();
+    let mut moments: Vec<(String, Vec<usize>, &[f32])> = Vec::new();
+    let mut adam_steps: BTreeMap<String, Vec<u64>> = BTreeMap::new();
+    for p in &params {
+        tensors.push((p.name.clone(), p.shape.clone(), p.data));
+        if let Some(o) = &p.optim {
+            moments.push((format!("{}.exp_avg", p.name), p.shape.clone(), o.exp_avg));
+            moments.push((
+                format!("{}.exp_avg_sq", p.name),
+                p.shape.clone(),
+                o.exp_avg_sq,
             ));
-            if let Some(adam) = net.adam {
-                moments.push((
-                    format!("{full}.exp_avg"),
-                    shape.clone(),
-                    adam.m[r.clone()].to_vec(),
-                ));
-                moments.push((format!("{full}.exp_avg_sq"), shape, adam.v[r].to_vec()));
-            }
-        }
-        if let Some(adam) = net.adam {
-            adam_steps.insert(net.name.to_string(), adam.steps.clone());
+            adam_steps
+                .entry(net_of(&p.name).to_string())
+                .or_default()
+                .push(o.step);
         }
     }
     export_actor(agent, &dir.join(ACTOR_FILE))?;
     export_critic(agent, &dir.join(CRITIC_FILE))?;
-    write_safetensors(&dir.join(PARAMS_FILE), &borrow(&params), BTreeMap::new())?;
-    write_safetensors(&dir.join(OPTIM_FILE), &borrow(&moments), BTreeMap::new())?;
+    write_safetensors(&dir.join(PARAMS_FILE), &tensors, BTreeMap::new())?;
+    write_safetensors(&dir.join(OPTIM_FILE), &moments, BTreeMap::new())?;
     let meta = AgentMeta {
         format: FORMAT.into(),
         algorithm: agent.algorithm().into(),
         obs_dim: agent.obs_dim(),
-        max_action: agent.max_action(),
+        max_action: agent.max_action().to_vec(),
         config: agent.config_json(),
         state: agent.train_state(),
         adam_steps,
@@ -175,7 +179,9 @@ pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
     let mismatch = |what: &str, saved: String, here: String| {
         AgentError::Checkpoint {
         path: meta_path.clone(),
-        msg: format!("saved {what} {saved} differs from this agent's {here}; build the agent with the saved settings"),
+        msg: format!(
+            "saved {what} {saved} differs from this agent's {here}; build the agent with the saved settings"
+        ),
     }
     };
     let mut problems = Vec::new();
@@ -190,18 +196,11 @@ pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
         ));
     }
     if meta.obs_dim != agent.obs_dim() || meta.max_action != agent.max_action() {
-        let here = format!(
-            "obs_dim {} / max_action {:?}",
-            agent.obs_dim(),
-            agent.max_action()
-        );
+        let sizes = |o: usize, m: &[f64]| format!("obs_dim {o} / max_action {m:?}");
         problems.push(mismatch(
             "sizes",
-            format!(
-                "obs_dim {} / max_action {:?}",
-                meta.obs_dim, meta.max_action
-            ),
-            here,
+            sizes(meta.obs_dim, &meta.max_action),
+            sizes(agent.obs_dim(), agent.max_action()),
         ));
     }
     if meta.config != agent.config_json() {
@@ -217,48 +216,44 @@ pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
     let (mut params, _) = read_safetensors(&pf)?;
     let (mut moments, _) = read_safetensors(&of)?;
     let mut problems = Vec::new();
-    for net in agent.nets_mut() {
-        let mut adam = net.adam;
-        for (name, shape, r) in net.mlp.tensors() {
-            let full = format!("{}.{name}", net.name);
+    let mut steps_used: BTreeMap<String, usize> = BTreeMap::new();
+    for p in agent.params_mut() {
+        take(&pf, &mut params, &p.name, &p.shape, p.data, &mut problems);
+        if let Some(o) = p.optim {
             take(
-                &pf,
-                &mut params,
-                &full,
-                &shape,
-                &mut net.mlp.params_mut()[r.clone()],
+                &of,
+                &mut moments,
+                &format!("{}.exp_avg", p.name),
+                &p.shape,
+                o.exp_avg,
                 &mut problems,
             );
-            if let Some(adam) = adam.as_deref_mut() {
-                take(
-                    &of,
-                    &mut moments,
-                    &format!("{full}.exp_avg"),
-                    &shape,
-                    &mut adam.m[r.clone()],
-                    &mut problems,
-                );
-                take(
-                    &of,
-                    &mut moments,
-                    &format!("{full}.exp_avg_sq"),
-                    &shape,
-                    &mut adam.v[r],
-                    &mut problems,
-                );
-            }
-        }
-        if let Some(adam) = adam {
-            match meta.adam_steps.get(net.name) {
-                Some(s) if s.len() == adam.steps.len() => adam.steps.copy_from_slice(s),
-                _ => problems.push(AgentError::Checkpoint {
+            take(
+                &of,
+                &mut moments,
+                &format!("{}.exp_avg_sq", p.name),
+                &p.shape,
+                o.exp_avg_sq,
+                &mut problems,
+            );
+            let net = net_of(&p.name);
+            let i = steps_used.entry(net.to_string()).or_default();
+            match meta.adam_steps.get(net).and_then(|s| s.get(*i)) {
+                Some(&s) => *o.step = s,
+                None => problems.push(AgentError::Checkpoint {
                     path: meta_path.clone(),
-                    msg: format!(
-                        "Adam step counts of `{}` missing or of the wrong length",
-                        net.name
-                    ),
+                    msg: format!("Adam step counts of `{net}` missing or too short"),
                 }),
             }
+            *i += 1;
+        }
+    }
+    for (net, used) in &steps_used {
+        if meta.adam_steps.get(net).map(Vec::len) != Some(*used) {
+            problems.push(AgentError::Checkpoint {
+                path: meta_path.clone(),
+                msg: format!("Adam step counts of `{net}` of the wrong length"),
+            });
         }
     }
     AgentError::from_list(problems)?;

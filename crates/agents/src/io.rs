@@ -5,8 +5,7 @@ use safetensors::tensor::TensorView;
 use safetensors::{Dtype, SafeTensors};
 use std::collections::{BTreeMap, HashMap};
 use std::fs;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> AgentError + '_ {
     move |source| AgentError::Io {
@@ -22,27 +21,9 @@ fn bad(path: &Path, msg: impl Into<String>) -> AgentError {
     }
 }
 
-/// Write `bytes` to `path` atomically: a temporary file in the same directory, fsync, rename,
-/// then fsync the directory. Readers see the old file or the new one, never a partial one.
+/// Write `bytes` to `path` atomically (the workspace's one helper, [`tb_util::fs::write_atomic`]).
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| bad(path, "not a file path"))?
-        .to_string_lossy();
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let mut f = fs::File::create(&tmp).map_err(io_err(&tmp))?;
-    f.write_all(bytes).map_err(io_err(&tmp))?;
-    f.sync_all().map_err(io_err(&tmp))?;
-    drop(f);
-    fs::rename(&tmp, path).map_err(io_err(path))?;
-    if let Ok(d) = fs::File::open(dir) {
-        let _ = d.sync_all(); // best effort: not every platform can fsync a directory
-    }
-    Ok(())
+    tb_util::fs::write_atomic(path, bytes).map_err(io_err(path))
 }
 
 /// Read a whole file.

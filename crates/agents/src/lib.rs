@@ -6,7 +6,10 @@
 //!
 //! - [`nn`]: dense layers, ReLU/tanh, MSE, Adam with `torch.optim.Adam`'s formula and order of
 //!   operations, soft target updates, PyTorch's default `nn.Linear` initialisation.
-//! - [`td3`], [`ddpg`]: the TD3 paper's TD3 and "Our DDPG", each with a typed config.
+//! - [`agent`]: the object-safe [`Agent`] trait; [`params`]: parameters by name, all that
+//!   transfer and checkpoints see of an agent; [`registry`]: algorithms by name, typed configs.
+//! - [`td3`], [`ddpg`]: the TD3 paper's TD3 and "Our DDPG", each with a typed config; what they
+//!   share is in [`actor_critic`] and [`config`] ([`CommonConfig`]).
 //! - [`replay`]: the replay buffer; [`transfer`]: layer transfer by name; [`checkpoint`]:
 //!   safetensors files PyTorch can load, and bitwise-exact training resume.
 //!
@@ -17,9 +20,10 @@
 //! the last bits.
 //!
 //! ```
-//! use tb_agents::{Agent, ReplayBuffer, Td3, Td3Config, rng};
+//! use tb_agents::{Agent, CommonConfig, ReplayBuffer, Td3, Td3Config, rng};
 //!
-//! let config = Td3Config { hidden: vec![64, 64], batch_size: 32, ..Td3Config::default() };
+//! let common = CommonConfig { hidden: vec![64, 64], batch_size: 32, ..CommonConfig::default() };
+//! let config = Td3Config { common: common.clone(), ..Td3Config::default() };
 //! let mut agent = Td3::new(3, &[1.0], config, 0).unwrap(); // obs 3, one action in [-1, 1]
 //! let mut buffer: ReplayBuffer = agent.new_replay_buffer();
 //! let mut env_rng = rng::seeded(1);
@@ -36,7 +40,8 @@
 //!     }
 //! }
 //! // Start a Walker-sized agent from this one's hidden layer 2 (same 64x64 shape):
-//! let config = Td3Config { hidden: vec![64, 64], batch_size: 32, ..Td3Config::default() };
+//! let common = CommonConfig { hidden: vec![64, 64], batch_size: 32, ..CommonConfig::default() };
+//! let config = Td3Config { common: common.clone(), ..Td3Config::default() };
 //! let mut target = Td3::new(17, &[1.0; 6], config, 0).unwrap();
 //! let opts = tb_agents::TransferOptions::parse("l2");
 //! tb_agents::transfer_layers(&agent, &mut target, &opts).unwrap();
@@ -44,22 +49,35 @@
 
 #![warn(missing_docs)]
 
+// `hyperparameters!` names serde as `tb_agents::__serde`, here as in other crates.
+extern crate self as tb_agents;
+
+pub mod actor_critic;
 pub mod agent;
 pub mod checkpoint;
+pub mod config;
 pub mod ddpg;
 pub mod error;
 pub mod io;
 pub mod nets;
 pub mod nn;
+pub mod params;
+pub mod registry;
 pub mod replay;
-pub mod rng;
 pub mod td3;
 pub mod transfer;
 
-pub use agent::{Agent, NamedTensor, NetMut, NetRef, TrainState, TrainStats};
+pub use agent::{Agent, TrainState, TrainStats};
+pub use config::CommonConfig;
 pub use ddpg::{Ddpg, DdpgConfig};
 pub use error::{AgentError, Result};
+pub use params::{Param, ParamMut};
 pub use rand_core;
+pub use registry::{AgentConfig, Algorithm};
 pub use replay::{Batch, ReplayBuffer};
+#[doc(hidden)]
+pub use serde as __serde; // for `hyperparameters!` in other crates
+/// Seeded random numbers (shared with the statistics, so there is one sampling policy).
+pub use tb_util::rng;
 pub use td3::{Td3, Td3Config};
-pub use transfer::{transfer_layers, TransferOptions};
+pub use transfer::{check_transfer, select_layers, transfer_layers, TransferOptions};

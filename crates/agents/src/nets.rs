@@ -147,14 +147,11 @@ impl Critic {
         self.net.forward_concat(&[obs, act], batch)
     }
 
-    /// Forward, then the gradients of `F.mse_loss(Q(s, a), target)`; returns (loss, mean Q).
-    pub fn mse_backward(&mut self, obs: &[f32], act: &[f32], target: &[f32]) -> (f64, f64) {
-        let q_mean = self.mse_seed(obs, act, target);
-        let loss = self
-            .net
-            .with_output_grad(|q, g| crate::nn::mse_loss(q, target, g));
+    /// Forward, then the gradients of `F.mse_loss(Q(s, a), target)`.
+    pub fn mse_backward(&mut self, obs: &[f32], act: &[f32], target: &[f32]) -> CriticLoss {
+        let q = self.mse_seed(obs, act, target);
         self.net.backward(true, None);
-        (loss, q_mean)
+        q
     }
 
     /// As [`Critic::mse_backward`], with `adam` stepping each layer during the pass (the same
@@ -165,25 +162,35 @@ impl Critic {
         act: &[f32],
         target: &[f32],
         adam: &mut Adam,
-    ) -> (f64, f64) {
-        let q_mean = self.mse_seed(obs, act, target);
+    ) -> CriticLoss {
+        let q = self.mse_seed(obs, act, target);
+        self.net.backward_step(adam);
+        q
+    }
+
+    fn mse_seed(&mut self, obs: &[f32], act: &[f32], target: &[f32]) -> CriticLoss {
+        let batch = target.len();
+        self.forward(obs, act, batch);
+        let out = self.net.output();
+        let q_mean = out.iter().map(|&q| q as f64).sum::<f64>() / batch as f64;
+        let q_max = out
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, &q| nan_max(m, q as f64));
         let loss = self
             .net
             .with_output_grad(|q, g| crate::nn::mse_loss(q, target, g));
-        self.net.backward_step(adam);
-        (loss, q_mean)
+        CriticLoss {
+            loss,
+            q_mean,
+            q_max,
+        }
     }
 
-    fn mse_seed(&mut self, obs: &[f32], act: &[f32], target: &[f32]) -> f64 {
-        let batch = target.len();
-        self.forward(obs, act, batch);
-        self.net.output().iter().map(|&q| q as f64).sum::<f64>() / batch as f64
-    }
-
-    /// Gradient of `-Q(s, a).mean()` w.r.t. the actions of the last forward (`[batch x act_dim]`),
-    /// leaving the critic's own parameter gradients untouched. Returns that loss.
-    pub fn neg_mean_action_grad(&mut self) -> (f64, &[f32]) {
+    /// `-Q(s, a).mean()` and its gradient w.r.t. the actions `act` (`[batch x act_dim]`),
+    /// leaving the critic's own parameter gradients untouched (the actor loss of TD3 and DDPG).
+    pub fn neg_mean_action_grad(&mut self, obs: &[f32], act: &[f32]) -> (f64, &[f32]) {
         let (o, a) = (self.obs_dim, self.act_dim);
+        self.forward(obs, act, act.len() / a);
         let loss = self.net.with_output_grad(|q, g| {
             let n = q.len() as f32;
             g.fill(-1.0 / n);
@@ -191,5 +198,25 @@ impl Critic {
         });
         self.net.backward(false, Some(o..o + a));
         (loss, self.net.input_grad(a))
+    }
+}
+
+/// What a critic's MSE step reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CriticLoss {
+    /// `F.mse_loss(Q(s, a), target)`.
+    pub loss: f64,
+    /// Mean of `Q(s, a)` over the batch.
+    pub q_mean: f64,
+    /// Largest `Q(s, a)` of the batch (NaN if any is NaN).
+    pub q_max: f64,
+}
+
+/// `max` that keeps NaN (so that a diverged batch shows as NaN, not as its largest number).
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
     }
 }

@@ -1,15 +1,25 @@
-//! Layer transfer between agents, by layer name and shape alone.
+//! Layer transfer between agents, by layer name and shape alone, and the one grammar of layer
+//! patterns (specs are checked with it before any training).
 //!
-//! Layers are named `net.lN`: `actor.l1` ... `actor.l3`, `critic1.l1` ..., `critic2.*` (TD3),
-//! and the targets `actor_target.*`, `critic1_target.*`, `critic2_target.*`; `l1` and `l2` are
-//! the hidden layers, `l3` the output. Each layer is its `weight` and `bias` tensors.
+//! An agent's layers are its parameter names without the last part: `actor.l1` ... `actor.l3`,
+//! `critic1.l1` ..., `critic2.*` (TD3), the targets `actor_target.*`, `critic1_target.*`, and
+//! whatever other algorithms name (`actor.mean`, `actor.log_std`). Each layer is its tensors
+//! (`weight`, `bias`).
 //!
-//! Patterns: `actor.l3` or `critic1.l2` name one layer; a bare `l2` means layer 2 of the actor
-//! and of every critic; `critic.l2` means layer 2 of every critic. A pattern naming a target
-//! (`actor_target.l1`) copies the source's target into the destination's target.
+//! Patterns:
+//!
+//! | pattern | selects |
+//! | --- | --- |
+//! | `NET.LAYER` (`actor.l3`, `critic1.l2`, `actor_target.l1`) | that layer |
+//! | `LAYER` (`l2`) | that layer of every online (non-target) net that has it |
+//! | `GROUP.LAYER` (`critic.l2`) | that layer of every online net named GROUP plus a number (`critic1`, `critic2`) |
+//!
+//! With `targets` set, each selected online layer is also copied into the destination's target
+//! of the same net (`actor.l2` into `actor_target.l2`), unless that target layer is named itself.
 
-use crate::agent::{Agent, NetMut};
+use crate::agent::Agent;
 use crate::error::{AgentError, Result};
+use crate::params::{is_target, layer_of};
 use serde::{Deserialize, Serialize};
 
 /// What to copy and how.
@@ -39,115 +49,153 @@ impl Default for TransferOptions {
 impl TransferOptions {
     /// Default options for a comma-separated pattern list such as `"l1,l2"` or `"actor.l3"`.
     pub fn parse(layers: &str) -> Self {
-        let layers = layers
-            .split(',')
-            .map(str::trim)
-            .filter(|s| !s.is_empty())
-            .map(String::from)
-            .collect();
         TransferOptions {
-            layers,
+            layers: split_patterns(layers),
             ..Self::default()
         }
     }
 }
 
-/// One layer copy: `src_net.layer` into `dst_net.layer`.
+/// `"l1, l2"` -> `["l1", "l2"]` (empty items dropped).
+pub fn split_patterns(list: &str) -> Vec<String> {
+    list.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(String::from)
+        .collect()
+}
+
+/// One layer copy: source layer `src` into destination layer `dst` (equal, or `dst` the
+/// target of `src`'s net).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct LayerCopy {
-    /// Source network (`actor`, `critic1`, ...).
-    pub src_net: String,
-    /// Destination network.
-    pub dst_net: String,
-    /// Layer, `l1`, `l2`, ...
-    pub layer: String,
+    /// Source layer (`critic1.l2`).
+    pub src: String,
+    /// Destination layer (`critic1.l2` or `critic1_target.l2`).
+    pub dst: String,
 }
 
-fn is_bare_layer(p: &str) -> bool {
-    p.len() > 1 && p.starts_with('l') && p[1..].bytes().all(|b| b.is_ascii_digit())
+/// `critic1` -> `Some("critic")`; `actor` -> `None`.
+fn group_of(net: &str) -> Option<&str> {
+    let stem = net.trim_end_matches(|c: char| c.is_ascii_digit());
+    (stem.len() < net.len() && !stem.is_empty()).then_some(stem)
 }
 
-/// Every layer name of `agent`, in network order.
-pub fn layer_names(agent: &dyn Agent) -> Vec<String> {
-    let mut v = Vec::new();
-    for net in agent.nets() {
-        for l in 1..=net.mlp.num_layers() {
-            v.push(format!("{}.l{l}", net.name));
-        }
+/// The layers of `layers` (an agent's layer names, in order) that one pattern selects.
+fn matches<'a>(pattern: &str, layers: &'a [String]) -> Vec<&'a String> {
+    match pattern.split_once('.') {
+        None => layers
+            .iter()
+            .filter(|l| !is_target(l) && l.split_once('.').is_some_and(|(_, t)| t == pattern))
+            .collect(),
+        Some((net, layer)) => layers
+            .iter()
+            .filter(|l| {
+                let (n, t) = l.split_once('.').unwrap_or((l, ""));
+                t == layer && (n == net || (!is_target(n) && group_of(n) == Some(net)))
+            })
+            .collect(),
     }
-    v
 }
 
-/// The copies `opts` asks for on `dst`'s layer names (target copies added when `opts.targets`).
-pub fn plan(dst: &dyn Agent, opts: &TransferOptions) -> Result<Vec<LayerCopy>> {
-    let names = layer_names(dst);
-    let mut picked: Vec<(String, String)> = Vec::new(); // (net, layer), first-seen order
+/// The grammar in one line, for error messages.
+pub const GRAMMAR: &str =
+    "NET.LAYER, LAYER (that layer of every online net), GROUP.LAYER (e.g. critic.l2: every critic)";
+
+/// The layers `patterns` select among `layers`, in first-seen order; every pattern that
+/// selects nothing is an error listing the valid layer names.
+pub fn select_layers(patterns: &[String], layers: &[String]) -> Result<Vec<String>> {
+    let mut picked: Vec<String> = Vec::new();
     let mut problems = Vec::new();
-    if opts.layers.is_empty() {
+    if patterns.is_empty() {
         problems.push(AgentError::Config(
             "no layers given to transfer (e.g. `l1,l2` or `actor.l3`)".into(),
         ));
     }
-    for pattern in &opts.layers {
-        let p = pattern.trim();
-        let hits: Vec<&String> = if is_bare_layer(p) {
-            names
-                .iter()
-                .filter(|n| n.ends_with(&format!(".{p}")) && !n.contains("_target"))
-                .collect()
-        } else if let Some(layer) = p.strip_prefix("critic.") {
-            names
-                .iter()
-                .filter(|n| {
-                    n.starts_with("critic")
-                        && !n.contains("_target")
-                        && n.ends_with(&format!(".{layer}"))
-                })
-                .collect()
-        } else {
-            names.iter().filter(|n| n.as_str() == p).collect()
-        };
+    for pattern in patterns {
+        let hits = matches(pattern.trim(), layers);
         if hits.is_empty() {
-            let mut valid: Vec<String> = names.clone();
-            valid.push("lN (layer N of the actor and every critic)".into());
-            valid.push("critic.lN (layer N of every critic)".into());
+            let mut valid = layers.to_vec();
+            valid.push(format!("(patterns: {GRAMMAR})"));
             problems.push(AgentError::UnknownLayer {
                 pattern: pattern.clone(),
                 valid,
             });
         }
         for h in hits {
-            let (net, layer) = h.split_once('.').unwrap();
-            if !picked.iter().any(|(n, l)| n == net && l == layer) {
-                picked.push((net.into(), layer.into()));
+            if !picked.contains(h) {
+                picked.push(h.clone());
             }
         }
     }
     AgentError::from_list(problems)?;
-    let mut copies: Vec<LayerCopy> = Vec::new();
-    for (net, layer) in &picked {
-        copies.push(LayerCopy {
-            src_net: net.clone(),
-            dst_net: net.clone(),
-            layer: layer.clone(),
-        });
-    }
+    Ok(picked)
+}
+
+/// The copies `opts` asks for, given the destination's layer names.
+fn copies(dst_layers: &[String], opts: &TransferOptions) -> Result<Vec<LayerCopy>> {
+    let picked = select_layers(&opts.layers, dst_layers)?;
+    let mut out: Vec<LayerCopy> = picked
+        .iter()
+        .map(|l| LayerCopy {
+            src: l.clone(),
+            dst: l.clone(),
+        })
+        .collect();
     if opts.targets {
-        for (net, layer) in &picked {
-            let target = format!("{net}_target");
-            let explicit = picked.iter().any(|(n, l)| *n == target && l == layer);
-            if !net.ends_with("_target")
-                && !explicit
-                && names.contains(&format!("{target}.{layer}"))
-            {
-                copies.push(LayerCopy {
-                    src_net: net.clone(),
-                    dst_net: target,
-                    layer: layer.clone(),
+        for l in picked.iter().filter(|l| !is_target(l)) {
+            let (net, layer) = l.split_once('.').unwrap_or((l, ""));
+            let target = format!("{net}_target.{layer}");
+            if !picked.contains(&target) && dst_layers.contains(&target) {
+                out.push(LayerCopy {
+                    src: l.clone(),
+                    dst: target,
                 });
             }
         }
     }
+    Ok(out)
+}
+
+/// Every problem with copying from `src` into `dst` (unknown pattern, a layer the source lacks,
+/// a shape mismatch), found without changing anything; on success, the copies to make.
+pub fn check_transfer(
+    src: &dyn Agent,
+    dst: &dyn Agent,
+    opts: &TransferOptions,
+) -> Result<Vec<LayerCopy>> {
+    let copies = copies(&dst.layer_names(), opts)?;
+    let (sp, dp) = (src.params(), dst.params());
+    let mut problems = Vec::new();
+    for c in &copies {
+        let src_tensors: Vec<_> = sp.iter().filter(|p| layer_of(&p.name) == c.src).collect();
+        if src_tensors.is_empty() {
+            problems.push(AgentError::Config(format!(
+                "the source agent ({}) has no layer `{}`; its layers: {}",
+                src.algorithm(),
+                c.src,
+                src.layer_names().join(", ")
+            )));
+            continue;
+        }
+        for d in dp.iter().filter(|p| layer_of(&p.name) == c.dst) {
+            let kind = &d.name[c.dst.len()..]; // `.weight`
+            match src_tensors.iter().find(|s| &s.name[c.src.len()..] == kind) {
+                None => problems.push(AgentError::Config(format!(
+                    "the source agent ({}) has no tensor `{}{kind}`",
+                    src.algorithm(),
+                    c.src
+                ))),
+                Some(s) if s.shape != d.shape => problems.push(AgentError::ShapeMismatch {
+                    tensor: d.name.clone(),
+                    src: s.shape.clone(),
+                    dst: d.shape.clone(),
+                }),
+                Some(_) => {}
+            }
+        }
+    }
+    AgentError::from_list(problems)?;
     Ok(copies)
 }
 
@@ -159,67 +207,24 @@ pub fn transfer_layers(
     dst: &mut dyn Agent,
     opts: &TransferOptions,
 ) -> Result<Vec<LayerCopy>> {
-    let copies = plan(dst, opts)?;
-    let src_nets = src.nets();
-    let mut dst_nets = dst.nets_mut();
-    // Validate everything first.
-    let mut problems = Vec::new();
-    let mut resolved = Vec::new(); // (src net idx, dst net idx, weight tensor idx)
+    let copies = check_transfer(src, &*dst, opts)?;
+    let sp = src.params();
+    let mut dp = dst.params_mut();
     for c in &copies {
-        let Some(si) = src_nets.iter().position(|n| n.name == c.src_net) else {
-            problems.push(AgentError::Config(format!(
-                "source agent ({}) has no network `{}`",
-                src.algorithm(),
-                c.src_net
-            )));
-            continue;
-        };
-        let di = dst_nets
-            .iter()
-            .position(|n| n.name == c.dst_net)
-            .expect("planned on dst");
-        let k: usize = c.layer[1..].parse().expect("layer names are lN");
-        let (st, dt) = (src_nets[si].mlp.tensors(), dst_nets[di].mlp.tensors());
-        if k > src_nets[si].mlp.num_layers() {
-            problems.push(AgentError::Config(format!(
-                "source network `{}` has no layer {}",
-                c.src_net, c.layer
-            )));
-            continue;
-        }
-        for t in [2 * (k - 1), 2 * (k - 1) + 1] {
-            if st[t].1 != dt[t].1 {
-                let tensor = format!("{}.{}", c.dst_net, dt[t].0);
-                problems.push(AgentError::ShapeMismatch {
-                    tensor,
-                    src: st[t].1.clone(),
-                    dst: dt[t].1.clone(),
-                });
-            }
-        }
-        resolved.push((si, di, 2 * (k - 1)));
-    }
-    AgentError::from_list(problems)?;
-    for (si, di, t0) in resolved {
-        let s = &src_nets[si];
-        let NetMut { mlp, adam, .. } = &mut dst_nets[di];
-        let (sr, dr) = (s.mlp.tensor_ranges(), mlp.tensor_ranges());
-        for t in t0..t0 + 2 {
-            let (a, b) = (sr[t].clone(), dr[t].clone());
-            mlp.params_mut()[b.clone()].copy_from_slice(&s.mlp.params()[a.clone()]);
-            if let (false, Some(sa), Some(da)) = (opts.reset_optimizer, s.adam, adam.as_deref_mut())
-            {
-                da.m[b.clone()].copy_from_slice(&sa.m[a.clone()]);
-                da.v[b].copy_from_slice(&sa.v[a]);
-                da.steps[t] = sa.steps[t];
+        for d in dp.iter_mut().filter(|p| layer_of(&p.name) == c.dst) {
+            let name = format!("{}{}", c.src, &d.name[c.dst.len()..]);
+            let s = sp.iter().find(|s| s.name == name).expect("checked");
+            d.data.copy_from_slice(s.data);
+            if let (false, Some(so), Some(dopt)) = (opts.reset_optimizer, &s.optim, &mut d.optim) {
+                dopt.exp_avg.copy_from_slice(so.exp_avg);
+                dopt.exp_avg_sq.copy_from_slice(so.exp_avg_sq);
+                *dopt.step = so.step;
             }
         }
     }
     if opts.reset_optimizer {
-        for net in dst_nets.iter_mut() {
-            if let Some(a) = net.adam.as_deref_mut() {
-                a.reset();
-            }
+        for o in dp.iter_mut().filter_map(|p| p.optim.as_mut()) {
+            o.reset();
         }
     }
     Ok(copies)

@@ -3,12 +3,16 @@
 mod common;
 use common::{all_params, synthetic_buffer};
 use tb_agents::rng::seeded;
+use tb_agents::CommonConfig;
 use tb_agents::{Agent, AgentError, Ddpg, DdpgConfig, ReplayBuffer, Td3, Td3Config};
 
 fn small_td3() -> Td3Config {
     Td3Config {
-        hidden: vec![32, 24],
-        batch_size: 16,
+        common: CommonConfig {
+            hidden: vec![32, 24],
+            batch_size: 16,
+            ..CommonConfig::default()
+        },
         ..Td3Config::default()
     }
 }
@@ -17,7 +21,7 @@ fn small_td3() -> Td3Config {
 fn td3_names_and_pytorch_shapes() {
     let agent = Td3::new(11, &[1.0; 3], Td3Config::default(), 0).unwrap();
     let names: Vec<(String, Vec<usize>)> = agent
-        .named_parameters()
+        .params()
         .into_iter()
         .map(|t| (t.name, t.shape))
         .collect();
@@ -31,7 +35,7 @@ fn td3_names_and_pytorch_shapes() {
     assert_eq!(names[18].0, "actor_target.l1.weight");
     assert_eq!(names[35].0, "critic2_target.l3.bias");
     // Targets start as copies; the two critics differ.
-    let p = agent.named_parameters();
+    let p = agent.params();
     assert_eq!(p[0].data, p[18].data);
     assert_ne!(p[6].data, p[12].data);
 }
@@ -39,11 +43,7 @@ fn td3_names_and_pytorch_shapes() {
 #[test]
 fn ddpg_names_use_critic1() {
     let agent = Ddpg::new(17, &[1.0; 6], DdpgConfig::default(), 0).unwrap();
-    let names: Vec<String> = agent
-        .named_parameters()
-        .into_iter()
-        .map(|t| t.name)
-        .collect();
+    let names: Vec<String> = agent.params().into_iter().map(|t| t.name).collect();
     assert_eq!(names.len(), 24);
     assert_eq!(names[6], "critic1.l1.weight");
     assert_eq!(names[23], "critic1_target.l3.bias");
@@ -69,7 +69,7 @@ fn td3_delays_actor_and_target_updates() {
     let buf = synthetic_buffer(4, 1, 200, 2);
     let mut a = Td3::new(4, &[1.0], small_td3(), 0).unwrap();
     let get = |a: &Td3, name: &str| {
-        a.named_parameters()
+        a.params()
             .into_iter()
             .find(|t| t.name == name)
             .unwrap()
@@ -97,9 +97,11 @@ fn td3_delays_actor_and_target_updates() {
 fn ddpg_trains_every_iteration() {
     let buf = synthetic_buffer(4, 2, 200, 2);
     let cfg = DdpgConfig {
-        hidden: vec![16, 16],
-        batch_size: 8,
-        ..DdpgConfig::default()
+        common: CommonConfig {
+            hidden: vec![16, 16],
+            batch_size: 8,
+            ..CommonConfig::default()
+        },
     };
     let mut a = Ddpg::new(4, &[1.0, 1.0], cfg, 0).unwrap();
     for i in 1..=5 {
@@ -123,9 +125,11 @@ fn non_finite_data_is_a_divergence_error_not_a_panic() {
     let mut buf = ReplayBuffer::new(3, 1, None);
     buf.add(&[f64::INFINITY, 0.2, 0.3], &[0.5], 1.0, &[0.0; 3], false);
     let cfg = DdpgConfig {
-        batch_size: 4,
-        hidden: vec![8, 8],
-        ..DdpgConfig::default()
+        common: CommonConfig {
+            batch_size: 4,
+            hidden: vec![8, 8],
+            ..CommonConfig::default()
+        },
     };
     let mut ddpg = Ddpg::new(3, &[1.0], cfg, 0).unwrap();
     let err = ddpg.train(&buf).unwrap_err();
@@ -137,16 +141,18 @@ fn non_finite_data_is_a_divergence_error_not_a_panic() {
 fn weight_check_catches_poisoned_weights() {
     let buf = synthetic_buffer(3, 1, 50, 0);
     let cfg = Td3Config {
-        check_weights_every: 1,
+        common: CommonConfig {
+            check_weights_every: 1,
+            ..small_td3().common
+        },
         ..small_td3()
     };
     let mut a = Td3::new(3, &[1.0], cfg, 0).unwrap();
-    a.nets_mut()
+    a.params_mut()
         .into_iter()
-        .find(|n| n.name == "critic2_target")
+        .find(|p| p.name == "critic2_target.l1.weight")
         .unwrap()
-        .mlp
-        .params_mut()[5] = f32::NAN;
+        .data[5] = f32::NAN;
     // The poisoned target feeds min(Q1', Q2') so the loss may catch it first; either way it is reported.
     assert!(matches!(a.train(&buf), Err(AgentError::Diverged { .. })));
 }
@@ -170,30 +176,41 @@ fn config_serde_defaults_presets_and_validation() {
     assert_eq!(
         c,
         Td3Config {
-            batch_size: 64,
+            common: CommonConfig {
+                batch_size: 64,
+                ..CommonConfig::default()
+            },
             ..Td3Config::default()
         }
     );
-    assert!(serde_json::from_str::<Td3Config>(r#"{"batch": 64}"#).is_err());
+    // Unknown fields are caught by the registry (serde cannot with a flattened struct).
+    let overrides = serde_json::json!({"batch": 64});
+    let e = tb_agents::AgentConfig::parse("td3", overrides.as_object().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown td3 config field `batch`") && e.contains("batch_size"),
+        "{e}"
+    );
     let d = Td3Config::default();
     assert_eq!(
         (
-            d.hidden.clone(),
-            d.actor_lr,
-            d.batch_size,
-            d.start_steps,
-            d.buffer_capacity
+            d.common.hidden.clone(),
+            d.common.actor_lr,
+            d.common.batch_size,
+            d.common.start_steps,
+            d.common.buffer_capacity
         ),
         (vec![400, 300], 1e-3, 100, 1000, None)
     );
     let h = Td3Config::sfujim_head();
     assert_eq!(
         (
-            h.hidden,
-            h.critic_lr,
-            h.batch_size,
-            h.start_steps,
-            h.buffer_capacity
+            h.common.hidden,
+            h.common.critic_lr,
+            h.common.batch_size,
+            h.common.start_steps,
+            h.common.buffer_capacity
         ),
         (vec![256, 256], 3e-4, 256, 25_000, Some(1_000_000))
     );
@@ -201,8 +218,11 @@ fn config_serde_defaults_presets_and_validation() {
         serde_json::from_value(serde_json::to_value(DdpgConfig::sfujim_head()).unwrap()).unwrap();
     assert_eq!(back, DdpgConfig::sfujim_head());
     let bad = Td3Config {
-        tau: 2.0,
-        batch_size: 0,
+        common: CommonConfig {
+            tau: 2.0,
+            batch_size: 0,
+            ..CommonConfig::default()
+        },
         policy_freq: 0,
         ..Td3Config::default()
     };

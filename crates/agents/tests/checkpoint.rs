@@ -4,12 +4,16 @@ mod common;
 use common::{all_params, synthetic_buffer};
 use tb_agents::checkpoint::{export_actor, load_training, save_training, ACTOR_FILE, AGENT_FILE};
 use tb_agents::io::read_safetensors;
+use tb_agents::CommonConfig;
 use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Td3, Td3Config};
 
 fn cfg() -> Td3Config {
     Td3Config {
-        hidden: vec![64, 48],
-        batch_size: 32,
+        common: CommonConfig {
+            hidden: vec![64, 48],
+            batch_size: 32,
+            ..CommonConfig::default()
+        },
         ..Td3Config::default()
     }
 }
@@ -60,9 +64,10 @@ fn resume_is_bitwise<A: Agent>(make: impl Fn() -> A) {
     assert_eq!(resumed.iterations(), 300);
     assert_eq!(all_params(&resumed), all_params(&straight));
     let moments = |a: &A| {
-        a.nets()
+        a.params()
             .iter()
-            .filter_map(|n| n.adam.cloned())
+            .filter_map(|p| p.optim.as_ref())
+            .map(|o| (o.exp_avg.to_vec(), o.exp_avg_sq.to_vec(), o.step))
             .collect::<Vec<_>>()
     };
     assert_eq!(moments(&resumed), moments(&straight));
@@ -77,9 +82,11 @@ fn td3_resume_is_bitwise_identical() {
 #[test]
 fn ddpg_resume_is_bitwise_identical() {
     let c = DdpgConfig {
-        hidden: vec![64, 48],
-        batch_size: 32,
-        ..DdpgConfig::default()
+        common: CommonConfig {
+            hidden: vec![64, 48],
+            batch_size: 32,
+            ..CommonConfig::default()
+        },
     };
     resume_is_bitwise(|| Ddpg::new(7, &[1.0, 2.0], c.clone(), 11).unwrap());
 }
@@ -125,7 +132,7 @@ fn actor_file_has_pytorch_names_and_layout() {
     assert_eq!(t["l3.weight"].shape, vec![3, 300]);
     assert_eq!(meta.get("format").map(String::as_str), Some("pt"));
     let w = agent
-        .named_parameters()
+        .params()
         .into_iter()
         .find(|x| x.name == "actor.l2.weight")
         .unwrap();
@@ -143,16 +150,30 @@ fn loading_into_a_different_agent_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let agent = Td3::new(7, &[1.0, 1.0], cfg(), 0).unwrap();
     agent.save(dir.path()).unwrap();
-    let mut other = Td3::new(7, &[1.0, 1.0], Td3Config { tau: 0.01, ..cfg() }, 0).unwrap();
+    let mut other = Td3::new(
+        7,
+        &[1.0, 1.0],
+        Td3Config {
+            common: CommonConfig {
+                tau: 0.01,
+                ..cfg().common
+            },
+            ..cfg()
+        },
+        0,
+    )
+    .unwrap();
     let msg = other.load(dir.path()).unwrap_err().to_string();
     assert!(
         msg.contains("config") && msg.contains("saved settings"),
         "{msg}"
     );
     let c = DdpgConfig {
-        hidden: vec![64, 48],
-        batch_size: 32,
-        ..DdpgConfig::default()
+        common: CommonConfig {
+            hidden: vec![64, 48],
+            batch_size: 32,
+            ..CommonConfig::default()
+        },
     };
     let mut ddpg = Ddpg::new(5, &[1.0, 1.0], c, 0).unwrap();
     let msg = ddpg.load(dir.path()).unwrap_err().to_string();

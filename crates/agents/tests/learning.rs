@@ -5,6 +5,7 @@
 //! A random policy scores about -9 per episode; moving straight to the target about -0.5.
 
 use tb_agents::rng::{seeded, uniform, Rng};
+use tb_agents::CommonConfig;
 use tb_agents::{Agent, Ddpg, DdpgConfig, Td3, Td3Config};
 
 const EPISODE: usize = 25;
@@ -74,9 +75,12 @@ fn random_return() -> f64 {
 fn td3_learns_point_mass() {
     let started = std::time::Instant::now();
     let cfg = Td3Config {
-        hidden: vec![64, 64],
-        batch_size: 64,
-        start_steps: 500,
+        common: CommonConfig {
+            hidden: vec![64, 64],
+            batch_size: 64,
+            start_steps: 500,
+            ..CommonConfig::default()
+        },
         ..Td3Config::default()
     };
     let mut agent = Td3::new(2, &[1.0], cfg, 0).unwrap();
@@ -100,10 +104,12 @@ fn td3_learns_point_mass() {
 fn ddpg_learns_point_mass() {
     let started = std::time::Instant::now();
     let cfg = DdpgConfig {
-        hidden: vec![64, 64],
-        batch_size: 64,
-        start_steps: 500,
-        ..DdpgConfig::default()
+        common: CommonConfig {
+            hidden: vec![64, 64],
+            batch_size: 64,
+            start_steps: 500,
+            ..CommonConfig::default()
+        },
     };
     let mut agent = Ddpg::new(2, &[1.0], cfg, 0).unwrap();
     let learned = train(&mut agent, 3000);

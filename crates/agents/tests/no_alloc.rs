@@ -5,6 +5,7 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use tb_agents::nn::in_gemm;
+use tb_agents::CommonConfig;
 use tb_agents::{Agent, Ddpg, DdpgConfig, Td3, Td3Config};
 
 struct Counting;
@@ -64,7 +65,10 @@ fn train_steps_do_not_allocate() {
         11,
         &[1.0; 3],
         Td3Config {
-            batch_size: 50,
+            common: CommonConfig {
+                batch_size: 50,
+                ..CommonConfig::default()
+            },
             ..Td3Config::default()
         },
         0,
@@ -77,8 +81,10 @@ fn train_steps_do_not_allocate() {
         11,
         &[1.0; 3],
         DdpgConfig {
-            batch_size: 50,
-            ..DdpgConfig::default()
+            common: CommonConfig {
+                batch_size: 50,
+                ..CommonConfig::default()
+            },
         },
         0,
     )

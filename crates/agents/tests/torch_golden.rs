@@ -125,7 +125,7 @@ fn critic_matches_torch() {
     );
     let q = critic.forward(&s, &a, 4).to_vec();
     close(&q, &flat(&case["output"]), "critic output");
-    let (loss, _) = critic.mse_backward(&s, &a, &y);
+    let loss = critic.mse_backward(&s, &a, &y).loss;
     assert!((loss - case["loss"].as_f64().unwrap()).abs() < 1e-5 * loss.abs().max(1e-3));
     check_grads(&critic.net, &case["grads"], "critic");
 
@@ -154,8 +154,7 @@ fn policy_gradient_through_critic_matches_torch() {
     set(&mut critic.net, &cc["weights"]);
     let s = flat(&ac["input"]);
     let pi = actor.forward(&s, 4).to_vec();
-    critic.forward(&s, &pi, 4);
-    let (loss, dq_da) = critic.neg_mean_action_grad();
+    let (loss, dq_da) = critic.neg_mean_action_grad(&s, &pi);
     let dq_da = dq_da.to_vec();
     assert!((loss - pg["actor_loss"].as_f64().unwrap()).abs() < 1e-5 * loss.abs().max(1e-3));
     actor.backward(&dq_da);
@@ -164,8 +163,11 @@ fn policy_gradient_through_critic_matches_torch() {
 
 /// Load every network of `agent` from `params` (a map net -> tensor name -> nested list).
 fn load_nets(agent: &mut dyn tb_agents::Agent, params: &Value) {
-    for net in agent.nets_mut() {
-        set(net.mlp, &params[net.name]);
+    for p in agent.params_mut() {
+        let (net, tensor) = p.name.split_once('.').unwrap();
+        let w = flat(&params[net][tensor]);
+        assert_eq!(w.len(), p.data.len(), "{}", p.name);
+        p.data.copy_from_slice(&w);
     }
 }
 
@@ -206,12 +208,11 @@ fn check_iterations(agent: &mut dyn tb_agents::Agent, case: &Value, what: &str) 
                 k + 1
             ),
         }
-        for net in agent.nets() {
-            for (name, _, r) in net.mlp.tensors() {
-                let want = flat(&after["params"][net.name][&name]);
-                let label = format!("{what} iteration {} {}.{name}", k + 1, net.name);
-                close_abs(&net.mlp.params()[r], &want, &label);
-            }
+        for p in agent.params() {
+            let (net, tensor) = p.name.split_once('.').unwrap();
+            let want = flat(&after["params"][net][tensor]);
+            let label = format!("{what} iteration {} {}", k + 1, p.name);
+            close_abs(p.data, &want, &label);
         }
     }
 }
@@ -226,16 +227,24 @@ fn close_abs(got: &[f32], want: &[f32], what: &str) {
     }
 }
 
-#[test]
-fn td3_iterations_match_torch() {
-    let doc = golden();
-    let case = &doc["td3_iterations"];
-    let cfg = tb_agents::Td3Config {
+/// The golden's shared settings: tiny nets, large steps.
+fn golden_common() -> tb_agents::CommonConfig {
+    tb_agents::CommonConfig {
         hidden: vec![6, 5],
         batch_size: 4,
         actor_lr: 0.05,
         critic_lr: 0.05,
         tau: 0.1,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn td3_iterations_match_torch() {
+    let doc = golden();
+    let case = &doc["td3_iterations"];
+    let cfg = tb_agents::Td3Config {
+        common: golden_common(),
         noise_clip: 0.0, // zero target noise, as in the golden
         ..tb_agents::Td3Config::default()
     };
@@ -248,12 +257,7 @@ fn ddpg_iterations_match_torch() {
     let doc = golden();
     let case = &doc["ddpg_iterations"];
     let cfg = tb_agents::DdpgConfig {
-        hidden: vec![6, 5],
-        batch_size: 4,
-        actor_lr: 0.05,
-        critic_lr: 0.05,
-        tau: 0.1,
-        ..tb_agents::DdpgConfig::default()
+        common: golden_common(),
     };
     let mut agent = tb_agents::Ddpg::new(3, &[2.0, 0.5], cfg, 0).unwrap();
     check_iterations(&mut agent, case, "DDPG");

@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::Command;
 use tb_agents::checkpoint::{export_actor, export_critic};
 use tb_agents::rng::{seeded, standard_normal};
+use tb_agents::CommonConfig;
 use tb_agents::{Agent, Ddpg, DdpgConfig, Td3, Td3Config};
 
 fn write_case(agent: &mut dyn Agent, hidden: &[usize], twin: bool, dir: &Path) {
@@ -34,9 +35,14 @@ fn write_case(agent: &mut dyn Agent, hidden: &[usize], twin: bool, dir: &Path) {
         .take(if twin { 2 } else { 1 })
     {
         let mut critic = tb_agents::nets::Critic::new(o, a, hidden, 16, &mut seeded(0));
-        let nets = agent.nets();
-        let src = nets.iter().find(|n| n.name == *net).unwrap();
-        critic.net.copy_from(src.mlp);
+        // The critic's tensors are back to back in `l1.weight, l1.bias, ...` order.
+        let flat: Vec<f32> = agent
+            .params()
+            .iter()
+            .filter(|p| tb_agents::params::net_of(&p.name) == *net)
+            .flat_map(|p| p.data.iter().copied())
+            .collect();
+        critic.net.params_mut().copy_from_slice(&flat);
         let flat_o: Vec<f32> = obs.concat();
         let flat_a: Vec<f32> = actions.concat().iter().map(|&v| v as f32).collect();
         q[k] = critic.forward(&flat_o, &flat_a, 16).to_vec();
@@ -80,7 +86,10 @@ fn run_python(dir: &Path) {
 fn pytorch_loads_td3_actor_and_twin_critic() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = Td3Config {
-        batch_size: 32,
+        common: CommonConfig {
+            batch_size: 32,
+            ..CommonConfig::default()
+        },
         ..Td3Config::default()
     };
     let mut agent = Td3::new(11, &[1.0, 2.0, 0.5], cfg, 0).unwrap();
@@ -92,9 +101,11 @@ fn pytorch_loads_td3_actor_and_twin_critic() {
 fn pytorch_loads_ddpg_actor_and_critic() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = DdpgConfig {
-        hidden: vec![256, 256],
-        batch_size: 32,
-        ..DdpgConfig::default()
+        common: CommonConfig {
+            hidden: vec![256, 256],
+            batch_size: 32,
+            ..CommonConfig::default()
+        },
     };
     let mut agent = Ddpg::new(17, &[1.0; 6], cfg, 0).unwrap();
     write_case(&mut agent, &[256, 256], false, dir.path());

@@ -2,20 +2,24 @@
 
 mod common;
 use common::synthetic_buffer;
+use tb_agents::CommonConfig;
 use tb_agents::{
     transfer_layers, Agent, AgentError, Ddpg, DdpgConfig, Td3, Td3Config, TransferOptions,
 };
 
 fn cfg() -> Td3Config {
     Td3Config {
-        hidden: vec![24, 20],
-        batch_size: 8,
+        common: CommonConfig {
+            hidden: vec![24, 20],
+            batch_size: 8,
+            ..CommonConfig::default()
+        },
         ..Td3Config::default()
     }
 }
 
 fn tensor(a: &dyn Agent, name: &str) -> Vec<f32> {
-    a.named_parameters()
+    a.params()
         .into_iter()
         .find(|t| t.name == name)
         .unwrap_or_else(|| panic!("{name}"))
@@ -86,12 +90,20 @@ fn single_net_pattern_and_no_targets() {
 #[test]
 fn optimizer_reset_or_kept() {
     let src = trained(5, 2, 1);
+    // (exp_avg, exp_avg_sq) of `net.l2.weight`, and the step counts of every tensor of `net`.
     let adam = |a: &Td3, net: &str| {
-        let nets = a.nets();
-        let n = nets.iter().find(|n| n.name == net).unwrap();
-        let ad = n.adam.unwrap();
-        let r = n.mlp.tensor_ranges()[2].clone(); // l2.weight
-        (ad.m[r.clone()].to_vec(), ad.v[r].to_vec(), ad.steps.clone())
+        let params = a.params();
+        let w = params
+            .iter()
+            .find(|p| p.name == format!("{net}.l2.weight"))
+            .unwrap();
+        let o = w.optim.as_ref().unwrap();
+        let steps: Vec<u64> = params
+            .iter()
+            .filter(|p| tb_agents::params::net_of(&p.name) == net)
+            .map(|p| p.optim.as_ref().unwrap().step)
+            .collect();
+        (o.exp_avg.to_vec(), o.exp_avg_sq.to_vec(), steps)
     };
     // reset (default): every moment and step count of the destination is zero.
     let mut dst = trained(5, 2, 7);
@@ -122,7 +134,7 @@ fn errors_name_shapes_and_valid_layers() {
     let src = trained(11, 3, 1);
     let mut dst = Td3::new(17, &[1.0; 6], cfg(), 2).unwrap();
     let before = dst
-        .named_parameters()
+        .params()
         .into_iter()
         .map(|t| t.data.to_vec())
         .collect::<Vec<_>>();
@@ -138,7 +150,7 @@ fn errors_name_shapes_and_valid_layers() {
     );
     // Nothing changed.
     let after = dst
-        .named_parameters()
+        .params()
         .into_iter()
         .map(|t| t.data.to_vec())
         .collect::<Vec<_>>();
@@ -164,9 +176,11 @@ fn errors_name_shapes_and_valid_layers() {
 #[test]
 fn ddpg_to_td3_and_back() {
     let dcfg = DdpgConfig {
-        hidden: vec![24, 20],
-        batch_size: 8,
-        ..DdpgConfig::default()
+        common: CommonConfig {
+            hidden: vec![24, 20],
+            batch_size: 8,
+            ..CommonConfig::default()
+        },
     };
     let ddpg = Ddpg::new(5, &[1.0; 2], dcfg.clone(), 0).unwrap();
     let mut td3 = Td3::new(5, &[1.0; 2], cfg(), 1).unwrap();
@@ -180,7 +194,7 @@ fn ddpg_to_td3_and_back() {
     let msg = transfer_layers(&ddpg, &mut td3, &TransferOptions::parse("l2"))
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("no network `critic2`"), "{msg}");
+    assert!(msg.contains("has no layer `critic2.l2`"), "{msg}");
     let mut ddpg2 = Ddpg::new(5, &[1.0; 2], dcfg, 3).unwrap();
     transfer_layers(&td3, &mut ddpg2, &TransferOptions::parse("l1,l2,l3")).unwrap();
     assert_eq!(

@@ -6,16 +6,17 @@ use std::path::Path;
 use tb_agents::checkpoint::{load_training, save_training};
 use tb_envs::EnvState;
 
-use crate::fsutil::{read_json, write_dir_atomic, write_json};
 use crate::train::{LoopState, Trainer};
 use crate::BenchError;
+use tb_results::json::{read_json, write_json};
+use tb_util::fs::write_dir_atomic;
 
 /// Writes the trainer's full state to directory `dir` (atomically replacing it).
 pub fn save(trainer: &Trainer, dir: &Path) -> Result<(), BenchError> {
-    write_dir_atomic(dir, |tmp| {
+    write_dir_atomic(dir, |tmp| -> Result<(), BenchError> {
         save_training(&tmp.join("agent"), trainer.agent.as_ref(), &trainer.buffer)?;
         write_json(&tmp.join("env.json"), &trainer.env.state())?;
-        write_json(&tmp.join("loop.json"), &trainer.state)
+        Ok(write_json(&tmp.join("loop.json"), &trainer.state)?)
     })
 }
 

@@ -14,6 +14,12 @@ pub enum BenchError {
     /// An agent failed (other than divergence, which is an outcome).
     #[error(transparent)]
     Agent(#[from] tb_agents::AgentError),
+    /// A file operation failed (the message names the file).
+    #[error(transparent)]
+    File(#[from] std::io::Error),
+    /// The results folder could not be read or written.
+    #[error(transparent)]
+    Results(#[from] tb_results::ResultsError),
     /// A file could not be read or written.
     #[error("{path}: {message}")]
     Io {

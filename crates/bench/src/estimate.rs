@@ -1,11 +1,12 @@
 //! Wall-time estimates for a plan, from measured training-loop speed (docs/benchmarks.md).
 
-use crate::plan::Plan;
-use crate::Algo;
+use tb_results::Plan;
+
+pub use tb_report::format::duration as fmt_duration;
 
 /// Measured full-loop env steps per second (env step + one train iteration) on one core of
 /// this project's machine, 400-300 networks, batch 100. See docs/benchmarks.md.
-pub fn steps_per_s(algo: Algo, env: &str) -> f64 {
+pub fn steps_per_s(algo: &str, env: &str) -> f64 {
     let base = match env {
         // Hopper measured (bench-loop); the others scaled by their env step cost.
         "InvertedPendulum-v5" => 235.0,
@@ -14,10 +15,11 @@ pub fn steps_per_s(algo: Algo, env: &str) -> f64 {
         "Walker2d-v5" => 205.0,
         _ => 200.0,
     };
-    // DDPG trains one critic and updates the actor every step (measured 1.13x TD3's speed).
+    // DDPG trains one critic and updates the actor every step (measured 1.13x TD3's speed);
+    // other algorithms are assumed as costly as TD3.
     match algo {
-        Algo::Td3 => base,
-        Algo::Ddpg => base * 1.13,
+        "ddpg" => base * 1.13,
+        _ => base,
     }
 }
 
@@ -27,17 +29,7 @@ pub fn wall_seconds(plan: &Plan, jobs: usize) -> f64 {
     let total: f64 = plan
         .nodes
         .iter()
-        .map(|n| n.steps as f64 / steps_per_s(n.algo, &n.env.id))
+        .map(|n| n.steps as f64 / steps_per_s(&n.algo, &n.env.id))
         .sum();
     total / jobs.max(1) as f64
-}
-
-/// `3h 05m`, `12m 30s`, `45s`.
-pub fn fmt_duration(s: f64) -> String {
-    let s = s.round() as u64;
-    match s {
-        0..=59 => format!("{s}s"),
-        60..=3599 => format!("{}m {:02}s", s / 60, s % 60),
-        _ => format!("{}h {:02}m", s / 3600, (s % 3600) / 60),
-    }
 }

@@ -5,33 +5,57 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-use indicatif::ProgressBar;
 use tb_agents::checkpoint::{load_agent, load_replay, REPLAY_FILE};
+use tb_agents::transfer::split_patterns;
 use tb_agents::{transfer_layers, Agent, TransferOptions};
-use tb_envs::make;
+use tb_envs::{make, Change};
+use tb_results::plan::{BufferMode, EnvRef, Node, OptimizerMode};
+use tb_results::train_log::TrainRow;
+use tb_results::{Status, Store};
 
-use crate::plan::{Node, Plan};
-use crate::spec::{BufferMode, OptimizerMode};
-use crate::store::{Status, Store};
+use crate::plan::Compiled;
+use crate::progress::Job;
 use crate::train::{max_action, Eval, LoopState, Observer, Outcome, Trainer};
 use crate::{checkpoint, BenchError};
 
-fn agent_for(node: &Node, obs_dim: usize, max: &[f64]) -> Result<Box<dyn Agent>, BenchError> {
-    node.algo.make_agent(&node.agent, obs_dim, max, node.seed)
+/// The changes of a stored env, parsed (they were written in canonical form).
+fn changes(env: &EnvRef) -> Result<Vec<Change>, BenchError> {
+    env.changes
+        .iter()
+        .map(|c| {
+            c.parse::<Change>()
+                .map_err(|e| BenchError::invalid(format!("env {}: change `{c}`: {e}", env.id)))
+        })
+        .collect()
+}
+
+/// A fresh agent of `node`'s algorithm for an env of `obs_dim` and `max`.
+fn agent_for(
+    c: &Compiled,
+    node: &Node,
+    obs_dim: usize,
+    max: &[f64],
+) -> Result<Box<dyn Agent>, BenchError> {
+    Ok(c.agent(&node.algo)?.build(obs_dim, max, node.seed)?)
 }
 
 /// A fresh trainer for `node` (new env, new agent, empty buffer), with the parent's layers
 /// copied in when the node has a parent.
-fn fresh_trainer(plan: &Plan, store: &Store, node: &Node) -> Result<Trainer, BenchError> {
-    let env = make(&node.env.id, &node.env.changes)?;
-    let eval_env = make(&node.env.id, &node.env.changes)?;
+fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, BenchError> {
+    let ch = changes(&node.env)?;
+    let env = make(&node.env.id, &ch)?;
+    let eval_env = make(&node.env.id, &ch)?;
     let max = max_action(env.as_ref())?;
-    let mut agent = agent_for(node, env.observation_space().dim(), &max)?;
+    let mut agent = agent_for(c, node, env.observation_space().dim(), &max)?;
     let mut kept_buffer = None;
     if let (Some(parent_id), Some(t)) = (&node.parent, &node.transfer_in) {
-        let parent = plan.node(parent_id);
-        let penv = make(&parent.env.id, &parent.env.changes)?;
+        let parent = c
+            .plan
+            .node(parent_id)
+            .ok_or_else(|| BenchError::invalid(format!("plan: no node `{parent_id}`")))?;
+        let penv = make(&parent.env.id, &changes(&parent.env)?)?;
         let mut source = agent_for(
+            c,
             parent,
             penv.observation_space().dim(),
             &max_action(penv.as_ref())?,
@@ -39,7 +63,7 @@ fn fresh_trainer(plan: &Plan, store: &Store, node: &Node) -> Result<Trainer, Ben
         let ckpt = store.checkpoint_dir(parent_id).join("agent");
         load_agent(source.as_mut(), &ckpt)?;
         let opts = TransferOptions {
-            layers: t.layers.split(',').map(|s| s.trim().to_string()).collect(),
+            layers: split_patterns(&t.layers),
             targets: t.targets,
             reset_optimizer: t.optimizer == OptimizerMode::Reset,
         };
@@ -48,7 +72,7 @@ fn fresh_trainer(plan: &Plan, store: &Store, node: &Node) -> Result<Trainer, Ben
             kept_buffer = Some(load_replay(&ckpt.join(REPLAY_FILE))?);
         }
     }
-    let mut trainer = Trainer::new(env, eval_env, agent, node.seed, plan.loop_config.clone());
+    let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone());
     if let Some(b) = kept_buffer {
         trainer.buffer = b;
     }
@@ -57,30 +81,27 @@ fn fresh_trainer(plan: &Plan, store: &Store, node: &Node) -> Result<Trainer, Ben
 
 /// Records a node's progress in the store as it trains.
 struct NodeObserver<'a> {
-    plan: &'a Plan,
+    compiled: &'a Compiled,
     store: &'a Store,
     node: &'a Node,
     evals: Vec<Eval>,
+    train_rows: Vec<TrainRow>,
     stop: Arc<AtomicBool>,
-    bar: Option<ProgressBar>,
-    /// The runner's overall bar, advanced as steps are done.
-    overall: Option<ProgressBar>,
-    /// Phase step last added to the overall bar.
-    reported: u64,
-    last_return: Option<f64>,
-    started: Instant,
-    first_step: Option<u64>,
+    job: Option<Job>,
 }
 
 impl NodeObserver<'_> {
+    /// Rewrites the logs of every run that includes this node.
     fn sync_runs(&self) -> Result<(), BenchError> {
+        let tb = self.compiled.plan.loop_config.tensorboard;
         for run in self
+            .compiled
             .plan
             .runs
             .iter()
             .filter(|r| self.node.runs.contains(&r.id))
         {
-            self.store.write_run_evals(run)?;
+            self.store.write_run_logs(run, tb)?;
         }
         Ok(())
     }
@@ -88,36 +109,33 @@ impl NodeObserver<'_> {
 
 impl Observer for NodeObserver<'_> {
     fn on_step(&mut self, phase_step: u64, _state: &LoopState) {
-        let first = *self.first_step.get_or_insert(phase_step.saturating_sub(1));
-        if let Some(bar) = &self.bar {
-            if phase_step.is_multiple_of(250) || phase_step == self.node.steps {
-                let rate =
-                    (phase_step - first) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
-                let ret = self
-                    .last_return
-                    .map_or("-".to_string(), |r| format!("{r:.1}"));
-                bar.set_position(phase_step);
-                bar.set_message(format!("{:>5.0} steps/s  last eval {ret}", rate));
-                if let Some(o) = &self.overall {
-                    o.inc(phase_step.saturating_sub(self.reported));
-                    self.reported = phase_step;
-                }
-            }
+        if let Some(job) = &mut self.job {
+            job.step(phase_step);
         }
     }
 
     fn on_eval(&mut self, eval: &Eval) -> Result<(), BenchError> {
         self.evals.push(eval.clone());
-        self.last_return = Some(eval.mean_return());
+        if let Some(job) = &mut self.job {
+            job.eval(eval.mean_return());
+        }
         self.store.set_node_evals(&self.node.id, &self.evals)?;
         self.sync_runs()
     }
 
+    fn on_train_row(&mut self, row: &TrainRow) -> Result<(), BenchError> {
+        self.train_rows.push(row.clone());
+        Ok(self
+            .store
+            .set_node_train_rows(&self.node.id, &self.train_rows)?)
+    }
+
     fn checkpoint(&mut self, trainer: &Trainer) -> Result<(), BenchError> {
         checkpoint::save(trainer, &self.store.checkpoint_dir(&self.node.id))?;
-        let mut s = self.store.node_status(&self.node.id);
+        let mut s = self.store.node_status(&self.node.id)?;
         s.phase_step = trainer.state.phase_step;
-        self.store.set_node_status(&self.node.id, &s)
+        self.store.set_node_status(&self.node.id, &s)?;
+        Ok(())
     }
 
     fn should_stop(&self) -> bool {
@@ -128,41 +146,44 @@ impl Observer for NodeObserver<'_> {
 /// Trains `node` to its end (or until stopped), resuming from its checkpoint if it has one.
 /// Divergence is an outcome (recorded as the node's status), not an error.
 pub fn run_node(
-    plan: &Plan,
+    compiled: &Compiled,
     store: &Store,
     node: &Node,
     stop: Arc<AtomicBool>,
-    bar: Option<ProgressBar>,
-    overall: Option<ProgressBar>,
+    job: Option<Job>,
 ) -> Result<Outcome, BenchError> {
-    let mut status = store.node_status(&node.id);
-    let mut trainer = fresh_trainer(plan, store, node)?;
+    let mut status = store.node_status(&node.id)?;
+    let mut trainer = fresh_trainer(compiled, store, node)?;
     let ckpt = store.checkpoint_dir(&node.id);
     if ckpt.join("loop.json").exists() {
         checkpoint::restore(&mut trainer, &ckpt)?;
     }
-    // The checkpoint is authoritative: evaluations recorded after it are redone.
+    // The checkpoint is authoritative: evaluations and rows recorded after it are redone.
     store.set_node_evals(&node.id, &trainer.state.evals)?;
+    store.set_node_train_rows(&node.id, &trainer.state.train_rows)?;
     status.status = Status::Running;
     status.phase_step = trainer.state.phase_step;
     store.set_node_status(&node.id, &status)?;
     let started = Instant::now();
     let mut obs = NodeObserver {
-        plan,
+        compiled,
         store,
         node,
         evals: trainer.state.evals.clone(),
+        train_rows: trainer.state.train_rows.clone(),
         stop,
-        bar,
-        overall,
-        reported: trainer.state.phase_step,
-        last_return: trainer.state.evals.last().map(Eval::mean_return),
-        started,
-        first_step: None,
+        job,
     };
+    if let (Some(job), Some(e)) = (&mut obs.job, trainer.state.evals.last()) {
+        job.eval(e.mean_return());
+    }
     obs.sync_runs()?;
     let outcome = trainer.run(node.steps, &mut obs)?;
-    let mut status = store.node_status(&node.id);
+    obs.sync_runs()?;
+    if let Some(job) = &obs.job {
+        job.finish();
+    }
+    let mut status = store.node_status(&node.id)?;
     status.wall_s += started.elapsed().as_secs_f64();
     status.phase_step = trainer.state.phase_step;
     match &outcome {

@@ -1,94 +1,39 @@
-//! A spec compiled into runs (chains of phases) and a tree of training nodes: runs that share
-//! a prefix (algorithm, seed, config and the same phases so far) share its training.
+//! A spec compiled into a [`Plan`]: runs (chains of phases) with their roles and pairings, and
+//! a tree of training nodes. Runs that share a prefix (algorithm, seed, config and the same
+//! phases so far) share its training: a node's id is the hash of everything that determines
+//! it. Every check that needs the envs' sizes (can this layer transfer between these two
+//! tasks?) is made here, before any training.
 
 use std::collections::BTreeMap;
 
-use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
+use tb_agents::transfer::split_patterns;
+use tb_agents::{check_transfer, AgentConfig, TransferOptions};
+use tb_results::plan::{EnvRef, Kind, Node, PhasePlan, Plan, Role, RunPlan, TransferSpec};
+use tb_results::LoopConfig;
 
-use crate::spec::{changes_text, ChainPhase, EnvRef, ExperimentKind, Spec, TransferSpec};
-use crate::train::LoopConfig;
-use crate::{Algo, BenchError};
+use crate::spec::{changes_text, ChainPhase, ExperimentKind, Spec};
+use crate::train::max_action;
+use crate::BenchError;
 
-/// One train phase of a run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PhasePlan {
-    /// Phase name (`source`, `target`, `pre`, `post`, `train`, ...).
-    pub name: String,
-    /// The env.
-    pub env: EnvRef,
-    /// Env steps.
-    pub steps: u64,
-    /// Transfer applied before this phase (none for the first).
-    pub transfer_in: Option<TransferSpec>,
-    /// The training node that carries out this phase.
-    pub node: String,
-    /// Env steps of the run before this phase (strong transfer's x-offset).
-    pub step_offset: u64,
+/// A plan with the typed agent config of each algorithm (what runs build agents from).
+#[derive(Debug, Clone)]
+pub struct Compiled {
+    /// The plan, as stored in `plan.json`.
+    pub plan: Plan,
+    /// The config of each algorithm, scaled as the plan's nodes are.
+    pub agents: Vec<AgentConfig>,
 }
 
-/// One run: an algorithm and seed through a chain of phases.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunPlan {
-    /// Unique id, also its folder name under `runs/`.
-    pub id: String,
-    /// Experiment name.
-    pub experiment: String,
-    /// `baseline`, `multi_task`, `dynamics_change` or `chain`.
-    pub kind: String,
-    /// Condition within the experiment.
-    pub condition: String,
-    /// Algorithm.
-    pub algo: Algo,
-    /// Seed.
-    pub seed: u64,
-    /// The full agent config (defaults, spec overrides, scaling).
-    pub agent: Value,
-    /// Phases in order.
-    pub phases: Vec<PhasePlan>,
-    /// For dynamics changes: the threshold is the mean of this many last pre-change evaluations.
-    pub threshold_k: Option<usize>,
-}
-
-/// One unit of training: a phase of one or more runs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Node {
-    /// Content id (hash of everything that determines its training).
-    pub id: String,
-    /// The node whose final state this one starts from.
-    pub parent: Option<String>,
-    /// Algorithm.
-    pub algo: Algo,
-    /// Seed.
-    pub seed: u64,
-    /// Full agent config.
-    pub agent: Value,
-    /// The env.
-    pub env: EnvRef,
-    /// Env steps.
-    pub steps: u64,
-    /// Transfer from the parent.
-    pub transfer_in: Option<TransferSpec>,
-    /// The runs that include this node.
-    pub runs: Vec<String>,
-}
-
-/// The compiled spec.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Plan {
-    /// Spec name.
-    pub name: String,
-    /// Hash of this plan's content; a results folder records it.
-    pub hash: String,
-    /// Step scale applied.
-    pub scale: f64,
-    /// Loop options (scaled).
-    pub loop_config: LoopConfig,
-    /// Runs.
-    pub runs: Vec<RunPlan>,
-    /// Nodes, parents before children.
-    pub nodes: Vec<Node>,
+impl Compiled {
+    /// The config of algorithm `algo`.
+    pub fn agent(&self, algo: &str) -> Result<&AgentConfig, BenchError> {
+        self.agents
+            .iter()
+            .find(|a| a.algorithm() == algo)
+            .ok_or_else(|| BenchError::invalid(format!("the plan has no algorithm `{algo}`")))
+    }
 }
 
 fn scaled(steps: u64, scale: f64) -> u64 {
@@ -131,63 +76,55 @@ fn slug(s: &str) -> String {
     }
 }
 
+/// A run to add: its phases as (name, env, unscaled steps, transfer in), and its role with
+/// `reference` naming a condition of the same experiment (resolved to the run of the same
+/// algorithm and seed).
+struct RunSpec<'a> {
+    experiment: &'a str,
+    kind: Kind,
+    condition: String,
+    role: Role,
+    reference: Option<String>,
+    phases: Vec<(String, EnvRef, u64, Option<TransferSpec>)>,
+}
+
 struct Builder<'a> {
     spec: &'a Spec,
     scale: f64,
     loop_config: LoopConfig,
+    agents: Vec<AgentConfig>,
     runs: Vec<RunPlan>,
     nodes: BTreeMap<String, Node>,
     order: Vec<String>,
 }
 
-impl Builder<'_> {
-    fn agent(&self, algo: Algo) -> Result<Value, BenchError> {
-        let overrides = Value::Object(self.spec.agent.get(&algo).cloned().unwrap_or_default());
-        let mut cfg = algo.config(&overrides)?;
-        if let Some(s) = cfg.get("start_steps").and_then(Value::as_u64) {
-            cfg["start_steps"] = json!(scaled(s, self.scale));
-        }
-        Ok(cfg)
-    }
+fn run_id(experiment: &str, condition: &str, algo: &str, seed: u64) -> String {
+    format!("{}.{}.{algo}.s{seed}", slug(experiment), slug(condition))
+}
 
-    /// Adds a run: `phases` are (name, env, unscaled steps, transfer in).
-    fn run(
-        &mut self,
-        experiment: &str,
-        kind: &str,
-        condition: &str,
-        threshold_k: Option<usize>,
-        phases: Vec<(String, EnvRef, u64, Option<TransferSpec>)>,
-    ) -> Result<(), BenchError> {
-        for &algo in &self.spec.algorithms {
-            let agent = self.agent(algo)?;
+impl Builder<'_> {
+    fn run(&mut self, r: RunSpec) -> Result<(), BenchError> {
+        for agent in self.agents.clone() {
+            let algo = agent.algorithm();
+            let config = agent.to_json();
             for &seed in &self.spec.seeds {
-                let id = format!(
-                    "{}.{}.{}.s{seed}",
-                    slug(experiment),
-                    slug(condition),
-                    algo.name()
-                );
-                let mut key = vec![
-                    json!({"algo": algo, "seed": seed, "agent": agent, "loop": self.loop_config}),
-                ];
+                let id = run_id(r.experiment, &r.condition, algo, seed);
+                // The loop's training settings only: diagnostics settings keep finished nodes.
+                let mut key = vec![json!({
+                    "algo": algo, "seed": seed, "agent": config, "loop": self.loop_config.training_key(),
+                })];
                 let (mut parent, mut offset, mut planned) = (None::<String>, 0, Vec::new());
-                for (name, env, steps, transfer_in) in &phases {
+                for (name, env, steps, transfer_in) in &r.phases {
                     let steps = scaled(*steps, self.scale);
                     key.push(json!({"env": env, "steps": steps, "transfer": transfer_in}));
                     let digest = hash(&Value::Array(key.clone()));
-                    let node_id = format!(
-                        "{}-s{seed}-{}-{}",
-                        algo.name(),
-                        slug(&env.id),
-                        &digest[..12]
-                    );
+                    let node_id = format!("{algo}-s{seed}-{}-{}", slug(&env.id), &digest[..12]);
                     let node = self.nodes.entry(node_id.clone()).or_insert_with(|| Node {
                         id: node_id.clone(),
                         parent: parent.clone(),
-                        algo,
+                        algo: algo.to_string(),
                         seed,
-                        agent: agent.clone(),
+                        agent: config.clone(),
                         env: env.clone(),
                         steps,
                         transfer_in: transfer_in.clone(),
@@ -213,16 +150,38 @@ impl Builder<'_> {
                         "two runs would share the id `{id}`: rename an experiment"
                     )));
                 }
+                let mut role = r.role.clone();
+                let reference = r
+                    .reference
+                    .as_ref()
+                    .map(|c| run_id(r.experiment, c, algo, seed));
+                match &mut role {
+                    Role::Transfer {
+                        reference: slot,
+                        phase,
+                        strong_offset,
+                    }
+                    | Role::Change {
+                        reference: slot,
+                        phase,
+                        strong_offset,
+                        ..
+                    } => {
+                        *slot = reference;
+                        *strong_offset = planned[*phase].step_offset;
+                    }
+                    Role::Solo | Role::Reference => {}
+                }
                 self.runs.push(RunPlan {
                     id,
-                    experiment: experiment.to_string(),
-                    kind: kind.to_string(),
-                    condition: condition.to_string(),
-                    algo,
+                    experiment: r.experiment.to_string(),
+                    kind: r.kind,
+                    condition: r.condition.clone(),
+                    role,
+                    algo: algo.to_string(),
                     seed,
-                    agent: agent.clone(),
+                    agent: config.clone(),
                     phases: planned,
-                    threshold_k,
                 });
             }
         }
@@ -230,155 +189,239 @@ impl Builder<'_> {
     }
 }
 
-impl Plan {
-    /// Compiles `spec` with every step count (and evaluation and checkpoint interval, and the
-    /// agents' random start steps) multiplied by `scale`.
-    pub fn new(spec: &Spec, scale: f64) -> Result<Self, BenchError> {
-        if !(scale > 0.0 && scale.is_finite()) {
-            return Err(BenchError::invalid(format!(
-                "--scale {scale}: must be a positive number"
-            )));
-        }
-        let mut loop_config = spec.loop_config.clone();
-        loop_config.eval_every = scaled(loop_config.eval_every, scale);
-        loop_config.checkpoint_every = scaled(loop_config.checkpoint_every, scale);
-        let mut b = Builder {
-            spec,
-            scale,
-            loop_config,
-            runs: Vec::new(),
-            nodes: BTreeMap::new(),
-            order: Vec::new(),
-        };
-        for e in &spec.experiments {
-            let n = e.name.as_str();
-            match &e.kind {
-                ExperimentKind::Baseline { env, steps } => {
-                    b.run(
-                        n,
-                        "baseline",
-                        "baseline",
-                        None,
-                        vec![("train".into(), env.clone(), *steps, None)],
-                    )?;
+/// Compiles `spec` with every step count (and evaluation, checkpoint and log interval, and
+/// the agents' random start steps) multiplied by `scale`.
+pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
+    if !(scale > 0.0 && scale.is_finite()) {
+        return Err(BenchError::invalid(format!(
+            "--scale {scale}: must be a positive number"
+        )));
+    }
+    let mut loop_config = spec.loop_config.clone();
+    loop_config.eval_every = scaled(loop_config.eval_every, scale);
+    loop_config.checkpoint_every = scaled(loop_config.checkpoint_every, scale);
+    loop_config.log_every = scaled(loop_config.log_every, scale);
+    let mut agents = Vec::new();
+    for a in &spec.agents {
+        agents.push(a.map_common(|c| c.start_steps = scaled(c.start_steps, scale))?);
+    }
+    let mut b = Builder {
+        spec,
+        scale,
+        loop_config,
+        agents,
+        runs: Vec::new(),
+        nodes: BTreeMap::new(),
+        order: Vec::new(),
+    };
+    for e in &spec.experiments {
+        let n = e.name.as_str();
+        match &e.kind {
+            ExperimentKind::Baseline { env, steps } => b.run(RunSpec {
+                experiment: n,
+                kind: Kind::Baseline,
+                condition: "baseline".into(),
+                role: Role::Solo,
+                reference: None,
+                phases: vec![("train".into(), env.clone(), *steps, None)],
+            })?,
+            ExperimentKind::MultiTask {
+                source,
+                target,
+                source_steps,
+                target_steps,
+                transfer,
+                baseline_steps,
+            } => {
+                let has_baseline = *baseline_steps > 0;
+                b.run(RunSpec {
+                    experiment: n,
+                    kind: Kind::MultiTask,
+                    condition: "transfer".into(),
+                    role: Role::Transfer {
+                        phase: 1,
+                        reference: None,
+                        strong_offset: 0,
+                    },
+                    reference: has_baseline.then(|| "baseline".into()),
+                    phases: vec![
+                        ("source".into(), source.clone(), *source_steps, None),
+                        (
+                            "target".into(),
+                            target.clone(),
+                            *target_steps,
+                            Some(transfer.clone()),
+                        ),
+                    ],
+                })?;
+                if has_baseline {
+                    b.run(RunSpec {
+                        experiment: n,
+                        kind: Kind::MultiTask,
+                        condition: "baseline".into(),
+                        role: Role::Reference,
+                        reference: None,
+                        phases: vec![("baseline".into(), target.clone(), *baseline_steps, None)],
+                    })?;
                 }
-                ExperimentKind::MultiTask {
-                    source,
-                    target,
-                    source_steps,
-                    target_steps,
-                    transfer,
-                    baseline_steps,
-                } => {
-                    b.run(
-                        n,
-                        "multi_task",
-                        "transfer",
-                        None,
-                        vec![
-                            ("source".into(), source.clone(), *source_steps, None),
+            }
+            ExperimentKind::DynamicsChange {
+                env,
+                alternatives,
+                pre_steps,
+                post_steps,
+                transfer,
+                threshold_k,
+                baseline,
+            } => {
+                for alt in alternatives {
+                    let mut changed = env.clone();
+                    changed.changes.extend(alt.iter().map(ToString::to_string));
+                    let cond = changes_text(alt);
+                    let scratch = format!("scratch:{cond}");
+                    b.run(RunSpec {
+                        experiment: n,
+                        kind: Kind::DynamicsChange,
+                        condition: cond.clone(),
+                        role: Role::Change {
+                            phase: 1,
+                            threshold_phase: 0,
+                            threshold_k: *threshold_k,
+                            reference: None,
+                            strong_offset: 0,
+                        },
+                        reference: baseline.then(|| scratch.clone()),
+                        phases: vec![
+                            ("pre".into(), env.clone(), *pre_steps, None),
                             (
-                                "target".into(),
-                                target.clone(),
-                                *target_steps,
+                                "post".into(),
+                                changed.clone(),
+                                *post_steps,
                                 Some(transfer.clone()),
                             ),
                         ],
-                    )?;
-                    if *baseline_steps > 0 {
-                        b.run(
-                            n,
-                            "multi_task",
-                            "baseline",
-                            None,
-                            vec![("baseline".into(), target.clone(), *baseline_steps, None)],
-                        )?;
+                    })?;
+                    if *baseline {
+                        b.run(RunSpec {
+                            experiment: n,
+                            kind: Kind::DynamicsChange,
+                            condition: scratch,
+                            role: Role::Reference,
+                            reference: None,
+                            phases: vec![("scratch".into(), changed, *post_steps, None)],
+                        })?;
                     }
-                }
-                ExperimentKind::DynamicsChange {
-                    env,
-                    alternatives,
-                    pre_steps,
-                    post_steps,
-                    transfer,
-                    threshold_k,
-                    baseline,
-                } => {
-                    for alt in alternatives {
-                        let mut changed = env.clone();
-                        changed.changes.extend(alt.iter().cloned());
-                        let cond = changes_text(alt);
-                        b.run(
-                            n,
-                            "dynamics_change",
-                            &cond,
-                            Some(*threshold_k),
-                            vec![
-                                ("pre".into(), env.clone(), *pre_steps, None),
-                                (
-                                    "post".into(),
-                                    changed.clone(),
-                                    *post_steps,
-                                    Some(transfer.clone()),
-                                ),
-                            ],
-                        )?;
-                        if *baseline {
-                            b.run(
-                                n,
-                                "dynamics_change",
-                                &format!("scratch:{cond}"),
-                                None,
-                                vec![("scratch".into(), changed, *post_steps, None)],
-                            )?;
-                        }
-                    }
-                }
-                ExperimentKind::Chain { phases } => {
-                    let mut out = Vec::new();
-                    let mut pending = None;
-                    for p in phases {
-                        match p {
-                            ChainPhase::Train { name, env, steps } => {
-                                out.push((name.clone(), env.clone(), *steps, pending.take()))
-                            }
-                            ChainPhase::Transfer(t) => pending = Some(t.clone()),
-                        }
-                    }
-                    b.run(n, "chain", "chain", None, out)?;
                 }
             }
+            ExperimentKind::Chain { phases } => {
+                let mut out = Vec::new();
+                let mut pending = None;
+                for p in phases {
+                    match p {
+                        ChainPhase::Train { name, env, steps } => {
+                            out.push((name.clone(), env.clone(), *steps, pending.take()))
+                        }
+                        ChainPhase::Transfer(t) => pending = Some(t.clone()),
+                    }
+                }
+                b.run(RunSpec {
+                    experiment: n,
+                    kind: Kind::Chain,
+                    condition: "chain".into(),
+                    role: Role::Solo,
+                    reference: None,
+                    phases: out,
+                })?;
+            }
         }
-        let nodes: Vec<Node> = b.order.iter().map(|id| b.nodes[id].clone()).collect();
-        let mut plan = Plan {
-            name: spec.name.clone(),
-            hash: String::new(),
-            scale,
-            loop_config: b.loop_config,
-            runs: b.runs,
-            nodes,
+    }
+    let nodes: Vec<Node> = b.order.iter().map(|id| b.nodes[id].clone()).collect();
+    let mut plan = Plan {
+        name: spec.name.clone(),
+        hash: String::new(),
+        scale,
+        loop_config: b.loop_config,
+        report: spec.report.clone(),
+        runs: b.runs,
+        nodes,
+    };
+    plan.hash = hash(&serde_json::to_value(&plan).expect("serialises"))[..16].to_string();
+    let compiled = Compiled {
+        plan,
+        agents: b.agents,
+    };
+    check_transfers(&compiled)?;
+    Ok(compiled)
+}
+
+/// Observation width and action bounds of env `id` (sizes do not depend on changes).
+fn env_sizes(id: &str) -> Result<(usize, Vec<f64>), BenchError> {
+    let env = tb_envs::make(id, &[])?;
+    Ok((env.observation_space().dim(), max_action(env.as_ref())?))
+}
+
+/// Every transfer of the plan, tried between freshly built agents of the real sizes: a
+/// layer the source lacks or a shape mismatch is an error now, not after the source trained.
+fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
+    let mut sizes: BTreeMap<String, (usize, Vec<f64>)> = BTreeMap::new();
+    let mut checked: Vec<(String, String, String, String)> = Vec::new();
+    let mut problems = Vec::new();
+    for node in &c.plan.nodes {
+        let (Some(parent), Some(t)) = (&node.parent, &node.transfer_in) else {
+            continue;
         };
-        plan.hash = hash(&serde_json::to_value(&plan).expect("serialises"))[..16].to_string();
-        Ok(plan)
+        let Some(src) = c.plan.node(parent) else {
+            continue;
+        };
+        let key = (
+            node.algo.clone(),
+            src.env.id.clone(),
+            node.env.id.clone(),
+            t.layers.clone(),
+        );
+        if checked.contains(&key) {
+            continue;
+        }
+        checked.push(key);
+        for id in [&src.env.id, &node.env.id] {
+            if !sizes.contains_key(id) {
+                sizes.insert(id.clone(), env_sizes(id)?);
+            }
+        }
+        let config = c.agent(&node.algo)?;
+        let (so, sm) = &sizes[&src.env.id];
+        let (d_o, dm) = &sizes[&node.env.id];
+        let source = config.build(*so, sm, 0)?;
+        let dest = config.build(*d_o, dm, 0)?;
+        let opts = TransferOptions {
+            layers: split_patterns(&t.layers),
+            targets: t.targets,
+            reset_optimizer: true,
+        };
+        if let Err(e) = check_transfer(source.as_ref(), dest.as_ref(), &opts) {
+            let run = node.runs.first().map_or("", String::as_str);
+            problems.push(format!(
+                "run `{run}`: transfer `{}` from {} to {} ({}): {e}",
+                t.layers, src.env.id, node.env.id, node.algo
+            ));
+        }
+        if t.buffer == tb_results::plan::BufferMode::Keep && (so != d_o || sm.len() != dm.len()) {
+            problems.push(format!(
+                "run `{}`: buffer = \"keep\" needs equal observation and action sizes ({} and {} differ); use \"clear\"",
+                node.runs.first().map_or("", String::as_str),
+                src.env.id,
+                node.env.id
+            ));
+        }
     }
-
-    /// The node with id `id`.
-    pub fn node(&self, id: &str) -> &Node {
-        self.nodes
-            .iter()
-            .find(|n| n.id == id)
-            .expect("node of the plan")
-    }
-
-    /// Training steps with sharing (each node once) and without (each run's phases).
-    pub fn total_steps(&self) -> (u64, u64) {
-        let shared = self.nodes.iter().map(|n| n.steps).sum();
-        let unshared = self
-            .runs
-            .iter()
-            .flat_map(|r| &r.phases)
-            .map(|p| p.steps)
-            .sum();
-        (shared, unshared)
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(BenchError::invalid(format!(
+            "{}: {} transfer(s) cannot be made:\n  {}",
+            c.plan.name,
+            problems.len(),
+            problems.join("\n  ")
+        )))
     }
 }

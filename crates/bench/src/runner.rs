@@ -1,19 +1,18 @@
 //! The runner: carries out a plan's nodes in parallel (one single-threaded job per core by
 //! default, parents before children), resumable, with one runner per results folder (lock).
 
-use std::collections::{BTreeMap, HashSet};
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Instant;
 
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use tb_results::{Node, NodeStatus, Plan, Status, Store};
 
-use crate::fsutil::{write_atomic, write_json};
 use crate::node::run_node;
-use crate::plan::Plan;
-use crate::store::{NodeStatus, Status, Store};
+use crate::plan::Compiled;
+use crate::progress::Progress;
 use crate::train::Outcome;
 use crate::BenchError;
 
@@ -22,9 +21,7 @@ use crate::BenchError;
 pub struct RunOptions {
     /// Parallel jobs (default: number of cores).
     pub jobs: usize,
-    /// Run even if the folder holds results of a different plan.
-    pub force: bool,
-    /// Show progress bars.
+    /// Show progress (bars on a terminal, plain lines otherwise).
     pub progress: bool,
     /// Set to stop every job after its next checkpoint (Ctrl-C).
     pub stop: Arc<AtomicBool>,
@@ -41,7 +38,7 @@ pub struct RunSummary {
     pub failed: Vec<(String, String)>,
     /// Nodes not run because a parent diverged or failed.
     pub blocked: usize,
-    /// Nodes left unfinished (stopped).
+    /// Nodes left unfinished (stopped, or not reached).
     pub unfinished: usize,
     /// Wall time of this invocation, seconds.
     pub wall_s: f64,
@@ -72,7 +69,8 @@ pub fn lock(dir: &Path) -> Result<FolderLock, BenchError> {
     }
 }
 
-/// Checks the folder against `plan` and records the spec and plan in it.
+/// Checks the folder against `plan`, removes the temp files a killed run left, and records
+/// the spec and plan in it. Call it holding the folder's [`lock`].
 pub fn prepare(store: &Store, plan: &Plan, spec_text: &str, force: bool) -> Result<(), BenchError> {
     if let Some(old) = store.read_plan()? {
         if old.hash != plan.hash && !force {
@@ -84,27 +82,111 @@ pub fn prepare(store: &Store, plan: &Plan, spec_text: &str, force: bool) -> Resu
             )));
         }
     }
-    write_atomic(&store.dir.join("spec.toml"), spec_text.as_bytes())?;
-    write_json(&store.plan_path(), plan)
+    tb_util::fs::remove_stale_temps(&store.dir)?;
+    Ok(store.write_plan(plan, spec_text)?)
 }
 
-struct Sched {
-    status: BTreeMap<String, Status>,
-    running: HashSet<String>,
+/// Where a node stands in this invocation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum State {
+    /// To be trained (not started, or resumable from its checkpoint).
+    Waiting,
+    /// Being trained by a job.
+    Running,
+    /// Finished (now or before).
+    Done,
+    /// Ended by divergence (a result).
+    Diverged,
+    /// Ended by an error.
+    Failed,
+    /// Not to be run: an ancestor diverged or failed.
+    Blocked,
+    /// Stopped after a checkpoint (Ctrl-C); resumes on the next invocation.
+    Stopped,
 }
 
-fn style(template: &str) -> ProgressStyle {
-    ProgressStyle::with_template(template)
-        .expect("valid template")
-        .progress_chars("=> ")
+/// What a job should do next.
+enum Next<'a> {
+    /// Train this node.
+    Run(&'a Node),
+    /// Nothing is ready; wait for a running job to finish.
+    Wait,
+    /// Nothing is left to start.
+    Finished,
+}
+
+/// Which node runs when: parents before children, children of nodes that cannot finish
+/// blocked, nothing new once stopping.
+struct Scheduler<'a> {
+    plan: &'a Plan,
+    state: BTreeMap<&'a str, State>,
+}
+
+impl<'a> Scheduler<'a> {
+    /// The states from the stored statuses (a failure or block is retried on a rerun;
+    /// divergence is a result).
+    fn new(plan: &'a Plan, store: &Store) -> Result<Self, BenchError> {
+        let mut state = BTreeMap::new();
+        for n in &plan.nodes {
+            let s = match store.node_status(&n.id)?.status {
+                Status::Done => State::Done,
+                Status::Diverged => State::Diverged,
+                Status::Pending | Status::Running | Status::Failed | Status::Blocked => {
+                    State::Waiting
+                }
+            };
+            state.insert(n.id.as_str(), s);
+        }
+        let mut s = Scheduler { plan, state };
+        s.block_descendants();
+        Ok(s)
+    }
+
+    /// Marks every waiting node below a diverged, failed or blocked one as blocked.
+    fn block_descendants(&mut self) {
+        // Nodes are ordered parents first, so one pass reaches every descendant.
+        for n in &self.plan.nodes {
+            if let Some(p) = &n.parent {
+                let bad = matches!(
+                    self.state[p.as_str()],
+                    State::Diverged | State::Failed | State::Blocked
+                );
+                if bad && self.state[n.id.as_str()] == State::Waiting {
+                    self.state.insert(&n.id, State::Blocked);
+                }
+            }
+        }
+    }
+
+    fn next(&mut self, stopping: bool) -> Next<'a> {
+        if !stopping {
+            let ready = self.plan.nodes.iter().find(|n| {
+                self.state[n.id.as_str()] == State::Waiting
+                    && n.parent
+                        .as_ref()
+                        .is_none_or(|p| self.state[p.as_str()] == State::Done)
+            });
+            if let Some(n) = ready {
+                self.state.insert(&n.id, State::Running);
+                return Next::Run(n);
+            }
+        }
+        if self.state.values().any(|s| *s == State::Running) {
+            Next::Wait
+        } else {
+            Next::Finished
+        }
+    }
+
+    fn finish(&mut self, id: &'a str, state: State) {
+        self.state.insert(id, state);
+        self.block_descendants();
+    }
 }
 
 /// `run-id phase env` of a node (its first run; shared nodes say how many runs share them).
-fn job_label(plan: &Plan, node: &crate::plan::Node) -> String {
-    let run = node
-        .runs
-        .first()
-        .and_then(|id| plan.runs.iter().find(|r| &r.id == id));
+fn job_label(plan: &Plan, node: &Node) -> String {
+    let run = node.runs.first().and_then(|id| plan.run(id));
     let phase = run
         .and_then(|r| r.phases.iter().find(|p| p.node == node.id))
         .map_or("", |p| p.name.as_str());
@@ -120,204 +202,188 @@ fn job_label(plan: &Plan, node: &crate::plan::Node) -> String {
     )
 }
 
-/// Runs every node of `plan` that is not done yet.
-pub fn run(plan: &Plan, store: &Store, opts: &RunOptions) -> Result<RunSummary, BenchError> {
+/// Runs every node of the plan that is not done yet.
+pub fn run(
+    compiled: &Compiled,
+    store: &Store,
+    opts: &RunOptions,
+) -> Result<RunSummary, BenchError> {
+    let plan = &compiled.plan;
     let started = Instant::now();
-    let mut sched = Sched {
-        status: BTreeMap::new(),
-        running: HashSet::new(),
-    };
-    for n in &plan.nodes {
-        let mut s = store.node_status(&n.id);
-        // A failure is retried on a rerun; divergence is a result.
-        if s.status == Status::Failed || s.status == Status::Blocked {
-            s = NodeStatus {
-                status: Status::Pending,
-                ..s
-            };
-            s.error = None;
-            store.set_node_status(&n.id, &s)?;
-        }
-        sched.status.insert(n.id.clone(), s.status);
-    }
+    let sched = Scheduler::new(plan, store)?;
     for run in &plan.runs {
         store.write_manifest(plan, run)?;
     }
-    let multi = MultiProgress::with_draw_target(if opts.progress {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    });
     let total_steps: u64 = plan.nodes.iter().map(|n| n.steps).sum();
-    let overall = multi.add(ProgressBar::new(total_steps));
-    overall.set_style(style(
-        "{prefix:.bold} [{elapsed_precise}] [{wide_bar}] {pos}/{len} steps  ETA {eta}  {msg}",
-    ));
-    overall.set_prefix(plan.name.clone());
-    // Steps already done, finished nodes and the checkpointed part of unfinished ones.
-    let done_steps: u64 = plan
-        .nodes
-        .iter()
-        .map(|n| store.node_status(&n.id).phase_step.min(n.steps))
-        .sum();
-    overall.set_position(done_steps);
-    let phases_done = Arc::new(std::sync::atomic::AtomicUsize::new(
-        plan.nodes
-            .iter()
-            .filter(|n| sched.status[&n.id] == Status::Done)
-            .count(),
-    ));
-    overall.set_message(format!(
-        "{}/{} phases done",
-        phases_done.load(Ordering::Relaxed),
-        plan.nodes.len()
-    ));
-    let state = Arc::new((Mutex::new(sched), Condvar::new()));
-    let failures: Arc<Mutex<Vec<(String, String)>>> = Arc::default();
-    let jobs = opts.jobs.max(1);
+    // Steps already done: finished nodes and the checkpointed part of unfinished ones.
+    let mut done_steps = 0;
+    for n in &plan.nodes {
+        done_steps += store.node_status(&n.id)?.phase_step.min(n.steps);
+    }
+    let progress = Progress::new(opts.progress, &plan.name, total_steps, done_steps);
+    let phases_done = AtomicUsize::new(sched.state.values().filter(|s| **s == State::Done).count());
+    let message = |n: usize| format!("{n}/{} phases done", plan.nodes.len());
+    progress.set_message(message(phases_done.load(Ordering::Relaxed)));
+    let shared = (Mutex::new(sched), Condvar::new());
+    let failures: Mutex<Vec<(String, String)>> = Mutex::default();
     std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            let (state, failures, multi, overall, phases_done) = (
-                state.clone(),
-                failures.clone(),
-                &multi,
-                &overall,
-                phases_done.clone(),
-            );
-            scope.spawn(move || loop {
+        for _ in 0..opts.jobs.max(1) {
+            scope.spawn(|| loop {
                 let node = {
-                    let (lock, cvar) = &*state;
-                    let mut s = lock.lock().unwrap();
+                    let (lock, cvar) = &shared;
+                    let mut s = lock.lock().unwrap_or_else(|e| e.into_inner());
                     loop {
-                        if opts.stop.load(Ordering::Relaxed) {
-                            return;
+                        match s.next(opts.stop.load(Ordering::Relaxed)) {
+                            Next::Run(n) => break n,
+                            Next::Wait => s = cvar.wait(s).unwrap_or_else(|e| e.into_inner()),
+                            Next::Finished => return,
                         }
-                        let ready = plan.nodes.iter().find(|n| {
-                            let st = s.status[&n.id];
-                            !s.running.contains(&n.id)
-                                && matches!(st, Status::Pending | Status::Running)
-                                && n.parent
-                                    .as_ref()
-                                    .is_none_or(|p| s.status[p] == Status::Done)
-                        });
-                        if let Some(n) = ready {
-                            s.running.insert(n.id.clone());
-                            break n;
-                        }
-                        // Block children of nodes that cannot finish.
-                        let mut changed = false;
-                        for n in &plan.nodes {
-                            if let Some(p) = &n.parent {
-                                let ps = s.status[p];
-                                if matches!(ps, Status::Diverged | Status::Failed | Status::Blocked)
-                                    && s.status[&n.id] == Status::Pending
-                                {
-                                    s.status.insert(n.id.clone(), Status::Blocked);
-                                    changed = true;
-                                }
-                            }
-                        }
-                        if changed {
-                            cvar.notify_all();
-                            continue;
-                        }
-                        if s.running.is_empty() {
-                            return;
-                        }
-                        s = cvar.wait(s).unwrap();
                     }
                 };
-                let bar = multi.add(ProgressBar::new(node.steps));
-                bar.set_style(style("  {prefix:<60!} [{bar:30}] {pos:>7}/{len:7} {msg}"));
-                bar.set_prefix(job_label(plan, node));
-                let result = run_node(
-                    plan,
-                    store,
-                    node,
-                    opts.stop.clone(),
-                    Some(bar.clone()),
-                    Some(overall.clone()),
-                );
-                if matches!(result, Ok(Outcome::Done)) {
-                    let n = phases_done.fetch_add(1, Ordering::Relaxed) + 1;
-                    overall.set_message(format!("{n}/{} phases done", plan.nodes.len()));
-                }
-                bar.finish_and_clear();
-                let status = match result {
-                    Ok(Outcome::Done) => Status::Done,
-                    Ok(Outcome::Diverged { .. }) => Status::Diverged,
-                    Ok(Outcome::Stopped) => Status::Running,
+                let status = store.node_status(&node.id).map_or(0, |s| s.phase_step);
+                let job = progress.job(job_label(plan, node), node.steps, status);
+                let state = match run_node(compiled, store, node, opts.stop.clone(), Some(job)) {
+                    Ok(Outcome::Done) => {
+                        let n = phases_done.fetch_add(1, Ordering::Relaxed) + 1;
+                        progress.set_message(message(n));
+                        State::Done
+                    }
+                    Ok(Outcome::Diverged { .. }) => State::Diverged,
+                    Ok(Outcome::Stopped) => State::Stopped,
                     Err(e) => {
                         let msg = e.to_string();
-                        let mut s = store.node_status(&node.id);
-                        s.status = Status::Failed;
-                        s.error = Some(msg.clone());
-                        let _ = store.set_node_status(&node.id, &s);
-                        failures.lock().unwrap().push((node.id.clone(), msg));
-                        Status::Failed
+                        if let Ok(mut s) = store.node_status(&node.id) {
+                            s.status = Status::Failed;
+                            s.error = Some(msg.clone());
+                            let _ = store.set_node_status(&node.id, &s);
+                        }
+                        failures
+                            .lock()
+                            .unwrap_or_else(|e| e.into_inner())
+                            .push((node.id.clone(), msg));
+                        State::Failed
                     }
                 };
                 for run in plan.runs.iter().filter(|r| node.runs.contains(&r.id)) {
                     let _ = store.write_manifest(plan, run);
                 }
-                let (lock, cvar) = &*state;
-                let mut s = lock.lock().unwrap();
-                s.running.remove(&node.id);
-                s.status.insert(
-                    node.id.clone(),
-                    if status == Status::Running {
-                        Status::Running
-                    } else {
-                        status
-                    },
-                );
-                if status == Status::Running {
-                    // Stopped: do not pick it up again in this invocation.
-                    s.status.insert(node.id.clone(), Status::Blocked);
-                }
+                let (lock, cvar) = &shared;
+                lock.lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .finish(&node.id, state);
                 cvar.notify_all();
             });
         }
     });
-    overall.finish_and_clear();
+    progress.finish();
+    let sched = shared.0.into_inner().unwrap_or_else(|e| e.into_inner());
     let mut summary = RunSummary {
         wall_s: started.elapsed().as_secs_f64(),
+        failed: failures.into_inner().unwrap_or_else(|e| e.into_inner()),
         ..Default::default()
     };
     for n in &plan.nodes {
-        let s = store.node_status(&n.id);
-        match s.status {
-            Status::Done => summary.done += 1,
-            Status::Diverged => summary.diverged += 1,
-            Status::Failed => {}
-            Status::Pending => {
-                let parent_bad = n.parent.as_ref().is_some_and(|p| {
-                    matches!(
-                        store.node_status(p).status,
-                        Status::Diverged | Status::Failed | Status::Blocked
-                    )
-                });
-                if parent_bad {
-                    summary.blocked += 1;
-                    store.set_node_status(
-                        &n.id,
-                        &NodeStatus {
-                            status: Status::Blocked,
-                            ..s
-                        },
-                    )?;
-                } else {
-                    summary.unfinished += 1;
-                }
+        match sched.state[n.id.as_str()] {
+            State::Done => summary.done += 1,
+            State::Diverged => summary.diverged += 1,
+            State::Failed => {}
+            State::Blocked => {
+                summary.blocked += 1;
+                let s = store.node_status(&n.id)?;
+                store.set_node_status(
+                    &n.id,
+                    &NodeStatus {
+                        status: Status::Blocked,
+                        ..s
+                    },
+                )?;
             }
-            Status::Blocked => summary.blocked += 1,
-            Status::Running => summary.unfinished += 1,
+            State::Waiting | State::Running | State::Stopped => summary.unfinished += 1,
         }
     }
-    summary.failed = failures.lock().unwrap().clone();
     for run in &plan.runs {
-        store.write_run_evals(run)?;
+        store.write_run_logs(run, plan.loop_config.tensorboard)?;
         store.write_manifest(plan, run)?;
     }
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tb_results::plan::EnvRef;
+
+    fn node(id: &str, parent: Option<&str>) -> Node {
+        Node {
+            id: id.into(),
+            parent: parent.map(String::from),
+            algo: "td3".into(),
+            seed: 0,
+            agent: serde_json::json!({}),
+            env: EnvRef {
+                id: "Hopper-v5".into(),
+                changes: vec![],
+            },
+            steps: 10,
+            transfer_in: None,
+            runs: vec![],
+        }
+    }
+
+    fn plan(nodes: Vec<Node>) -> Plan {
+        Plan {
+            name: "t".into(),
+            hash: String::new(),
+            scale: 1.0,
+            loop_config: Default::default(),
+            report: Default::default(),
+            runs: vec![],
+            nodes,
+        }
+    }
+
+    #[test]
+    fn parents_first_children_of_a_divergence_blocked_nothing_new_when_stopping() {
+        // a -> b -> c, d alone.
+        let p = plan(vec![
+            node("a", None),
+            node("b", Some("a")),
+            node("c", Some("b")),
+            node("d", None),
+        ]);
+        let mut s = Scheduler {
+            plan: &p,
+            state: p
+                .nodes
+                .iter()
+                .map(|n| (n.id.as_str(), State::Waiting))
+                .collect(),
+        };
+        let Next::Run(first) = s.next(false) else {
+            panic!()
+        };
+        assert_eq!(first.id, "a");
+        let Next::Run(second) = s.next(false) else {
+            panic!()
+        };
+        assert_eq!(second.id, "d", "b waits for a");
+        assert!(matches!(s.next(false), Next::Wait));
+        s.finish("a", State::Diverged);
+        assert_eq!(
+            (s.state["b"], s.state["c"]),
+            (State::Blocked, State::Blocked)
+        );
+        s.finish("d", State::Stopped);
+        assert!(matches!(s.next(false), Next::Finished));
+        // Stopping: nothing new starts even if something is ready.
+        let mut s = Scheduler {
+            plan: &p,
+            state: p
+                .nodes
+                .iter()
+                .map(|n| (n.id.as_str(), State::Waiting))
+                .collect(),
+        };
+        assert!(matches!(s.next(true), Next::Finished));
+    }
 }

@@ -4,8 +4,10 @@ use std::path::Path;
 
 use serde_json::{Map, Value};
 
+use tb_agents::AgentConfig;
+
 use crate::train::LoopConfig;
-use crate::{Algo, BenchError};
+use crate::BenchError;
 
 /// What a run's training is configured with, besides env, algorithm, seed and steps.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -88,9 +90,9 @@ impl Settings {
         Ok(())
     }
 
-    /// Checks the agent overrides against `algo`'s config (names, types, ranges).
-    pub fn validate(&self, algo: Algo) -> Result<(), BenchError> {
-        algo.config(&Value::Object(self.agent.clone())).map(|_| ())
+    /// The config of `algorithm` with these overrides (names, types and ranges checked).
+    pub fn agent_config(&self, algorithm: &str) -> Result<AgentConfig, BenchError> {
+        Ok(AgentConfig::parse(algorithm, &self.agent)?)
     }
 }
 
@@ -109,11 +111,11 @@ mod tests {
         assert_eq!(s.agent["hidden"], serde_json::json!([256, 256]));
         assert_eq!(s.loop_config.eval_every, 1000);
         assert_eq!(s.loop_config.updates, crate::UpdateSchedule::EpisodeEnd);
-        assert!(s.validate(Algo::Td3).is_ok());
+        assert!(s.agent_config("td3").is_ok());
         let e = s.set("loop.nope=1").unwrap_err().to_string();
         assert!(e.contains("eval_every") && e.contains("updates"), "{e}");
         s.set("batch_sise=3").unwrap();
-        let e = s.validate(Algo::Td3).unwrap_err().to_string();
+        let e = s.agent_config("td3").unwrap_err().to_string();
         assert!(e.contains("unknown td3 config field `batch_sise`"), "{e}");
     }
 }

@@ -2,36 +2,21 @@
 //! is reported with its line, field and the valid choices; unknown keys are errors.
 //! The format is documented in docs/spec.md.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
+use tb_agents::registry;
+use tb_agents::transfer::{select_layers, split_patterns};
+use tb_agents::AgentConfig;
 use tb_envs::Change;
+use tb_results::settings::METRICS_FIELDS;
 
 use crate::spec_lines::Lines;
-use crate::train::LoopConfig;
-use crate::{Algo, BenchError};
+use crate::BenchError;
+use tb_results::{LoopConfig, MetricsConfig};
 
-/// An env with dynamics changes.
-#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub struct EnvRef {
-    /// Env id.
-    pub id: String,
-    /// Changes, in order.
-    pub changes: Vec<Change>,
-}
-
-impl EnvRef {
-    /// `Hopper-v5` or `Hopper-v5[foot.length*=0.5]`.
-    pub fn label(&self) -> String {
-        if self.changes.is_empty() {
-            self.id.clone()
-        } else {
-            format!("{}[{}]", self.id, changes_text(&self.changes))
-        }
-    }
-}
+pub use tb_results::plan::{BufferMode, EnvRef, OptimizerMode, TransferSpec};
 
 /// Changes in canonical form joined with `;`.
 pub fn changes_text(changes: &[Change]) -> String {
@@ -40,39 +25,6 @@ pub fn changes_text(changes: &[Change]) -> String {
         .map(ToString::to_string)
         .collect::<Vec<_>>()
         .join(";")
-}
-
-/// What happens to the replay buffer at a transfer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum BufferMode {
-    /// Start the new phase with an empty buffer (the paper).
-    Clear,
-    /// Keep the transitions (needs equal observation and action sizes).
-    Keep,
-}
-
-/// What happens to the optimizer state at a transfer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum OptimizerMode {
-    /// Fresh Adam moments and step counts (the paper).
-    Reset,
-    /// Copied tensors keep the source's Adam state.
-    Keep,
-}
-
-/// A layer transfer into a fresh agent.
-#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub struct TransferSpec {
-    /// Layer patterns, comma-separated (`l2`, `l1,l2`, `actor.l3`).
-    pub layers: String,
-    /// Whether target networks receive the copy too.
-    pub targets: bool,
-    /// Replay buffer handling.
-    pub buffer: BufferMode,
-    /// Optimizer handling.
-    pub optimizer: OptimizerMode,
 }
 
 /// One phase of a `chain` experiment.
@@ -150,28 +102,29 @@ pub struct Experiment {
 }
 
 /// A validated spec.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Spec {
     /// Name of the spec.
     pub name: String,
-    /// Algorithms to run.
-    pub algorithms: Vec<Algo>,
+    /// The algorithms to run, each with its full config (defaults, then the common `[agent]`
+    /// fields, then `[agent.NAME]`), typed and validated.
+    pub agents: Vec<AgentConfig>,
     /// Seeds.
     pub seeds: Vec<u64>,
-    /// Agent config overrides per algorithm (common `[agent]` fields merged with `[agent.td3]`).
-    pub agent: BTreeMap<Algo, Map<String, Value>>,
     /// Loop options.
     pub loop_config: LoopConfig,
     /// Experiments.
     pub experiments: Vec<Experiment>,
     /// Metric options of the report (`[report]`).
-    pub report: crate::metrics::MetricsConfig,
+    pub report: MetricsConfig,
 }
 
 /// Collects problems while walking the document.
 struct Check<'a> {
     lines: &'a Lines,
     problems: Vec<(usize, String)>,
+    /// (algorithm, its layer names), to check transfer patterns against.
+    layers: Vec<(&'static str, Vec<String>)>,
 }
 
 type Table = toml::Table;
@@ -223,7 +176,16 @@ impl Check<'_> {
         }
     }
 
-    fn steps(&mut self, t: &Table, path: &str, key: &str, default: Option<u64>) -> Option<u64> {
+    /// A count of env steps: at least 1 (a phase of 0 steps, e.g. a transfer from an
+    /// untrained source, is almost surely a typo), or 0 where `zero_means` says what it means.
+    fn steps(
+        &mut self,
+        t: &Table,
+        path: &str,
+        key: &str,
+        default: Option<u64>,
+        zero_means: Option<&str>,
+    ) -> Option<u64> {
         let p = join(path, key);
         match t.get(key) {
             None if default.is_some() => default,
@@ -231,9 +193,11 @@ impl Check<'_> {
                 self.problem(&p, "missing (required): a number of env steps");
                 None
             }
-            Some(toml::Value::Integer(n)) if *n >= 0 => Some(*n as u64),
+            Some(toml::Value::Integer(0)) if zero_means.is_some() => Some(0),
+            Some(toml::Value::Integer(n)) if *n >= 1 => Some(*n as u64),
             Some(v) => {
-                self.problem(&p, format!("expected a non-negative integer, found {v}"));
+                let zero = zero_means.map_or(String::new(), |m| format!(" (or 0: {m})"));
+                self.problem(&p, format!("expected a positive integer{zero}, found {v}"));
                 None
             }
         }
@@ -271,7 +235,7 @@ impl Check<'_> {
         match tb_envs::validate(id, changes) {
             Ok(()) => Some(EnvRef {
                 id: id.to_string(),
-                changes: changes.to_vec(),
+                changes: changes.iter().map(ToString::to_string).collect(),
             }),
             Err(e) => {
                 let at = if matches!(e, tb_envs::EnvError::InvalidChanges { .. }) {
@@ -325,13 +289,19 @@ impl Check<'_> {
         let layers = self
             .string(t, path, layers_key, Some(default_layers))
             .unwrap_or_default();
-        for pat in layers.split(',').map(str::trim) {
-            if !valid_layer_pattern(pat) {
-                self.problem(
-                    &join(path, layers_key),
-                    format!("`{pat}` is not a layer; valid: l1, l2, l3, or NET.lN with NET one of actor, critic, critic1, critic2, actor_target, critic1_target, critic2_target (comma-separated)"),
-                );
-            }
+        // One grammar, the agents crate's, asked of each algorithm's own layer names.
+        let patterns = split_patterns(&layers);
+        let errors: Vec<String> = self
+            .layers
+            .iter()
+            .filter_map(|(algo, names)| {
+                select_layers(&patterns, names)
+                    .err()
+                    .map(|e| format!("{algo}: {e}"))
+            })
+            .collect();
+        for e in errors {
+            self.problem(&join(path, layers_key), e);
         }
         let buffer = match self.string(t, path, "buffer", Some("clear")).as_deref() {
             Some("keep") => BufferMode::Keep,
@@ -370,21 +340,6 @@ fn join(path: &str, key: &str) -> String {
     } else {
         format!("{path}.{key}")
     }
-}
-
-/// `l2`, `actor.l3`, `critic1_target.l1`, ...
-pub fn valid_layer_pattern(p: &str) -> bool {
-    let layer = p.rsplit('.').next().unwrap_or("");
-    let net_ok = match p.rsplit_once('.') {
-        None => true,
-        Some((net, _)) => ["actor", "critic", "critic1", "critic2"]
-            .iter()
-            .any(|n| net == *n || net == format!("{n}_target")),
-    };
-    net_ok
-        && layer.len() > 1
-        && layer.starts_with('l')
-        && layer[1..].parse::<u32>().is_ok_and(|n| n >= 1)
 }
 
 const TOP_KEYS: &[&str] = &[
@@ -432,22 +387,41 @@ impl Spec {
         let mut c = Check {
             lines: &lines,
             problems: Vec::new(),
+            layers: Vec::new(),
         };
         c.keys(&doc, "", TOP_KEYS);
         let name = c.string(&doc, "", "name", None).unwrap_or_default();
         let algorithms = parse_algorithms(&mut c, doc.get("algorithms"));
         let seeds = parse_seeds(&mut c, doc.get("seeds"));
-        let agent = parse_agent(&mut c, doc.get("agent"), &algorithms);
+        let agents = parse_agent(&mut c, doc.get("agent"), &algorithms);
+        // Layer names of each algorithm, from its config (or its defaults when the config
+        // has problems, so that transfer patterns are still checked).
+        for name in &algorithms {
+            let config = match agents.iter().find(|a| a.algorithm() == *name) {
+                Some(a) => a.clone(),
+                None => match registry::find(name) {
+                    Ok(e) => e.default_config(),
+                    Err(_) => continue,
+                },
+            };
+            match config.layer_names() {
+                Ok(names) => c.layers.push((config.algorithm(), names)),
+                Err(e) => c.problem("agent", format!("{name}: {e}")),
+            }
+        }
         let loop_config = parse_loop(&mut c, doc.get("loop"));
         let report = match doc
             .get("report")
             .cloned()
-            .map(toml::Value::try_into::<crate::metrics::MetricsConfig>)
+            .map(toml::Value::try_into::<MetricsConfig>)
         {
             None => Default::default(),
             Some(Ok(r)) => r,
             Some(Err(e)) => {
-                c.problem("report", format!("{}; fields: asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_tolerance", e.message()));
+                c.problem(
+                    "report",
+                    format!("{}; fields: {METRICS_FIELDS}", e.message()),
+                );
                 Default::default()
             }
         };
@@ -485,9 +459,8 @@ impl Spec {
         if c.problems.is_empty() {
             Ok(Spec {
                 name,
-                algorithms,
+                agents,
                 seeds,
-                agent,
                 loop_config,
                 experiments,
                 report,
@@ -503,27 +476,31 @@ impl Spec {
     }
 }
 
-fn parse_algorithms(c: &mut Check, v: Option<&toml::Value>) -> Vec<Algo> {
+fn parse_algorithms(c: &mut Check, v: Option<&toml::Value>) -> Vec<&'static str> {
+    let valid = registry::names().join(", ");
     let Some(v) = v else {
-        return Algo::ALL.to_vec();
+        return registry::builtins().iter().map(|e| e.name()).collect();
     };
     let Some(items) = v.as_array() else {
-        c.problem("algorithms", "expected an array, e.g. [\"td3\", \"ddpg\"]");
+        c.problem(
+            "algorithms",
+            format!("expected an array, e.g. [\"td3\", \"ddpg\"]; valid: {valid}"),
+        );
         return Vec::new();
     };
     let mut out = Vec::new();
     for (i, a) in items.iter().enumerate() {
-        match a.as_str().map(Algo::parse) {
-            Some(Ok(a)) if !out.contains(&a) => out.push(a),
+        match a.as_str().map(registry::find) {
+            Some(Ok(e)) if !out.contains(&e.name()) => out.push(e.name()),
             Some(Ok(_)) => c.problem(&format!("algorithms[{i}]"), "listed twice"),
             _ => c.problem(
                 &format!("algorithms[{i}]"),
-                format!("`{a}` is not an algorithm; valid: td3, ddpg"),
+                format!("`{a}` is not an algorithm; valid: {valid}"),
             ),
         }
     }
     if out.is_empty() && c.problems.is_empty() {
-        c.problem("algorithms", "empty; valid: td3, ddpg");
+        c.problem("algorithms", format!("empty; valid: {valid}"));
     }
     out
 }
@@ -559,56 +536,54 @@ fn to_json(v: &toml::Value) -> Value {
     serde_json::to_value(v).expect("TOML is JSON")
 }
 
+/// The config of each algorithm: its defaults, the common `[agent]` fields, then its own
+/// `[agent.NAME]` table. Unknown fields point at their line and list the valid ones.
 fn parse_agent(
     c: &mut Check,
     v: Option<&toml::Value>,
-    algorithms: &[Algo],
-) -> BTreeMap<Algo, Map<String, Value>> {
+    algorithms: &[&'static str],
+) -> Vec<AgentConfig> {
     let mut common = Map::new();
-    let mut per: BTreeMap<Algo, Map<String, Value>> = BTreeMap::new();
+    let mut per: Vec<(String, Map<String, Value>)> = Vec::new();
     if let Some(v) = v {
         let Some(t) = v.as_table() else {
             c.problem("agent", "expected a table of agent config fields");
-            return BTreeMap::new();
+            return Vec::new();
         };
         for (k, v) in t {
-            match (Algo::parse(k), v.as_table()) {
-                (Ok(a), Some(sub)) => {
-                    per.insert(
-                        a,
-                        sub.iter().map(|(k, v)| (k.clone(), to_json(v))).collect(),
-                    );
-                }
+            match (registry::find(k), v.as_table()) {
+                (Ok(_), Some(sub)) => per.push((
+                    k.clone(),
+                    sub.iter().map(|(k, v)| (k.clone(), to_json(v))).collect(),
+                )),
                 _ => {
                     common.insert(k.clone(), to_json(v));
                 }
             }
         }
     }
-    let mut out = BTreeMap::new();
+    let mut out = Vec::new();
     for &a in algorithms {
-        let defaults = a.default_config();
-        let valid: Vec<&str> = defaults
-            .as_object()
-            .expect("object")
-            .keys()
-            .map(String::as_str)
-            .collect();
-        let own = per.remove(&a).unwrap_or_default();
+        let Ok(entry) = registry::find(a) else {
+            continue;
+        };
+        let fields = entry.fields();
+        let valid: Vec<&str> = fields.iter().map(|f| f.0).collect();
+        let own = per
+            .iter()
+            .find(|(n, _)| n == a)
+            .map(|p| p.1.clone())
+            .unwrap_or_default();
         let mut unknown = false;
         for (k, section) in common
             .keys()
             .map(|k| (k, "agent".to_string()))
-            .chain(own.keys().map(|k| (k, format!("agent.{}", a.name()))))
+            .chain(own.keys().map(|k| (k, format!("agent.{a}"))))
         {
             if !valid.contains(&k.as_str()) {
                 c.problem(
                     &format!("{section}.{k}"),
-                    format!(
-                        "unknown {} config field; valid: {}",
-                        a.name(),
-                        valid.join(", ")
-                    ),
+                    format!("unknown {a} config field; valid: {}", valid.join(", ")),
                 );
                 unknown = true;
             }
@@ -616,11 +591,11 @@ fn parse_agent(
         let mut m = common.clone();
         m.extend(own);
         if !unknown {
-            if let Err(e) = a.config(&Value::Object(m.clone())) {
-                c.problem("agent", e.to_string());
+            match AgentConfig::parse(a, &m) {
+                Ok(config) => out.push(config),
+                Err(e) => c.problem(&format!("agent.{a}"), e.to_string()),
             }
         }
-        out.insert(a, m);
     }
     out
 }
@@ -648,7 +623,7 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
         "baseline" => {
             c.keys(t, path, &["name", "kind", "env", "changes", "steps"]);
             let env = c.env(t, path, "env", "changes");
-            let steps = c.steps(t, path, "steps", None);
+            let steps = c.steps(t, path, "steps", None, None);
             ExperimentKind::Baseline {
                 env: env?,
                 steps: steps?,
@@ -671,14 +646,15 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
             c.keys(t, path, &valid);
             let source = c.env(t, path, "source", "source_changes");
             let target = c.env(t, path, "target", "target_changes");
-            let source_steps = c.steps(t, path, "source_steps", None);
-            let target_steps = c.steps(t, path, "target_steps", None);
+            let source_steps = c.steps(t, path, "source_steps", None, None);
+            let target_steps = c.steps(t, path, "target_steps", None, None);
             let transfer = c.transfer(t, path, "transfer", "l2");
             let baseline_steps = c.steps(
                 t,
                 path,
                 "baseline_steps",
                 Some(source_steps.unwrap_or(0) + target_steps.unwrap_or(0)),
+                Some("no baseline"),
             );
             if let (Some(s), Some(tg)) = (&source, &target) {
                 if transfer.buffer == BufferMode::Keep && s.id != tg.id {
@@ -720,7 +696,8 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
                             _ => c.change_list(Some(item), &p),
                         };
                         if let (Some(list), Some(env)) = (list, &env) {
-                            let mut all = env.changes.clone();
+                            // The base changes are valid (env is Some): parsing them again reports nothing.
+                            let mut all = c.change_list(t.get("base_changes"), &join(path, "base_changes")).unwrap_or_default();
                             all.extend(list.iter().cloned());
                             c.check_env(&env.id, &all, &p, &p);
                             alternatives.push(list);
@@ -729,10 +706,10 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
                 }
                 _ => c.problem(&join(path, "changes"), "missing: a list of alternatives, e.g. [\"pole.mass*=3\", [\"pole.mass*=4\", \"gravity=-4.9\"]]"),
             }
-            let pre_steps = c.steps(t, path, "pre_steps", None);
-            let post_steps = c.steps(t, path, "post_steps", None);
+            let pre_steps = c.steps(t, path, "pre_steps", None, None);
+            let post_steps = c.steps(t, path, "post_steps", None, None);
             let transfer = c.transfer(t, path, "transfer", "l1,l2");
-            let threshold_k = c.steps(t, path, "threshold_k", Some(3)).unwrap_or(3).max(1) as usize;
+            let threshold_k = c.steps(t, path, "threshold_k", Some(3), None).unwrap_or(3) as usize;
             let baseline = c.boolean(t, path, "baseline", false);
             ExperimentKind::DynamicsChange {
                 env: env?,
@@ -784,7 +761,7 @@ fn parse_chain(c: &mut Check, t: &Table, path: &str) -> Option<Vec<ChainPhase>> 
                     .unwrap_or_default();
                 match (
                     c.env(t, &path, "env", "changes"),
-                    c.steps(t, &path, "steps", None),
+                    c.steps(t, &path, "steps", None, None),
                 ) {
                     (Some(env), Some(steps)) => phases.push(ChainPhase::Train { name, env, steps }),
                     _ => ok = false,

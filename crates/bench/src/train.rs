@@ -5,66 +5,11 @@ use serde::{Deserialize, Serialize};
 use tb_agents::rng::Rng;
 use tb_agents::{Agent, AgentError, ReplayBuffer};
 use tb_envs::Env;
+use tb_results::train_log::TrainRow;
+pub use tb_results::{Eval, LoopConfig, UpdateSchedule};
 
+use crate::diagnostics::Window;
 use crate::BenchError;
-
-/// When the agent trains.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum UpdateSchedule {
-    /// One training iteration per env step once `start_steps` have passed (today's sfujim/TD3).
-    #[default]
-    PerStep,
-    /// At each episode end, one iteration per step of that episode, random phase included
-    /// (the TD3 paper's code).
-    EpisodeEnd,
-}
-
-/// Options of the training loop (the agent's hyperparameters live in its own config).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LoopConfig {
-    /// Evaluate every this many env steps of a phase (and at step 0 and at the phase end).
-    pub eval_every: u64,
-    /// Episodes per evaluation, without exploration noise.
-    pub eval_episodes: usize,
-    /// When the agent trains.
-    pub updates: UpdateSchedule,
-    /// Checkpoint every this many env steps (and at every phase end).
-    pub checkpoint_every: u64,
-    /// The evaluation env is reset with seed `seed + eval_seed_offset` at every evaluation.
-    pub eval_seed_offset: u64,
-}
-
-impl Default for LoopConfig {
-    fn default() -> Self {
-        Self {
-            eval_every: 5000,
-            eval_episodes: 10,
-            updates: UpdateSchedule::PerStep,
-            checkpoint_every: 10_000,
-            eval_seed_offset: 100,
-        }
-    }
-}
-
-/// One evaluation: the return and length of each episode.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Eval {
-    /// Env steps of the phase done before this evaluation.
-    pub phase_step: u64,
-    /// Undiscounted return of each episode.
-    pub returns: Vec<f64>,
-    /// Length of each episode.
-    pub lengths: Vec<u32>,
-}
-
-impl Eval {
-    /// Mean return over the episodes.
-    pub fn mean_return(&self) -> f64 {
-        self.returns.iter().sum::<f64>() / self.returns.len().max(1) as f64
-    }
-}
 
 /// The loop's own state; with the agent, buffer and env state it is a full checkpoint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -83,6 +28,12 @@ pub struct LoopState {
     pub rng: Rng,
     /// Evaluations of this phase so far.
     pub evals: Vec<Eval>,
+    /// `train.csv` rows of this phase so far (absent in checkpoints from before diagnostics).
+    #[serde(default)]
+    pub train_rows: Vec<TrainRow>,
+    /// The diagnostics accumulated since the last row.
+    #[serde(default)]
+    pub window: Window,
 }
 
 /// How a call to [`Trainer::run`] ended.
@@ -107,6 +58,10 @@ pub trait Observer {
     fn on_step(&mut self, _phase_step: u64, _state: &LoopState) {}
     /// After every evaluation.
     fn on_eval(&mut self, _eval: &Eval) -> Result<(), BenchError> {
+        Ok(())
+    }
+    /// After every `train.csv` row (every `log_every` env steps).
+    fn on_train_row(&mut self, _row: &TrainRow) -> Result<(), BenchError> {
         Ok(())
     }
     /// Asked to persist the trainer (every `checkpoint_every` steps, at the end, on stop).
@@ -172,6 +127,8 @@ impl Trainer {
             obs,
             rng: tb_agents::rng::seeded(seed ^ 0x005e_ed0f_e8b1_0a7e),
             evals: Vec::new(),
+            train_rows: Vec::new(),
+            window: Window::default(),
         };
         Self {
             env,
@@ -227,7 +184,10 @@ impl Trainer {
 
     fn train_once(&mut self) -> Result<Option<Outcome>, BenchError> {
         match self.agent.train(&self.buffer) {
-            Ok(_) => Ok(None),
+            Ok(stats) => {
+                self.state.window.add_iteration(&stats);
+                Ok(None)
+            }
             Err(AgentError::Diverged {
                 what,
                 iteration,
@@ -266,6 +226,7 @@ impl Trainer {
                 }
             }
             let s = &mut self.state;
+            s.window.add_episode(s.episode_return);
             s.episodes += 1;
             s.episode_steps = 0;
             s.episode_return = 0.0;
@@ -274,25 +235,39 @@ impl Trainer {
         Ok(None)
     }
 
+    fn log_row(&mut self, observer: &mut dyn Observer) -> Result<(), BenchError> {
+        let row = self.state.window.row(self.state.phase_step);
+        observer.on_train_row(&row)?;
+        self.state.train_rows.push(row);
+        Ok(())
+    }
+
     /// Trains until the phase has `steps` env steps (continuing from a restored state),
     /// evaluating at step 0, every `eval_every` steps and at the end, and checkpointing every
     /// `checkpoint_every` steps and at the end (after that step's evaluation).
     pub fn run(&mut self, steps: u64, observer: &mut dyn Observer) -> Result<Outcome, BenchError> {
         let every = self.config.eval_every.max(1);
         let ckpt_every = self.config.checkpoint_every.max(1);
+        let log_every = self.config.log_every.max(1);
         if self.state.phase_step == 0 {
             self.record_eval(observer)?;
         }
+        self.state.window.start_clock(self.state.phase_step);
         while self.state.phase_step < steps {
             if observer.should_stop() {
                 observer.checkpoint(self)?;
                 return Ok(Outcome::Stopped);
             }
             if let Some(outcome) = self.step()? {
+                // The last row shows what led to the divergence (Q growing before the NaN).
+                self.log_row(observer)?;
                 return Ok(outcome);
             }
             let k = self.state.phase_step;
             observer.on_step(k, &self.state);
+            if k.is_multiple_of(log_every) || k == steps {
+                self.log_row(observer)?;
+            }
             if k.is_multiple_of(every) || k == steps {
                 self.record_eval(observer)?;
             }

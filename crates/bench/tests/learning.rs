@@ -2,8 +2,9 @@
 //! the TD3 paper's settings balance InvertedPendulum-v5, which a random policy cannot, and the
 //! same seed gives bitwise the same evaluation curve.
 
+use tb_agents::AgentConfig;
 use tb_bench::train::{Eval, LoopConfig, Observer, Trainer};
-use tb_bench::{Algo, BenchError};
+use tb_bench::BenchError;
 use tb_envs::make;
 
 /// Stops once an evaluation reaches `target`.
@@ -22,16 +23,17 @@ impl Observer for UntilReturn {
     }
 }
 
-fn trainer(algo: Algo, env: &str, seed: u64, config: serde_json::Value, lc: LoopConfig) -> Trainer {
+fn trainer(algo: &str, env: &str, seed: u64, config: serde_json::Value, lc: LoopConfig) -> Trainer {
     let e = make(env, &[]).unwrap();
     let max = tb_bench::train::max_action(e.as_ref()).unwrap();
-    let agent = algo
-        .make_agent(&config, e.observation_space().dim(), &max, seed)
+    let agent = AgentConfig::parse(algo, config.as_object().unwrap())
+        .unwrap()
+        .build(e.observation_space().dim(), &max, seed)
         .unwrap();
     Trainer::new(e, make(env, &[]).unwrap(), agent, seed, lc)
 }
 
-fn learns_inverted_pendulum(algo: Algo) {
+fn learns_inverted_pendulum(algo: &str) {
     let lc = LoopConfig {
         eval_every: 2500,
         ..LoopConfig::default()
@@ -47,7 +49,7 @@ fn learns_inverted_pendulum(algo: Algo) {
     assert!(
         best >= 900.0,
         "{}: best mean eval return {best} within 30k steps: {:?}",
-        algo.name(),
+        algo,
         obs.evals
     );
     assert!(
@@ -59,12 +61,12 @@ fn learns_inverted_pendulum(algo: Algo) {
 
 #[test]
 fn td3_learns_inverted_pendulum_within_30k_steps() {
-    learns_inverted_pendulum(Algo::Td3);
+    learns_inverted_pendulum("td3");
 }
 
 #[test]
 fn ddpg_learns_inverted_pendulum_within_30k_steps() {
-    learns_inverted_pendulum(Algo::Ddpg);
+    learns_inverted_pendulum("ddpg");
 }
 
 #[test]
@@ -90,8 +92,8 @@ fn same_seed_same_evaluation_curve() {
             .flat_map(|e| e.returns.iter().map(|r| r.to_bits()))
             .collect::<Vec<_>>()
     };
-    for algo in Algo::ALL {
-        assert_eq!(curve(algo), curve(algo), "{}", algo.name());
+    for algo in ["td3", "ddpg"] {
+        assert_eq!(curve(algo), curve(algo), "{algo}");
     }
 }
 
@@ -102,7 +104,7 @@ fn hopper_training_stays_finite_and_beats_random() {
         eval_episodes: 5,
         ..LoopConfig::default()
     };
-    let mut t = trainer(Algo::Td3, "Hopper-v5", 0, serde_json::json!({}), lc);
+    let mut t = trainer("td3", "Hopper-v5", 0, serde_json::json!({}), lc);
     let outcome = t.run(4000, &mut tb_bench::train::Silent).unwrap();
     assert_eq!(outcome, tb_bench::Outcome::Done);
     let (first, last) = (

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use tb_bench::plan::Plan;
+use tb_bench::plan::compile;
 use tb_bench::spec::Spec;
 
 fn root() -> PathBuf {
@@ -58,7 +58,7 @@ fn presets_parse_and_share_source_training() {
         ("fig4b.toml", 6, 8, 2 * (50_000 + 3 * 50_000), 6 * 100_000),
     ];
     for (file, runs, nodes, shared, unshared) in cases {
-        let plan = Plan::new(&preset(file), 1.0).unwrap();
+        let plan = compile(&preset(file), 1.0).unwrap().plan;
         assert_eq!(plan.runs.len(), runs, "{file} runs");
         assert_eq!(plan.nodes.len(), nodes, "{file} nodes");
         assert_eq!(plan.total_steps(), (shared, unshared), "{file} steps");
@@ -74,21 +74,21 @@ fn presets_parse_and_share_source_training() {
 
 #[test]
 fn scale_multiplies_steps_intervals_and_start_steps() {
-    let plan = Plan::new(&preset("fig4a.toml"), 0.1).unwrap();
+    let plan = compile(&preset("fig4a.toml"), 0.1).unwrap().plan;
     assert_eq!(plan.loop_config.eval_every, 500);
     assert_eq!(plan.loop_config.checkpoint_every, 1000);
     assert!(plan.nodes.iter().all(|n| n.steps == 5000));
     assert!(plan.nodes.iter().all(|n| n.agent["start_steps"] == 100));
     assert_ne!(
         plan.hash,
-        Plan::new(&preset("fig4a.toml"), 1.0).unwrap().hash
+        compile(&preset("fig4a.toml"), 1.0).unwrap().plan.hash
     );
-    assert!(Plan::new(&preset("fig4a.toml"), 0.0).is_err());
+    assert!(compile(&preset("fig4a.toml"), 0.0).is_err());
 }
 
 #[test]
 fn strong_transfer_offsets_count_source_steps() {
-    let plan = Plan::new(&preset("fig2a.toml"), 1.0).unwrap();
+    let plan = compile(&preset("fig2a.toml"), 1.0).unwrap().plan;
     let run = plan
         .runs
         .iter()

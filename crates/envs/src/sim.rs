@@ -22,6 +22,8 @@ const _: fn() = || {
 impl Sim {
     /// Wraps a compiled model.
     pub fn new(model: MjModel, frame_skip: usize) -> Self {
+        // For a model compiled outside this crate; a no-op after `model::compile`.
+        crate::model::route_mujoco_log();
         let data = MjData::new(Box::new(model));
         let init_qpos = data.qpos().to_vec();
         let init_qvel = data.qvel().to_vec();

@@ -24,7 +24,7 @@ pub fn synthetic_buffer(obs_dim: usize, act_dim: usize, n: usize, seed: u64) -> 
 /// Every parameter of every network, flattened in name order.
 pub fn all_params(agent: &dyn Agent) -> Vec<(String, Vec<u32>)> {
     agent
-        .named_parameters()
+        .params()
         .into_iter()
         .map(|t| (t.name, t.data.iter().map(|v| v.to_bits()).collect()))
         .collect()

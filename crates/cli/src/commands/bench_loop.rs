@@ -3,8 +3,8 @@
 
 use std::time::Instant;
 
+use tb_agents::AgentConfig;
 use tb_bench::train::{max_action, LoopConfig, Silent, Trainer};
-use tb_bench::Algo;
 use tb_envs::make;
 
 /// Full-loop env steps/s (env step + one training iteration) on Hopper-v5, TD3 and DDPG at the
@@ -24,7 +24,7 @@ pub struct Args {
 }
 
 /// sfujim's loop in PyTorch on the same env, steps/s, when the venv has torch and gymnasium.
-fn torch_loop(python: &str, algo: Algo, env: &str, steps: u64) -> Option<f64> {
+fn torch_loop(python: &str, algo: &str, env: &str, steps: u64) -> Option<f64> {
     if !std::path::Path::new(python).exists() {
         return None;
     }
@@ -32,7 +32,7 @@ fn torch_loop(python: &str, algo: Algo, env: &str, steps: u64) -> Option<f64> {
         .args([
             "crates/agents/tools/torch_loop_bench.py",
             "--algo",
-            algo.name(),
+            algo,
             "--env",
             env,
             "--steps",
@@ -43,11 +43,10 @@ fn torch_loop(python: &str, algo: Algo, env: &str, steps: u64) -> Option<f64> {
     String::from_utf8_lossy(&out.stdout).trim().parse().ok()
 }
 
-fn loop_speed(algo: Algo, env: &str, steps: u64, seed: u64) -> anyhow::Result<f64> {
+fn loop_speed(algo: &str, env: &str, steps: u64, seed: u64) -> anyhow::Result<f64> {
     let e = make(env, &[])?;
     let max = max_action(e.as_ref())?;
-    let agent = algo.make_agent(
-        &serde_json::json!({}),
+    let agent = AgentConfig::parse(algo, &Default::default())?.build(
         e.observation_space().dim(),
         &max,
         seed,
@@ -72,7 +71,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     );
     println!("| algorithm | one run, one core | two runs at once (total) | scaling | PyTorch (sfujim loop, 1 thread) | ratio |");
     println!("|---|---|---|---|---|---|");
-    for algo in Algo::ALL {
+    for algo in ["td3", "ddpg"] {
         let one = loop_speed(algo, &a.env, a.steps, 0)?;
         let (env, steps) = (a.env.clone(), a.steps);
         let handles: Vec<_> = (0..2u64)
@@ -93,7 +92,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         };
         println!(
             "| {} | {one:.0} | {total:.0} | {:.2}x | {torch} | {ratio} |",
-            algo.name(),
+            algo,
             total / one
         );
     }

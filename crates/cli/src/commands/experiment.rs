@@ -6,10 +6,10 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context};
 use tb_bench::estimate::{fmt_duration, wall_seconds};
-use tb_bench::plan::Plan;
+use tb_bench::plan::{self, Compiled};
 use tb_bench::runner::{self, RunOptions};
 use tb_bench::spec::Spec;
-use tb_bench::store::Store;
+use tb_results::{Plan, Store};
 
 fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -70,7 +70,7 @@ pub struct ReportArgs {
 }
 
 pub fn report(a: ReportArgs) -> anyhow::Result<()> {
-    let r = tb_bench::report::write_report(&a.dir)?;
+    let r = tb_report::write_report(&a.dir)?;
     eprintln!(
         "report of {} runs ({} not done): {}",
         r.runs,
@@ -93,11 +93,11 @@ pub struct ExportArgs {
     output: Option<PathBuf>,
 }
 
-pub fn load_plan(spec: &Path, scale: f64) -> anyhow::Result<(Plan, String)> {
+pub fn load_plan(spec: &Path, scale: f64) -> anyhow::Result<(Compiled, String)> {
     let text = std::fs::read_to_string(spec)
         .with_context(|| format!("cannot read spec {}", spec.display()))?;
     let spec = Spec::from_file(spec)?;
-    Ok((Plan::new(&spec, scale)?, text))
+    Ok((plan::compile(&spec, scale)?, text))
 }
 
 pub fn default_out(plan: &Plan) -> PathBuf {
@@ -124,23 +124,23 @@ pub fn stop_flag() -> Arc<AtomicBool> {
 
 /// Runs a plan into `out`, printing a summary; the error lists failed phases.
 pub fn execute(
-    plan: &Plan,
+    compiled: &Compiled,
     spec_text: &str,
     out: &Path,
     jobs: usize,
     force: bool,
     progress: bool,
 ) -> anyhow::Result<()> {
+    let plan = &compiled.plan;
     let store = Store::new(out);
     let _lock = runner::lock(out)?;
     runner::prepare(&store, plan, spec_text, force)?;
     let opts = RunOptions {
         jobs,
-        force,
         progress,
         stop: stop_flag(),
     };
-    let s = runner::run(plan, &store, &opts)?;
+    let s = runner::run(compiled, &store, &opts)?;
     eprintln!(
         "{}: {} of {} phases done, {} diverged, {} blocked, {} failed, {} unfinished, in {}; results in {}",
         plan.name,
@@ -159,7 +159,7 @@ pub fn execute(
     if s.unfinished > 0 {
         eprintln!("unfinished: rerun the same command to resume");
     }
-    match tb_bench::report::write_report(out) {
+    match tb_report::write_report(out) {
         Ok(r) => eprintln!("report: {}", r.html.display()),
         Err(e) => eprintln!("could not write the report: {e}"),
     }
@@ -170,10 +170,10 @@ pub fn execute(
 }
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
-    let (plan, text) = load_plan(&a.spec, a.scale)?;
-    let out = a.out.unwrap_or_else(|| default_out(&plan));
+    let (compiled, text) = load_plan(&a.spec, a.scale)?;
+    let out = a.out.unwrap_or_else(|| default_out(&compiled.plan));
     execute(
-        &plan,
+        &compiled,
         &text,
         &out,
         a.jobs.unwrap_or_else(default_jobs),
@@ -183,7 +183,8 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
 }
 
 pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
-    let (plan, _) = load_plan(&a.spec, a.scale)?;
+    let (compiled, _) = load_plan(&a.spec, a.scale)?;
+    let plan = &compiled.plan;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&plan)?);
         return Ok(());
@@ -224,22 +225,20 @@ pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
     );
     println!(
         "estimated wall time with {jobs} job(s): {} (from measured speed, docs/benchmarks.md)",
-        fmt_duration(wall_seconds(&plan, jobs))
+        fmt_duration(wall_seconds(plan, jobs))
     );
     Ok(())
 }
 
 pub fn export(a: ExportArgs) -> anyhow::Result<()> {
     let store = Store::new(&a.dir);
-    let plan = store.read_plan()?.with_context(|| {
-        format!(
-            "{}: no plan.json; is this a results folder?",
-            a.dir.display()
-        )
-    })?;
-    let rows: Vec<_> = plan.runs.iter().flat_map(|r| store.run_rows(r)).collect();
+    let plan = store.plan()?;
+    let mut rows = Vec::new();
+    for r in &plan.runs {
+        rows.extend(store.run_rows(r)?);
+    }
     let out = a.output.unwrap_or_else(|| a.dir.join("all_evals.csv"));
-    tb_bench::evals::write(&out, &rows)?;
+    tb_results::evals::write(&out, &rows)?;
     eprintln!(
         "{} rows from {} runs -> {}",
         rows.len(),

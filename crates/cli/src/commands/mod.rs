@@ -1,5 +1,6 @@
 //! One module per verb.
 
+pub mod algos;
 pub mod bench_envs;
 pub mod bench_loop;
 pub mod envs;

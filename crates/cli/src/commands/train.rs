@@ -1,19 +1,17 @@
 //! `transfer-bench train`: one agent on one env, as a one-experiment spec.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use tb_bench::plan::Plan;
+use tb_bench::plan;
 use tb_bench::settings::Settings;
 use tb_bench::spec::{EnvRef, Experiment, ExperimentKind, Spec};
-use tb_bench::store::Store;
-use tb_bench::Algo;
+use tb_results::Store;
 
 use super::experiment::execute;
 use super::rollout::parse_changes;
 
-/// Train one agent (TD3 or DDPG) on one env, with a progress bar; writes DIR/evals.csv and checkpoints.
+/// Train one agent (any registered algorithm, see `transfer-bench algos`) on one env, with a progress bar; writes DIR/evals.csv and checkpoints.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:
   transfer-bench train --env InvertedPendulum-v5 --algo td3 --steps 30000 --out results/ip-td3
@@ -29,7 +27,7 @@ pub struct Args {
     /// A dynamics change (repeatable).
     #[arg(long = "change", value_name = "C")]
     changes: Vec<String>,
-    /// td3 or ddpg.
+    /// Algorithm (`transfer-bench algos` lists them).
     #[arg(long, default_value = "td3")]
     algo: String,
     /// Env steps.
@@ -94,7 +92,6 @@ fn spec_text(a: &Args, settings: &Settings) -> String {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let algo = Algo::parse(&a.algo)?;
     let changes = parse_changes(&a.changes)?;
     tb_envs::validate(&a.env, &changes)?;
     let mut settings = match &a.config {
@@ -104,28 +101,27 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     for s in &a.set {
         settings.set(s)?;
     }
-    settings.validate(algo)?;
+    let agent = settings.agent_config(&a.algo)?;
     let spec = Spec {
         name: "train".into(),
-        algorithms: vec![algo],
+        agents: vec![agent],
         seeds: vec![a.seed],
-        agent: BTreeMap::from([(algo, settings.agent.clone())]),
         loop_config: settings.loop_config.clone(),
         experiments: vec![Experiment {
             name: "train".into(),
             kind: ExperimentKind::Baseline {
                 env: EnvRef {
                     id: a.env.clone(),
-                    changes,
+                    changes: changes.iter().map(ToString::to_string).collect(),
                 },
                 steps: a.steps,
             },
         }],
         report: Default::default(),
     };
-    let plan = Plan::new(&spec, 1.0)?;
+    let compiled = plan::compile(&spec, 1.0)?;
     execute(
-        &plan,
+        &compiled,
         &spec_text(&a, &settings),
         &a.out,
         1,
@@ -133,9 +129,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         !a.quiet,
     )?;
     let store = Store::new(&a.out);
-    let run = &plan.runs[0];
-    let rows = store.run_rows(run);
-    tb_bench::evals::write(&a.out.join("evals.csv"), &rows)?;
+    let run = &compiled.plan.runs[0];
+    let rows = store.run_rows(run)?;
+    tb_results::evals::write(&a.out.join("evals.csv"), &rows)?;
     let last = rows
         .iter()
         .map(|r| r.phase_step)
@@ -148,8 +144,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .collect();
     let mean = rets.iter().sum::<f64>() / rets.len() as f64;
     let sd = (rets.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rets.len() as f64).sqrt();
-    let (status, error) = store.run_status(run);
-    println!("{} {} seed {}: final evaluation at step {last}: mean return {mean:.2} ± {sd:.2} over {} episodes ({status:?})", algo.name(), a.env, a.seed, rets.len());
+    let (status, error) = store.run_status(run)?;
+    println!("{} {} seed {}: final evaluation at step {last}: mean return {mean:.2} ± {sd:.2} over {} episodes ({status:?})", a.algo, a.env, a.seed, rets.len());
     if let Some(e) = error {
         println!("  {e}");
     }

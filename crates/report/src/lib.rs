@@ -1,15 +1,34 @@
-//! `report.html`, `report.md`, `metrics.csv` and `plots/` from a results folder alone.
+//! # tb-report
+//!
+//! The analysis side of transfer-bench: learning curves ([`curve`]), the transfer metrics
+//! ([`metrics`]), rliable-grade statistics ([`stats`]), plots ([`plot`]) and the report
+//! (`report.html`, `report.md`, `metrics.csv`, `plots/`). It reads a results folder alone
+//! (plan.json holds the roles, pairings and report settings) and depends on neither MuJoCo nor
+//! the agents, so it works on results made on a cluster, by a colleague or by a Python agent.
+//!
+//! ```no_run
+//! let files = tb_report::write_report(std::path::Path::new("results/fig4a-x0.1"))?;
+//! println!("{} runs: {}", files.runs, files.html.display());
+//! # Ok::<(), tb_results::ResultsError>(())
+//! ```
+#![warn(missing_docs)]
 
+pub mod curve;
 mod data;
+mod diagnostics;
+pub mod escape;
 mod figures;
+pub mod format;
 mod html;
+pub mod metrics;
+pub mod plot;
+pub mod stats;
 
 use std::path::Path;
 
-pub use data::{summarize, MetricRow, ReportData, Summary};
-
-use crate::fsutil::write_atomic;
-use crate::BenchError;
+pub use data::{summarize, MetricRow, ReportData, RunData, Summary};
+use tb_results::json::write_atomic;
+use tb_results::ResultsError;
 
 /// What `write_report` produced.
 #[derive(Debug, Clone)]
@@ -23,7 +42,7 @@ pub struct ReportFiles {
 }
 
 /// Writes the report of results folder `dir` into it.
-pub fn write_report(dir: &Path) -> Result<ReportFiles, BenchError> {
+pub fn write_report(dir: &Path) -> Result<ReportFiles, ResultsError> {
     let data = ReportData::load(dir)?;
     let figs = figures::all(&data)?;
     let plots = dir.join("plots");
@@ -46,7 +65,7 @@ pub fn write_report(dir: &Path) -> Result<ReportFiles, BenchError> {
         unfinished: data
             .runs
             .iter()
-            .filter(|r| r.status != crate::store::Status::Done)
+            .filter(|r| r.status != tb_results::Status::Done)
             .count(),
     })
 }

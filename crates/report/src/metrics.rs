@@ -6,41 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::curve::{Curve, Point};
 
-/// Options of the metrics (spec table `[report]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MetricsConfig {
-    /// Asymptotic performance is the mean of the last `k` evaluations.
-    pub asymptote_k: usize,
-    /// Time to threshold uses a trailing moving average over this many evaluations.
-    pub smoothing: usize,
-    /// Multi-task threshold as an absolute return; if unset, `threshold_fraction` of the
-    /// baseline's asymptotic performance.
-    pub threshold: Option<f64>,
-    /// Multi-task threshold as a fraction of the baseline's asymptotic performance.
-    pub threshold_fraction: f64,
-    /// Bootstrap repetitions for confidence intervals.
-    pub bootstrap_reps: usize,
-    /// Seed of the bootstrap.
-    pub bootstrap_seed: u64,
-    /// A run is stuck if no evaluation after the first exceeds the first by more than
-    /// `stuck_tolerance * |first| + 1`.
-    pub stuck_tolerance: f64,
-}
-
-impl Default for MetricsConfig {
-    fn default() -> Self {
-        Self {
-            asymptote_k: 3,
-            smoothing: 1,
-            threshold: None,
-            threshold_fraction: 0.9,
-            bootstrap_reps: 2000,
-            bootstrap_seed: 0,
-            stuck_tolerance: 0.05,
-        }
-    }
-}
+pub use tb_results::MetricsConfig;
 
 /// Trapezoid area under `points` between `lo` and `hi` (x: global or phase steps), with the
 /// values shifted by `floor` (area of `value - floor`). Points outside are clipped by

@@ -4,14 +4,12 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use tb_results::train_log::RunTrainRow;
+use tb_results::{EvalRow, Plan, ResultsError, Role, RunPlan, Status, Store};
+
 use crate::curve::Curve;
-use crate::evals::EvalRow;
 use crate::metrics::{dynamics_change, is_stuck, multi_task, MetricsConfig, RunMetrics};
-use crate::plan::{Plan, RunPlan};
-use crate::spec::Spec;
 use crate::stats;
-use crate::store::{Status, Store};
-use crate::BenchError;
 
 /// One run as stored.
 pub struct RunData {
@@ -19,6 +17,8 @@ pub struct RunData {
     pub plan: RunPlan,
     /// Its evaluation rows.
     pub rows: Vec<EvalRow>,
+    /// Its training diagnostics.
+    pub train: Vec<RunTrainRow>,
     /// Its status.
     pub status: Status,
     /// Its error, if diverged or failed.
@@ -33,9 +33,9 @@ impl RunData {
         Curve::from_rows(&self.rows, name)
     }
 
-    /// The phase whose curve shows what the run learned last (the target / post / only phase).
+    /// The phase the run's result is read from (the target / post / only phase).
     pub fn last_phase(&self) -> &str {
-        &self.plan.phases.last().expect("a run has phases").name
+        &self.plan.evaluated_phase().name
     }
 }
 
@@ -77,44 +77,33 @@ pub struct MetricRow {
 }
 
 impl ReportData {
-    /// Reads results folder `dir`.
-    pub fn load(dir: &Path) -> Result<Self, BenchError> {
+    /// Reads results folder `dir`: plan.json and the run and node files, nothing else (the
+    /// spec text is shown when present, never parsed).
+    pub fn load(dir: &Path) -> Result<Self, ResultsError> {
         let store = Store::new(dir);
-        let plan = store.read_plan()?.ok_or_else(|| {
-            BenchError::invalid(format!(
-                "{}: no plan.json; is this a results folder?",
-                dir.display()
-            ))
-        })?;
+        let plan = store.plan()?;
         let spec_text = std::fs::read_to_string(dir.join("spec.toml")).unwrap_or_default();
-        let metrics_config = Spec::parse(&spec_text)
-            .ok()
-            .map(|s| s.report)
-            .unwrap_or_default();
-        let runs = plan
-            .runs
-            .iter()
-            .map(|r| {
-                let (status, error) = store.run_status(r);
-                let steps_done = r
-                    .phases
-                    .iter()
-                    .map(|p| store.node_status(&p.node).phase_step)
-                    .sum();
-                RunData {
-                    plan: r.clone(),
-                    rows: store.run_rows(r),
-                    status,
-                    error,
-                    steps_done,
-                }
-            })
-            .collect();
-        let wall_s = plan
-            .nodes
-            .iter()
-            .map(|n| store.node_status(&n.id).wall_s)
-            .sum();
+        let metrics_config = plan.report.clone();
+        let mut runs = Vec::new();
+        for r in &plan.runs {
+            let (status, error) = store.run_status(r)?;
+            let mut steps_done = 0;
+            for p in &r.phases {
+                steps_done += store.node_status(&p.node)?.phase_step;
+            }
+            runs.push(RunData {
+                plan: r.clone(),
+                rows: store.run_rows(r)?,
+                train: store.run_train_rows(r)?,
+                status,
+                error,
+                steps_done,
+            });
+        }
+        let mut wall_s = 0.0;
+        for n in &plan.nodes {
+            wall_s += store.node_status(&n.id)?.wall_s;
+        }
         Ok(ReportData {
             plan,
             spec_text,
@@ -142,13 +131,15 @@ impl ReportData {
         v
     }
 
-    fn baseline_for<'a>(&'a self, run: &RunData, condition: &str) -> Option<&'a RunData> {
-        self.runs.iter().find(|b| {
-            b.plan.experiment == run.plan.experiment
-                && b.plan.condition == condition
-                && b.plan.algo == run.plan.algo
-                && b.plan.seed == run.plan.seed
-        })
+    /// The run `run` is compared with (its role's reference), if it is in the folder.
+    pub fn reference_of(&self, run: &RunData) -> Option<&RunData> {
+        let id = run.plan.role.reference()?;
+        self.runs.iter().find(|r| r.plan.id == id)
+    }
+
+    /// The runs of `experiment` that are references of its other runs.
+    pub fn is_reference(&self, run: &RunData) -> bool {
+        run.plan.role == Role::Reference
     }
 
     /// Every metric of every run.
@@ -174,7 +165,7 @@ impl ReportData {
                     out.push(MetricRow {
                         experiment: p.experiment.clone(),
                         condition: p.condition.clone(),
-                        algorithm: p.algo.name().into(),
+                        algorithm: p.algo.clone(),
                         seed: p.seed,
                         convention: convention.into(),
                         metric: metric.into(),
@@ -184,25 +175,34 @@ impl ReportData {
                     });
                 }
             };
-            match (p.kind.as_str(), p.condition.as_str()) {
-                ("multi_task", "transfer") => {
-                    if let Some(b) = self.baseline_for(run, "baseline") {
-                        let (target, base) = (run.curve("target"), b.curve("baseline"));
-                        let s = p.phases[1].step_offset as f64;
+            match &p.role {
+                Role::Transfer {
+                    phase,
+                    strong_offset,
+                    ..
+                } => {
+                    if let Some(b) = self.reference_of(run) {
+                        let target = run.curve(&p.phases[*phase].name);
+                        let base = b.curve(b.last_phase());
+                        let s = *strong_offset as f64;
                         if !target.is_empty() && !base.is_empty() {
                             push("weak", &multi_task(&target, &base, s, false, cfg));
                             push("strong", &multi_task(&target, &base, s, true, cfg));
                         }
                     }
                 }
-                ("dynamics_change", c) if !c.starts_with("scratch:") => {
-                    let (pre, post) = (run.curve("pre"), run.curve("post"));
-                    let k = p.threshold_k.unwrap_or(cfg.asymptote_k);
-                    if let (Some(th), false) = (pre.last_mean(k), post.is_empty()) {
-                        let scratch = self
-                            .baseline_for(run, &format!("scratch:{c}"))
-                            .map(|s| s.curve("scratch"));
-                        let s = p.phases[1].step_offset as f64;
+                Role::Change {
+                    phase,
+                    threshold_phase,
+                    threshold_k,
+                    strong_offset,
+                    ..
+                } => {
+                    let pre = run.curve(&p.phases[*threshold_phase].name);
+                    let post = run.curve(&p.phases[*phase].name);
+                    if let (Some(th), false) = (pre.last_mean(*threshold_k), post.is_empty()) {
+                        let scratch = self.reference_of(run).map(|s| s.curve(s.last_phase()));
+                        let s = *strong_offset as f64;
                         push(
                             "weak",
                             &dynamics_change(&post, th, scratch.as_ref(), s, false, cfg),
@@ -325,11 +325,12 @@ pub fn summarize(rows: &[MetricRow], cfg: &MetricsConfig) -> Vec<Summary> {
 }
 
 /// `metrics.csv`: one row per run, convention and metric.
-pub fn metrics_csv(rows: &[MetricRow]) -> Result<Vec<u8>, BenchError> {
+pub fn metrics_csv(rows: &[MetricRow]) -> Result<Vec<u8>, ResultsError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r)
-            .map_err(|e| BenchError::io("metrics.csv", e))?;
+            .map_err(|e| ResultsError::io("metrics.csv", e))?;
     }
-    w.into_inner().map_err(|e| BenchError::io("metrics.csv", e))
+    w.into_inner()
+        .map_err(|e| ResultsError::io("metrics.csv", e))
 }

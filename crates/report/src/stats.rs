@@ -19,7 +19,7 @@
 //! expected to be finite (a NaN propagates through means and sorts above every number, as in
 //! numpy).
 
-use tb_agents::rng;
+use tb_util::rng;
 
 /// The confidence level of [`aggregate`] and [`probability_of_improvement_interval`]: 95 %,
 /// rliable's default.

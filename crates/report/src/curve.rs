@@ -1,7 +1,7 @@
 //! Learning curves from evaluation rows: one point per evaluation, the mean return over its
 //! episodes, at the phase step and at the run's global step.
 
-use crate::evals::EvalRow;
+use tb_results::EvalRow;
 
 /// One evaluation of a curve.
 #[derive(Debug, Clone, Copy, PartialEq)]

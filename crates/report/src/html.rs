@@ -6,14 +6,16 @@ use base64::Engine;
 
 use super::data::{ReportData, Summary};
 use super::figures::RenderedFigure;
-use crate::estimate::fmt_duration;
+use crate::escape::escape as esc;
+use crate::format::{duration as fmt_duration, number as num};
 use crate::stats;
-use crate::store::{versions, Status};
+use tb_results::store::versions;
+use tb_results::{Kind, Status};
 
 /// (convention, metric, column title) per experiment kind.
-fn columns(kind: &str) -> Vec<(&'static str, &'static str, &'static str)> {
+fn columns(kind: Option<Kind>) -> Vec<(&'static str, &'static str, &'static str)> {
     match kind {
-        "multi_task" => vec![
+        Some(Kind::MultiTask) => vec![
             ("strong", "jumpstart", "jumpstart (strong)"),
             ("strong", "asymptotic", "asymptotic (strong)"),
             ("strong", "time_to_threshold", "time to threshold (strong)"),
@@ -23,7 +25,7 @@ fn columns(kind: &str) -> Vec<(&'static str, &'static str, &'static str)> {
             ("weak", "time_to_threshold", "time to threshold (weak)"),
             ("weak", "transfer_ratio", "transfer ratio (weak)"),
         ],
-        "dynamics_change" => vec![
+        Some(Kind::DynamicsChange) => vec![
             ("weak", "threshold", "threshold (pre-change)"),
             ("weak", "jumpstart", "jumpstart"),
             ("weak", "asymptotic", "asymptotic"),
@@ -40,18 +42,6 @@ fn columns(kind: &str) -> Vec<(&'static str, &'static str, &'static str)> {
             ("final", "asymptotic", "final (last k evals)"),
             ("final", "area", "area under curve"),
         ],
-    }
-}
-
-fn num(v: f64) -> String {
-    if !v.is_finite() {
-        "–".into()
-    } else if v.abs() >= 1000.0 {
-        format!("{v:.0}")
-    } else if v.abs() >= 10.0 {
-        format!("{v:.1}")
-    } else {
-        format!("{v:.3}")
     }
 }
 
@@ -83,11 +73,9 @@ type Table = (String, String, Vec<String>, Vec<Vec<String>>);
 fn tables(data: &ReportData, sums: &[Summary]) -> Vec<Table> {
     let mut out = Vec::new();
     for exp in data.experiments() {
-        let kind = data
-            .experiment_runs(&exp)
-            .next()
-            .map_or(String::new(), |r| r.plan.kind.clone());
-        let cols = columns(&kind);
+        let kind = data.experiment_runs(&exp).next().map(|r| r.plan.kind);
+        let cols = columns(kind);
+        let kind = kind.map_or("", Kind::name).to_string();
         let mut header = vec![
             "condition".to_string(),
             "algorithm".into(),
@@ -133,10 +121,28 @@ fn tables(data: &ReportData, sums: &[Summary]) -> Vec<Table> {
     out
 }
 
-/// Probability that TD3 beats DDPG on the final performance, tasks = conditions.
-fn improvement(data: &ReportData, exp: &str) -> Option<String> {
-    let mut td3: Vec<Vec<f64>> = Vec::new();
-    let mut ddpg: Vec<Vec<f64>> = Vec::new();
+/// For each pair of algorithms (in plan order), the probability that the first beats the
+/// second on the final performance, tasks = conditions.
+fn improvement(data: &ReportData, exp: &str) -> Vec<String> {
+    let mut algos: Vec<&str> = Vec::new();
+    for r in data.experiment_runs(exp) {
+        if !algos.contains(&r.plan.algo.as_str()) {
+            algos.push(&r.plan.algo);
+        }
+    }
+    let mut out = Vec::new();
+    for (i, a) in algos.iter().enumerate() {
+        for b in &algos[i + 1..] {
+            out.extend(improvement_of(data, exp, a, b));
+        }
+    }
+    out
+}
+
+/// The probability that algorithm `x` beats `y` on the final performance in `exp`.
+fn improvement_of(data: &ReportData, exp: &str, x: &str, y: &str) -> Option<String> {
+    let mut xs: Vec<Vec<f64>> = Vec::new();
+    let mut ys: Vec<Vec<f64>> = Vec::new();
     let mut conds: Vec<String> = Vec::new();
     for r in data.experiment_runs(exp) {
         if !conds.contains(&r.plan.condition) {
@@ -147,26 +153,26 @@ fn improvement(data: &ReportData, exp: &str) -> Option<String> {
     for c in &conds {
         let finals = |algo: &str| -> Vec<f64> {
             data.experiment_runs(exp)
-                .filter(|r| &r.plan.condition == c && r.plan.algo.name() == algo)
+                .filter(|r| &r.plan.condition == c && r.plan.algo == algo)
                 .filter_map(|r| r.curve(r.last_phase()).last_mean(k))
                 .collect()
         };
-        let (a, b) = (finals("td3"), finals("ddpg"));
+        let (a, b) = (finals(x), finals(y));
         if !a.is_empty() && !b.is_empty() {
-            td3.push(a);
-            ddpg.push(b);
+            xs.push(a);
+            ys.push(b);
         }
     }
-    if td3.is_empty() {
+    if xs.is_empty() {
         return None;
     }
     let iv = stats::probability_of_improvement_interval(
-        &td3,
-        &ddpg,
+        &xs,
+        &ys,
         data.metrics_config.bootstrap_reps,
         data.metrics_config.bootstrap_seed,
     );
-    Some(format!("P(TD3 > DDPG) on the final performance (mean of the last {k} evaluations of the last phase), averaged over {} condition(s): {:.2} [{:.2}, {:.2}]", td3.len(), iv.point, iv.lo, iv.hi))
+    Some(format!("P({} > {}) on the final performance (mean of the last {k} evaluations of the last phase), averaged over {} condition(s): {:.2} [{:.2}, {:.2}]", x.to_uppercase(), y.to_uppercase(), xs.len(), iv.point, iv.lo, iv.hi))
 }
 
 fn missing(data: &ReportData) -> Vec<String> {
@@ -215,8 +221,8 @@ fn hyperparameters(data: &ReportData) -> String {
     let mut s = String::new();
     for r in &data.runs {
         if !seen.contains(&r.plan.algo) {
-            seen.push(r.plan.algo);
-            let _ = writeln!(s, "{}: {}", r.plan.algo.name(), r.plan.agent);
+            seen.push(r.plan.algo.clone());
+            let _ = writeln!(s, "{}: {}", r.plan.algo, r.plan.agent);
         }
     }
     let _ = writeln!(
@@ -230,12 +236,6 @@ fn hyperparameters(data: &ReportData) -> String {
         serde_json::to_string(&data.metrics_config).unwrap_or_default()
     );
     s
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 /// The HTML report.
@@ -290,7 +290,7 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
             h.push_str("</tr>");
         }
         h.push_str("</table>");
-        if let Some(p) = improvement(data, &exp) {
+        for p in improvement(data, &exp) {
             let _ = write!(h, "<p>{}</p>", esc(&p));
         }
     }
@@ -331,7 +331,7 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
         for r in rows {
             let _ = writeln!(m, "| {} |", r.join(" | "));
         }
-        if let Some(p) = improvement(data, &exp) {
+        for p in improvement(data, &exp) {
             let _ = writeln!(m, "\n{p}");
         }
         m.push('\n');

@@ -5,7 +5,9 @@
 use std::fmt::Write;
 use std::sync::Arc;
 
-use crate::BenchError;
+use crate::escape::escape as esc;
+use crate::format::tick as fmt_tick;
+use tb_results::ResultsError;
 
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
@@ -96,28 +98,6 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
-fn fmt_tick(v: f64) -> String {
-    let a = v.abs();
-    if a >= 1e6 {
-        format!("{}M", trim(v / 1e6))
-    } else if a >= 1e3 {
-        format!("{}k", trim(v / 1e3))
-    } else {
-        trim(v)
-    }
-}
-
-fn trim(v: f64) -> String {
-    let s = format!("{v:.2}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 const PW: f64 = 520.0;
 const PH: f64 = 340.0;
 const ML: f64 = 70.0;
@@ -183,7 +163,7 @@ impl Figure {
     }
 
     /// PNG bytes and an SVG with outlined text, rendered with the embedded font.
-    pub fn render(&self) -> Result<(Vec<u8>, String), BenchError> {
+    pub fn render(&self) -> Result<(Vec<u8>, String), ResultsError> {
         let svg = self.to_svg();
         let mut db = usvg::fontdb::Database::new();
         db.load_font_data(FONT.to_vec());
@@ -193,10 +173,10 @@ impl Figure {
             ..Default::default()
         };
         let tree = usvg::Tree::from_str(&svg, &opt)
-            .map_err(|e| BenchError::invalid(format!("plot SVG: {e}")))?;
+            .map_err(|e| ResultsError::invalid(format!("plot SVG: {e}")))?;
         let size = tree.size().to_int_size();
         let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
-            .ok_or_else(|| BenchError::invalid("plot has zero size"))?;
+            .ok_or_else(|| ResultsError::invalid("plot has zero size"))?;
         resvg::render(
             &tree,
             resvg::tiny_skia::Transform::default(),
@@ -204,7 +184,7 @@ impl Figure {
         );
         let png = pixmap
             .encode_png()
-            .map_err(|e| BenchError::invalid(format!("PNG: {e}")))?;
+            .map_err(|e| ResultsError::invalid(format!("PNG: {e}")))?;
         let outlined = tree.to_string(&usvg::WriteOptions::default());
         Ok((png, outlined))
     }

@@ -16,13 +16,13 @@
 use std::path::Path;
 
 use serde::Deserialize;
-use tb_agents::rng;
-use tb_bench::stats::{
+use tb_report::stats::{
     aggregate_iqm, aggregate_mean, aggregate_median, independent_bootstrap_replicates_with,
     percentile_interval, probability_of_improvement, probability_of_improvement_ci,
     probability_of_improvement_tasks, stratified_bootstrap_ci,
     stratified_bootstrap_replicates_with,
 };
+use tb_util::rng;
 
 #[derive(Deserialize)]
 struct Reference {

@@ -4,16 +4,33 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::fsutil::write_atomic;
-use crate::train::Eval;
-use crate::BenchError;
+use crate::json::write_atomic;
+use crate::ResultsError;
+
+/// One evaluation: the return and length of each episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Eval {
+    /// Env steps of the phase done before this evaluation.
+    pub phase_step: u64,
+    /// Undiscounted return of each episode.
+    pub returns: Vec<f64>,
+    /// Length of each episode.
+    pub lengths: Vec<u32>,
+}
+
+impl Eval {
+    /// Mean return over the episodes.
+    pub fn mean_return(&self) -> f64 {
+        self.returns.iter().sum::<f64>() / self.returns.len().max(1) as f64
+    }
+}
 
 /// One evaluation episode, as a row of `evals.csv` (and of `transfer-bench export`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalRow {
     /// Run id.
     pub run: String,
-    /// `td3` or `ddpg`.
+    /// Algorithm (registry name).
     pub algorithm: String,
     /// Seed of the run.
     pub seed: u64,
@@ -87,16 +104,16 @@ impl RowContext {
 }
 
 /// Writes `rows` as CSV to `path`, atomically.
-pub fn write(path: &Path, rows: &[EvalRow]) -> Result<(), BenchError> {
+pub fn write(path: &Path, rows: &[EvalRow]) -> Result<(), ResultsError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     if rows.is_empty() {
         w.write_record(HEADER)
-            .map_err(|e| BenchError::io(path, e))?;
+            .map_err(|e| ResultsError::io(path, e))?;
     }
     for r in rows {
-        w.serialize(r).map_err(|e| BenchError::io(path, e))?;
+        w.serialize(r).map_err(|e| ResultsError::io(path, e))?;
     }
-    let bytes = w.into_inner().map_err(|e| BenchError::io(path, e))?;
+    let bytes = w.into_inner().map_err(|e| ResultsError::io(path, e))?;
     write_atomic(path, &bytes)
 }
 
@@ -116,3 +133,11 @@ pub const HEADER: [&str; 13] = [
     "return",
     "length",
 ];
+
+/// Reads an `evals.csv` (or an export of several).
+pub fn read(path: &Path) -> Result<Vec<EvalRow>, ResultsError> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| ResultsError::io(path, e))?;
+    r.deserialize()
+        .collect::<Result<_, _>>()
+        .map_err(|e| ResultsError::io(path, e))
+}

@@ -3,12 +3,11 @@
 
 use std::collections::BTreeMap;
 
-use super::data::{ReportData, RunData, Summary};
+use crate::data::{ReportData, RunData, Summary};
 use crate::metrics::is_stuck;
 use crate::plot::{color, Figure, Panel, Rule, Series};
 use crate::stats;
-use crate::store::Status;
-use crate::BenchError;
+use tb_results::{Kind, ResultsError, Role, Status};
 
 /// A rendered figure.
 pub struct RenderedFigure {
@@ -25,9 +24,9 @@ pub struct RenderedFigure {
 /// Mean curve across runs at each x, with a 95% interval of the mean (normal approximation
 /// with the sample standard deviation; a single run has no band).
 /// A line and its band.
-type LineBand = (Vec<(f64, f64)>, Vec<(f64, f64, f64)>);
+pub(crate) type LineBand = (Vec<(f64, f64)>, Vec<(f64, f64, f64)>);
 
-fn mean_band(curves: &[Vec<(f64, f64)>]) -> LineBand {
+pub(crate) fn mean_band(curves: &[Vec<(f64, f64)>]) -> LineBand {
     let mut by_x: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
     for c in curves {
         for (x, y) in c {
@@ -55,8 +54,32 @@ fn points(run: &RunData, phase: &str, global: bool) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Adds thin individual lines for stuck and diverged runs.
-fn flagged(series: &mut Vec<Series>, runs: &[&RunData], phase: &str, col: &str, data: &ReportData) {
+/// The runs that `runs` are compared with (their roles' references), without repeats.
+fn references<'a>(data: &'a ReportData, runs: &[&RunData]) -> Vec<&'a RunData> {
+    let mut out: Vec<&RunData> = Vec::new();
+    for r in runs.iter().filter_map(|r| data.reference_of(r)) {
+        if !out.iter().any(|o| o.plan.id == r.plan.id) {
+            out.push(r);
+        }
+    }
+    out
+}
+
+/// Thin lines for the stuck and diverged runs among `runs`, on their evaluated phase.
+fn flagged(series: &mut Vec<Series>, runs: &[&RunData], col: &str, data: &ReportData) {
+    for r in runs {
+        flagged_phase(series, std::slice::from_ref(r), r.last_phase(), col, data);
+    }
+}
+
+/// Thin lines for the stuck and diverged runs among `runs`, on phase `phase`.
+fn flagged_phase(
+    series: &mut Vec<Series>,
+    runs: &[&RunData],
+    phase: &str,
+    col: &str,
+    data: &ReportData,
+) {
     for r in runs {
         let stuck = is_stuck(&r.curve(phase), data.metrics_config.stuck_tolerance);
         let diverged = r.status == Status::Diverged;
@@ -81,14 +104,14 @@ fn flagged(series: &mut Vec<Series>, runs: &[&RunData], phase: &str, col: &str, 
 fn group<'a>(runs: &[&'a RunData], condition: &str, algo: &str) -> Vec<&'a RunData> {
     runs.iter()
         .copied()
-        .filter(|r| r.plan.condition == condition && r.plan.algo.name() == algo)
+        .filter(|r| r.plan.condition == condition && r.plan.algo == algo)
         .collect()
 }
 
 fn algorithms(runs: &[&RunData]) -> Vec<String> {
     let mut v: Vec<String> = Vec::new();
     for r in runs {
-        let a = r.plan.algo.name().to_string();
+        let a = r.plan.algo.clone();
         if !v.contains(&a) {
             v.push(a);
         }
@@ -98,10 +121,7 @@ fn algorithms(runs: &[&RunData]) -> Vec<String> {
 
 fn curves_figure(data: &ReportData, exp: &str) -> Figure {
     let runs: Vec<&RunData> = data.experiment_runs(exp).collect();
-    let kind = runs
-        .first()
-        .map_or("", |r| r.plan.kind.as_str())
-        .to_string();
+    let kind = runs.first().map(|r| r.plan.kind);
     let mut panels = Vec::new();
     for (ai, algo) in algorithms(&runs).iter().enumerate() {
         let mut p = Panel {
@@ -110,10 +130,16 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
             y_label: "evaluation return".into(),
             ..Default::default()
         };
-        match kind.as_str() {
-            "multi_task" => {
-                let tr = group(&runs, "transfer", algo);
-                let bl = group(&runs, "baseline", algo);
+        match kind {
+            Some(Kind::MultiTask) => {
+                let tr: Vec<&RunData> = runs
+                    .iter()
+                    .copied()
+                    .filter(|r| {
+                        r.plan.algo == *algo && matches!(r.plan.role, Role::Transfer { .. })
+                    })
+                    .collect();
+                let bl = references(data, &tr);
                 let col = color(ai);
                 if let Some(r) = tr.first() {
                     let env = &r.plan.phases[1].env;
@@ -137,7 +163,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                 }
                 let (line, band) = mean_band(
                     &tr.iter()
-                        .map(|r| points(r, "source", true))
+                        .map(|r| points(r, &r.plan.phases[0].name, true))
                         .collect::<Vec<_>>(),
                 );
                 p.series.push(Series {
@@ -151,7 +177,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                 });
                 let (line, band) = mean_band(
                     &tr.iter()
-                        .map(|r| points(r, "target", true))
+                        .map(|r| points(r, r.last_phase(), true))
                         .collect::<Vec<_>>(),
                 );
                 p.series.push(Series {
@@ -164,7 +190,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                 });
                 let (line, band) = mean_band(
                     &bl.iter()
-                        .map(|r| points(r, "baseline", true))
+                        .map(|r| points(r, r.last_phase(), true))
                         .collect::<Vec<_>>(),
                 );
                 p.series.push(Series {
@@ -176,14 +202,14 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     band,
                     ..Default::default()
                 });
-                flagged(&mut p.series, &tr, "target", &col, data);
-                flagged(&mut p.series, &bl, "baseline", "#444444", data);
+                flagged(&mut p.series, &tr, &col, data);
+                flagged(&mut p.series, &bl, "#444444", data);
             }
-            "dynamics_change" => {
+            Some(Kind::DynamicsChange) => {
                 let conds: Vec<String> = {
                     let mut v: Vec<String> = Vec::new();
                     for r in runs.iter().filter(|r| {
-                        r.plan.algo.name() == algo && !r.plan.condition.starts_with("scratch:")
+                        r.plan.algo == *algo && matches!(r.plan.role, Role::Change { .. })
                     }) {
                         if !v.contains(&r.plan.condition) {
                             v.push(r.plan.condition.clone());
@@ -196,8 +222,22 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     .first()
                     .and_then(|c| group(&runs, c, algo).first().copied())
                 {
+                    let (pre_phase, k) = match &first.plan.role {
+                        Role::Change {
+                            threshold_phase,
+                            threshold_k,
+                            ..
+                        } => (
+                            first.plan.phases[*threshold_phase].name.clone(),
+                            *threshold_k,
+                        ),
+                        _ => unreachable!("conditions of Change runs"),
+                    };
                     let pre_runs = group(&runs, first.plan.condition.as_str(), algo);
-                    let pre: Vec<_> = pre_runs.iter().map(|r| points(r, "pre", true)).collect();
+                    let pre: Vec<_> = pre_runs
+                        .iter()
+                        .map(|r| points(r, &pre_phase, true))
+                        .collect();
                     let (line, band) = mean_band(&pre);
                     p.series.push(Series {
                         label: "before the change".into(),
@@ -207,11 +247,10 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         band,
                         ..Default::default()
                     });
-                    flagged(&mut p.series, &pre_runs, "pre", "#444444", data);
-                    let k = first.plan.threshold_k.unwrap_or(3);
-                    let th: Vec<f64> = group(&runs, first.plan.condition.as_str(), algo)
+                    flagged_phase(&mut p.series, &pre_runs, &pre_phase, "#444444", data);
+                    let th: Vec<f64> = pre_runs
                         .iter()
-                        .filter_map(|r| r.curve("pre").last_mean(k))
+                        .filter_map(|r| r.curve(&pre_phase).last_mean(k))
                         .collect();
                     if !th.is_empty() {
                         p.hlines.push(Rule {
@@ -221,7 +260,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         });
                     }
                     p.vlines.push(Rule {
-                        at: first.plan.phases[1].step_offset as f64,
+                        at: first.plan.evaluated_phase().step_offset as f64,
                         label: "change".into(),
                         color: "#555".into(),
                     });
@@ -230,7 +269,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     let g = group(&runs, c, algo);
                     let (line, band) = mean_band(
                         &g.iter()
-                            .map(|r| points(r, "post", true))
+                            .map(|r| points(r, r.last_phase(), true))
                             .collect::<Vec<_>>(),
                     );
                     let col = color(ci);
@@ -242,12 +281,12 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         band,
                         ..Default::default()
                     });
-                    flagged(&mut p.series, &g, "post", &col, data);
-                    let sc = group(&runs, &format!("scratch:{c}"), algo);
+                    flagged(&mut p.series, &g, &col, data);
+                    let sc = references(data, &g);
                     if !sc.is_empty() {
                         let (line, band) = mean_band(
                             &sc.iter()
-                                .map(|r| points(r, "scratch", true))
+                                .map(|r| points(r, r.last_phase(), true))
                                 .collect::<Vec<_>>(),
                         );
                         p.series.push(Series {
@@ -264,7 +303,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
             }
             _ => {
                 let mut conds: Vec<String> = Vec::new();
-                for r in runs.iter().filter(|r| r.plan.algo.name() == algo) {
+                for r in runs.iter().filter(|r| r.plan.algo == *algo) {
                     if !conds.contains(&r.plan.condition) {
                         conds.push(r.plan.condition.clone());
                     }
@@ -292,7 +331,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                                 color: "#555".into(),
                             });
                         }
-                        flagged(&mut p.series, &g, &ph.name, &color(ci + pi), data);
+                        flagged_phase(&mut p.series, &g, &ph.name, &color(ci + pi), data);
                     }
                 }
             }
@@ -311,21 +350,22 @@ fn aggregate_figure(
     data: &ReportData,
     summaries: &[Summary],
     exp: &str,
-    kind: &str,
+    kind: Option<Kind>,
 ) -> Option<Figure> {
     let wanted: &[(&str, &str, &str)] = match kind {
-        "multi_task" => &[
+        Some(Kind::MultiTask) => &[
             ("strong", "jumpstart", "jumpstart (strong)"),
             ("strong", "asymptotic", "asymptotic (strong)"),
             ("strong", "transfer_ratio", "transfer ratio (strong)"),
         ],
-        "dynamics_change" => &[
+        Some(Kind::DynamicsChange) => &[
             ("weak", "jumpstart", "jumpstart vs threshold"),
             ("weak", "asymptotic", "asymptotic vs threshold"),
             ("weak", "time_to_threshold", "steps to threshold"),
         ],
         _ => return None,
     };
+    let algos = algorithms(&data.experiment_runs(exp).collect::<Vec<_>>());
     let mut rows: Vec<(String, String)> = Vec::new();
     for s in summaries
         .iter()
@@ -360,7 +400,7 @@ fn aggregate_figure(
             if s.defined == 0 {
                 continue;
             }
-            let col = color(if a == "td3" { 0 } else { 1 });
+            let col = color(algos.iter().position(|x| x == a).unwrap_or(0));
             let y = i as f64;
             if s.defined > 1 {
                 p.series.push(Series {
@@ -396,7 +436,7 @@ fn aggregate_figure(
 }
 
 /// Every figure of the report.
-pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, BenchError> {
+pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
     let rows = data.metric_rows();
     let summaries = super::data::summarize(&rows, &data.metrics_config);
     let mut out = Vec::new();
@@ -404,11 +444,12 @@ pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, BenchError> {
         let fig = curves_figure(data, &exp);
         let (png, svg) = fig.render()?;
         out.push(RenderedFigure { name: format!("{exp}_curves"), caption: format!("Learning curves of `{exp}`: mean evaluation return across seeds with a 95% interval of the mean; thin dotted lines are stuck or diverged runs."), png, svg });
-        let kind = data
-            .experiment_runs(&exp)
-            .next()
-            .map_or(String::new(), |r| r.plan.kind.clone());
-        if let Some(fig) = aggregate_figure(data, &summaries, &exp, &kind) {
+        if let Some(fig) = crate::diagnostics::figure(data, &exp) {
+            let (png, svg) = fig.render()?;
+            out.push(RenderedFigure { name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row."), png, svg });
+        }
+        let kind = data.experiment_runs(&exp).next().map(|r| r.plan.kind);
+        if let Some(fig) = aggregate_figure(data, &summaries, &exp, kind) {
             let (png, svg) = fig.render()?;
             out.push(RenderedFigure { name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% bootstrap interval of the mean (with two or more seeds)."), png, svg });
         }

@@ -1,0 +1,169 @@
+//! The training diagnostics between two `train.csv` rows: a few adds per training iteration
+//! and per episode, no allocation; a row is their means.
+
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use serde::{Deserialize, Serialize};
+use tb_agents::TrainStats;
+use tb_results::train_log::TrainRow;
+
+/// Sums since the last row. Serialised in checkpoints (so a resumed phase writes the same
+/// rows), with non-finite values as null (JSON has no NaN) read back as NaN.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Window {
+    episodes: u64,
+    #[serde(with = "nan_as_null")]
+    return_sum: f64,
+    iterations: u64,
+    #[serde(with = "nan_as_null")]
+    critic_loss_sum: f64,
+    #[serde(with = "nan_as_null")]
+    q_mean_sum: f64,
+    q_max: Option<f64>,
+    #[serde(with = "nan_as_null")]
+    target_abs_sum: f64,
+    #[serde(with = "nan_as_null")]
+    critic_grad_sum: f64,
+    actor_updates: u64,
+    #[serde(with = "nan_as_null")]
+    actor_loss_sum: f64,
+    #[serde(with = "nan_as_null")]
+    actor_grad_sum: f64,
+    /// When and at which phase step the window opened (not saved: speed after a resume
+    /// counts from the resume).
+    #[serde(skip)]
+    opened: Option<(Instant, u64)>,
+}
+
+impl Window {
+    /// Adds one training iteration.
+    pub fn add_iteration(&mut self, s: &TrainStats) {
+        self.iterations += 1;
+        self.critic_loss_sum += s.critic_loss;
+        self.q_mean_sum += s.q_mean;
+        // NaN wins, so that a diverging batch shows.
+        self.q_max = Some(match self.q_max {
+            Some(m) if m.is_nan() || s.q_max.is_nan() => f64::NAN,
+            Some(m) => m.max(s.q_max),
+            None => s.q_max,
+        });
+        self.target_abs_sum += s.target_abs_mean;
+        self.critic_grad_sum += s.critic_grad_norm;
+        if let (Some(l), Some(g)) = (s.actor_loss, s.actor_grad_norm) {
+            self.actor_updates += 1;
+            self.actor_loss_sum += l;
+            self.actor_grad_sum += g;
+        }
+    }
+
+    /// Adds one finished training episode.
+    pub fn add_episode(&mut self, ret: f64) {
+        self.episodes += 1;
+        self.return_sum += ret;
+    }
+
+    /// Starts timing at `phase_step` unless already timing.
+    pub fn start_clock(&mut self, phase_step: u64) {
+        self.opened.get_or_insert((Instant::now(), phase_step));
+    }
+
+    /// The row at `phase_step` of what was added since the last row; starts a new window.
+    pub fn row(&mut self, phase_step: u64) -> TrainRow {
+        let mean = |sum: f64, n: u64| (n > 0).then(|| sum / n as f64);
+        let it = self.iterations;
+        let steps_per_s = self.opened.map_or(0.0, |(t, s)| {
+            phase_step.saturating_sub(s) as f64 / t.elapsed().as_secs_f64().max(1e-9)
+        });
+        let row = TrainRow {
+            phase_step,
+            wall_time: SystemTime::now()
+                .duration_since(UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64()),
+            episodes: self.episodes,
+            episode_return: mean(self.return_sum, self.episodes),
+            iterations: it,
+            critic_loss: mean(self.critic_loss_sum, it),
+            actor_loss: mean(self.actor_loss_sum, self.actor_updates),
+            q_mean: mean(self.q_mean_sum, it),
+            q_max: self.q_max,
+            target_abs: mean(self.target_abs_sum, it),
+            critic_grad_norm: mean(self.critic_grad_sum, it),
+            actor_grad_norm: mean(self.actor_grad_sum, self.actor_updates),
+            steps_per_s,
+        };
+        *self = Window {
+            opened: Some((Instant::now(), phase_step)),
+            ..Window::default()
+        };
+        row
+    }
+}
+
+/// Serde for an `f64` that may be NaN or infinite: null in JSON, NaN when read back.
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_some(v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stats(q: f64, actor: bool) -> TrainStats {
+        TrainStats {
+            iteration: 1,
+            critic_loss: 2.0 * q,
+            actor_loss: actor.then_some(-q),
+            q_mean: q,
+            q_max: 10.0 * q,
+            target_abs_mean: q,
+            critic_grad_norm: 1.0,
+            actor_grad_norm: actor.then_some(3.0),
+        }
+    }
+
+    #[test]
+    fn a_row_holds_the_means_since_the_last_and_resets() {
+        let mut w = Window::default();
+        w.add_iteration(&stats(1.0, false));
+        w.add_iteration(&stats(3.0, true));
+        w.add_episode(10.0);
+        w.add_episode(20.0);
+        let r = w.row(1000);
+        // critic loss (2 + 6) / 2 = 4; actor loss only from the one actor update: -3.
+        assert_eq!(
+            (r.iterations, r.critic_loss, r.actor_loss),
+            (2, Some(4.0), Some(-3.0))
+        );
+        assert_eq!(
+            (r.q_mean, r.q_max, r.actor_grad_norm),
+            (Some(2.0), Some(30.0), Some(3.0))
+        );
+        assert_eq!((r.episodes, r.episode_return), (2, Some(15.0)));
+        let empty = w.row(2000);
+        assert_eq!(
+            (empty.iterations, empty.critic_loss, empty.q_max),
+            (0, None, None)
+        );
+    }
+
+    #[test]
+    fn non_finite_sums_survive_a_checkpoint_as_nan() {
+        let mut w = Window::default();
+        w.add_iteration(&stats(f64::INFINITY, true));
+        let json = serde_json::to_string(&w).unwrap();
+        let back: Window = serde_json::from_str(&json).unwrap();
+        assert!(back.critic_loss_sum.is_nan() && back.iterations == 1);
+    }
+}

@@ -1,0 +1,107 @@
+//! The training-diagnostics figure of an experiment: the critic's mean Q and its loss over the
+//! run's steps, beside the returns, from `train.csv`. Values are drawn on a signed log scale,
+//! `sign(y) log10(1 + |y|)`, so that a critic that diverges (figure 3 of the paper: Q grows by
+//! orders of magnitude before the NaN) stays readable next to one that does not.
+
+use std::collections::BTreeMap;
+
+use tb_results::Status;
+
+use crate::data::{ReportData, RunData};
+use crate::figures::mean_band;
+use crate::plot::{color, Figure, Panel, Series};
+
+/// `sign(y) log10(1 + |y|)`.
+pub fn symlog(y: f64) -> f64 {
+    y.signum() * y.abs().ln_1p() / std::f64::consts::LN_10
+}
+
+/// (global step, symlog value) of one column of a run's rows, finite values only.
+fn column(
+    run: &RunData,
+    pick: fn(&tb_results::train_log::TrainRow) -> Option<f64>,
+) -> Vec<(f64, f64)> {
+    run.train
+        .iter()
+        .filter_map(|r| {
+            pick(&r.row)
+                .filter(|v| v.is_finite())
+                .map(|v| (r.global_step as f64, symlog(v)))
+        })
+        .collect()
+}
+
+/// Q and critic-loss panels per algorithm; `None` when no run has diagnostics.
+pub fn figure(data: &ReportData, exp: &str) -> Option<Figure> {
+    let runs: Vec<&RunData> = data.experiment_runs(exp).collect();
+    if runs
+        .iter()
+        .all(|r| r.train.iter().all(|t| t.row.iterations == 0))
+    {
+        return None;
+    }
+    let mut algos: Vec<&str> = Vec::new();
+    for r in &runs {
+        if !algos.contains(&r.plan.algo.as_str()) {
+            algos.push(&r.plan.algo);
+        }
+    }
+    type Pick = fn(&tb_results::train_log::TrainRow) -> Option<f64>;
+    let columns: [(&str, Pick); 2] = [
+        ("mean Q(s, a) of the batch", |r| r.q_mean),
+        ("critic loss", |r| r.critic_loss),
+    ];
+    let mut panels = Vec::new();
+    for algo in algos {
+        for (what, pick) in columns {
+            let mut p = Panel {
+                title: format!("{exp}: {} {what}", algo.to_uppercase()),
+                x_label: "env steps of the run".into(),
+                y_label: format!("sign · log10(1 + |{what}|)"),
+                ..Default::default()
+            };
+            let mut by_condition: BTreeMap<&str, Vec<&RunData>> = BTreeMap::new();
+            for r in runs.iter().filter(|r| r.plan.algo == algo) {
+                by_condition.entry(&r.plan.condition).or_default().push(r);
+            }
+            for (ci, (cond, group)) in by_condition.iter().enumerate() {
+                let (line, band) =
+                    mean_band(&group.iter().map(|r| column(r, pick)).collect::<Vec<_>>());
+                p.series.push(Series {
+                    label: format!("{cond} (n={})", group.len()),
+                    color: color(ci),
+                    width: 1.8,
+                    points: line,
+                    band,
+                    ..Default::default()
+                });
+                for r in group.iter().filter(|r| r.status == Status::Diverged) {
+                    p.series.push(Series {
+                        label: "diverged run (x: last row before the NaN)".into(),
+                        color: color(ci),
+                        width: 0.8,
+                        dash: "1 2".into(),
+                        points: column(r, pick),
+                        end_marker: Some('x'),
+                        ..Default::default()
+                    });
+                }
+            }
+            panels.push(p);
+        }
+    }
+    Some(Figure {
+        title: format!("{}: {exp}, training diagnostics", data.plan.name),
+        panels,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn symlog_is_odd_and_compresses_decades() {
+        assert_eq!(super::symlog(0.0), 0.0);
+        assert!((super::symlog(9.0) - 1.0).abs() < 1e-12);
+        assert!((super::symlog(-99.0) + 2.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,63 @@
+//! Number and duration formats of the report, in one place.
+
+/// A metric in a table: 3 significant-ish digits, `–` when undefined.
+pub fn number(v: f64) -> String {
+    if !v.is_finite() {
+        "–".into()
+    } else if v.abs() >= 1000.0 {
+        format!("{v:.0}")
+    } else if v.abs() >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+/// An axis tick: `1.5k`, `2M`, `0.25`.
+pub fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a >= 1e6 {
+        format!("{}M", trim(v / 1e6))
+    } else if a >= 1e3 {
+        format!("{}k", trim(v / 1e3))
+    } else {
+        trim(v)
+    }
+}
+
+/// Two decimals without trailing zeros.
+fn trim(v: f64) -> String {
+    let s = format!("{v:.2}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// `3h 05m`, `12m 30s`, `45s`.
+pub fn duration(s: f64) -> String {
+    let s = s.round() as u64;
+    match s {
+        0..=59 => format!("{s}s"),
+        60..=3599 => format!("{}m {:02}s", s / 60, s % 60),
+        _ => format!("{}h {:02}m", s / 3600, (s % 3600) / 60),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats() {
+        assert_eq!(
+            (number(1234.5), number(12.34), number(0.1234)),
+            ("1234".into(), "12.3".into(), "0.123".into())
+        );
+        assert_eq!(
+            (tick(1500.0), tick(2e6), tick(0.25)),
+            ("1.5k".into(), "2M".into(), "0.25".into())
+        );
+        assert_eq!(
+            (duration(45.0), duration(750.0), duration(11100.0)),
+            ("45s".into(), "12m 30s".into(), "3h 05m".into())
+        );
+    }
+}

@@ -1,0 +1,257 @@
+//! The compiled plan as stored in `plan.json`: runs (chains of phases) with their roles and
+//! pairings as data, the tree of training nodes, and the loop and report settings. The report
+//! reads nothing else.
+
+use serde::{Deserialize, Serialize};
+
+use crate::settings::{LoopConfig, MetricsConfig};
+
+/// An env with dynamics changes (canonical text, e.g. `pole.mass*=3`).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct EnvRef {
+    /// Env id.
+    pub id: String,
+    /// Changes in canonical form, in order.
+    pub changes: Vec<String>,
+}
+
+impl EnvRef {
+    /// `Hopper-v5` or `Hopper-v5[foot.length*=0.5]`.
+    pub fn label(&self) -> String {
+        if self.changes.is_empty() {
+            self.id.clone()
+        } else {
+            format!("{}[{}]", self.id, self.changes_text())
+        }
+    }
+
+    /// The changes joined with `;` (as in `evals.csv`).
+    pub fn changes_text(&self) -> String {
+        self.changes.join(";")
+    }
+}
+
+/// What happens to the replay buffer at a transfer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BufferMode {
+    /// Start the new phase with an empty buffer (the paper).
+    Clear,
+    /// Keep the transitions (needs equal observation and action sizes).
+    Keep,
+}
+
+/// What happens to the optimizer state at a transfer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OptimizerMode {
+    /// Fresh Adam moments and step counts (the paper).
+    Reset,
+    /// Copied tensors keep the source's Adam state.
+    Keep,
+}
+
+/// A layer transfer into a fresh agent.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct TransferSpec {
+    /// Layer patterns, comma-separated (`l2`, `l1,l2`, `actor.l3`).
+    pub layers: String,
+    /// Whether target networks receive the copy too.
+    pub targets: bool,
+    /// Replay buffer handling.
+    pub buffer: BufferMode,
+    /// Optimizer handling.
+    pub optimizer: OptimizerMode,
+}
+
+/// The experiment kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// Train from scratch.
+    Baseline,
+    /// Source task, transfer, target task, against a from-scratch baseline.
+    MultiTask,
+    /// Train, change the physics, transfer, train on, against the performance before.
+    DynamicsChange,
+    /// Explicit phases.
+    Chain,
+}
+
+impl Kind {
+    /// The spec's name of the kind (`multi_task`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Baseline => "baseline",
+            Kind::MultiTask => "multi_task",
+            Kind::DynamicsChange => "dynamics_change",
+            Kind::Chain => "chain",
+        }
+    }
+}
+
+/// What a run is for in its experiment, and what it is compared with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "role", rename_all = "snake_case")]
+pub enum Role {
+    /// Its own learning curve is the result (baseline experiments, chains).
+    Solo,
+    /// Trained from scratch as the reference of other runs (the multi-task baseline, the
+    /// dynamics-change scratch run).
+    Reference,
+    /// Multi-task transfer: phase `phase` (the target task) against run `reference`'s last
+    /// phase; strong transfer shifts it by `strong_offset` steps (the source's).
+    Transfer {
+        /// Index of the evaluated phase.
+        phase: usize,
+        /// Id of the from-scratch baseline run, if any.
+        reference: Option<String>,
+        /// Env steps before the evaluated phase.
+        strong_offset: u64,
+    },
+    /// Dynamics change: phase `phase` (after the change) against the threshold, the mean of
+    /// the last `threshold_k` evaluations of phase `threshold_phase`, and against run
+    /// `reference` (from scratch on the changed env) when there is one.
+    Change {
+        /// Index of the evaluated phase.
+        phase: usize,
+        /// Index of the phase whose last evaluations make the threshold.
+        threshold_phase: usize,
+        /// Evaluations averaged for the threshold.
+        threshold_k: usize,
+        /// Id of the from-scratch run on the changed env, if any.
+        reference: Option<String>,
+        /// Env steps before the evaluated phase.
+        strong_offset: u64,
+    },
+}
+
+impl Role {
+    /// The run this one is compared with, if any.
+    pub fn reference(&self) -> Option<&str> {
+        match self {
+            Role::Transfer { reference, .. } | Role::Change { reference, .. } => {
+                reference.as_deref()
+            }
+            Role::Solo | Role::Reference => None,
+        }
+    }
+}
+
+/// One train phase of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhasePlan {
+    /// Phase name (`source`, `target`, `pre`, `post`, `train`, ...).
+    pub name: String,
+    /// The env.
+    pub env: EnvRef,
+    /// Env steps.
+    pub steps: u64,
+    /// Transfer applied before this phase (none for the first).
+    pub transfer_in: Option<TransferSpec>,
+    /// The training node that carries out this phase.
+    pub node: String,
+    /// Env steps of the run before this phase (strong transfer's x-offset).
+    pub step_offset: u64,
+}
+
+/// One run: an algorithm and seed through a chain of phases.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunPlan {
+    /// Unique id, also its folder name under `runs/`.
+    pub id: String,
+    /// Experiment name.
+    pub experiment: String,
+    /// The experiment's kind.
+    pub kind: Kind,
+    /// Condition within the experiment (a label: `transfer`, `baseline`, `pole.mass*=3`,
+    /// `scratch:pole.mass*=3`); pairings are in `role`.
+    pub condition: String,
+    /// What the run is for and what it is compared with.
+    pub role: Role,
+    /// Algorithm (registry name).
+    pub algo: String,
+    /// Seed.
+    pub seed: u64,
+    /// The full agent config (defaults, spec overrides, scaling).
+    pub agent: serde_json::Value,
+    /// Phases in order.
+    pub phases: Vec<PhasePlan>,
+}
+
+impl RunPlan {
+    /// The phase the run's result is read from (the evaluated phase, or the last one).
+    pub fn evaluated_phase(&self) -> &PhasePlan {
+        let i = match self.role {
+            Role::Transfer { phase, .. } | Role::Change { phase, .. } => phase,
+            Role::Solo | Role::Reference => self.phases.len() - 1,
+        };
+        &self.phases[i.min(self.phases.len() - 1)]
+    }
+}
+
+/// One unit of training: a phase of one or more runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Node {
+    /// Content id (hash of everything that determines its training).
+    pub id: String,
+    /// The node whose final state this one starts from.
+    pub parent: Option<String>,
+    /// Algorithm (registry name).
+    pub algo: String,
+    /// Seed.
+    pub seed: u64,
+    /// Full agent config.
+    pub agent: serde_json::Value,
+    /// The env.
+    pub env: EnvRef,
+    /// Env steps.
+    pub steps: u64,
+    /// Transfer from the parent.
+    pub transfer_in: Option<TransferSpec>,
+    /// The runs that include this node.
+    pub runs: Vec<String>,
+}
+
+/// The compiled spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Spec name.
+    pub name: String,
+    /// Hash of this plan's content; a results folder records it.
+    pub hash: String,
+    /// Step scale applied.
+    pub scale: f64,
+    /// Loop options (scaled).
+    pub loop_config: LoopConfig,
+    /// Metric options of the report (the spec's `[report]`).
+    pub report: MetricsConfig,
+    /// Runs.
+    pub runs: Vec<RunPlan>,
+    /// Nodes, parents before children.
+    pub nodes: Vec<Node>,
+}
+
+impl Plan {
+    /// The node with id `id`.
+    pub fn node(&self, id: &str) -> Option<&Node> {
+        self.nodes.iter().find(|n| n.id == id)
+    }
+
+    /// The run with id `id`.
+    pub fn run(&self, id: &str) -> Option<&RunPlan> {
+        self.runs.iter().find(|r| r.id == id)
+    }
+
+    /// Training steps with sharing (each node once) and without (each run's phases).
+    pub fn total_steps(&self) -> (u64, u64) {
+        let shared = self.nodes.iter().map(|n| n.steps).sum();
+        let unshared = self
+            .runs
+            .iter()
+            .flat_map(|r| &r.phases)
+            .map(|p| p.steps)
+            .sum();
+        (shared, unshared)
+    }
+}

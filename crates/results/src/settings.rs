@@ -1,0 +1,128 @@
+//! The settings a plan stores besides the agents' configs: the training loop's ([`LoopConfig`])
+//! and the report's ([`MetricsConfig`], the spec's `[report]` table).
+
+use serde::{Deserialize, Serialize};
+
+/// When the agent trains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum UpdateSchedule {
+    /// One training iteration per env step once `start_steps` have passed (today's sfujim/TD3).
+    #[default]
+    PerStep,
+    /// At each episode end, one iteration per step of that episode, random phase included
+    /// (the TD3 paper's code).
+    EpisodeEnd,
+}
+
+/// Options of the training loop (the agent's hyperparameters live in its own config).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopConfig {
+    /// Evaluate every this many env steps of a phase (and at step 0 and at the phase end).
+    pub eval_every: u64,
+    /// Episodes per evaluation, without exploration noise.
+    pub eval_episodes: usize,
+    /// When the agent trains.
+    pub updates: UpdateSchedule,
+    /// Checkpoint every this many env steps (and at every phase end).
+    pub checkpoint_every: u64,
+    /// The evaluation env is reset with seed `seed + eval_seed_offset` at every evaluation.
+    pub eval_seed_offset: u64,
+    /// A `train.csv` row (losses, Q values, gradient norms, episode returns) every this many
+    /// env steps. Diagnostics only: changing it never changes the training.
+    pub log_every: u64,
+    /// Also write TensorBoard event files (`runs/<run>/tensorboard/`). Diagnostics only.
+    pub tensorboard: bool,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        Self {
+            eval_every: 5000,
+            eval_episodes: 10,
+            updates: UpdateSchedule::PerStep,
+            checkpoint_every: 10_000,
+            eval_seed_offset: 100,
+            log_every: 1000,
+            tensorboard: true,
+        }
+    }
+}
+
+/// Fields of [`LoopConfig`] that only change what is recorded, never what is trained.
+const DIAGNOSTICS: [&str; 2] = ["log_every", "tensorboard"];
+
+impl LoopConfig {
+    /// The settings that determine the training, as JSON (what a node's id hashes): changing a
+    /// diagnostics setting keeps finished phases.
+    pub fn training_key(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).expect("serialises");
+        if let Some(o) = v.as_object_mut() {
+            for k in DIAGNOSTICS {
+                o.remove(k);
+            }
+        }
+        v
+    }
+}
+
+/// Options of the metrics (spec table `[report]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsConfig {
+    /// Asymptotic performance is the mean of the last `k` evaluations.
+    pub asymptote_k: usize,
+    /// Time to threshold uses a trailing moving average over this many evaluations.
+    pub smoothing: usize,
+    /// Multi-task threshold as an absolute return; if unset, `threshold_fraction` of the
+    /// baseline's asymptotic performance.
+    pub threshold: Option<f64>,
+    /// Multi-task threshold as a fraction of the baseline's asymptotic performance.
+    pub threshold_fraction: f64,
+    /// Bootstrap repetitions for confidence intervals.
+    pub bootstrap_reps: usize,
+    /// Seed of the bootstrap.
+    pub bootstrap_seed: u64,
+    /// A run is stuck if no evaluation after the first exceeds the first by more than
+    /// `stuck_tolerance * |first| + 1`.
+    pub stuck_tolerance: f64,
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            asymptote_k: 3,
+            smoothing: 1,
+            threshold: None,
+            threshold_fraction: 0.9,
+            bootstrap_reps: 2000,
+            bootstrap_seed: 0,
+            stuck_tolerance: 0.05,
+        }
+    }
+}
+
+/// The field names of [`MetricsConfig`], for error messages.
+pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_tolerance";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn diagnostics_settings_leave_the_training_key_alone() {
+        let a = LoopConfig::default();
+        let b = LoopConfig {
+            log_every: 7,
+            tensorboard: false,
+            ..a.clone()
+        };
+        assert_eq!(a.training_key(), b.training_key());
+        let c = LoopConfig {
+            eval_every: 7,
+            ..a.clone()
+        };
+        assert_ne!(a.training_key(), c.training_key());
+    }
+}

@@ -1,0 +1,23 @@
+//! # tb-util
+//!
+//! The two things every transfer-bench crate needs the same way, so that there is one of each:
+//!
+//! - [`fs`]: atomic writes (unique temp file, fsync of file and directory, rename), atomic
+//!   directory replacement, and cleaning the temp files a killed process left behind.
+//! - [`rng`]: the seeded, serialisable generator and the few samplers the agents and the
+//!   statistics use, written here so that numbers depend only on this crate and the ChaCha
+//!   stream, never on another crate's version.
+//!
+//! ```
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("status.json");
+//! tb_util::fs::write_atomic(&path, b"{}").unwrap();
+//! assert_eq!(std::fs::read(&path).unwrap(), b"{}");
+//! let mut rng = tb_util::rng::seeded(7);
+//! assert!(tb_util::rng::uniform01(&mut rng) < 1.0);
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod fs;
+pub mod rng;
