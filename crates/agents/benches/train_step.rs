@@ -122,14 +122,7 @@ fn torch_its(
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/torch_bench.py");
     let out = Command::new(py)
         .arg(script)
-        .args([
-            "--algo",
-            algo,
-            "--obs",
-            &obs.to_string(),
-            "--act",
-            &act.to_string(),
-        ])
+        .args(["--algo", algo, "--obs", &obs.to_string(), "--act", &act.to_string()])
         .args([
             "--hidden",
             &hidden.to_string(),

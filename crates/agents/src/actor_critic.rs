@@ -60,9 +60,8 @@ impl ActorCritic {
         let (h, b, na) = (&common.hidden, common.batch_size, max_action.len());
         let mut rng = seeded(seed);
         let actor = Actor::new(obs_dim, h, max_action, b, &mut rng);
-        let nets: Vec<Critic> = (0..critics)
-            .map(|_| Critic::new(obs_dim, na, h, b, &mut rng))
-            .collect();
+        let nets: Vec<Critic> =
+            (0..critics).map(|_| Critic::new(obs_dim, na, h, b, &mut rng)).collect();
         let critics = nets
             .into_iter()
             .map(|net| CriticSet {
@@ -92,10 +91,7 @@ impl ActorCritic {
         let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
         let a = self.actor.forward(&x, 1);
         // Clamp to the f64 bounds: `max_action` rounded to f32 may lie just outside them.
-        a.iter()
-            .zip(&self.max_action)
-            .map(|(&a, m)| (a as f64).clamp(-m, *m))
-            .collect()
+        a.iter().zip(&self.max_action).map(|(&a, m)| (a as f64).clamp(-m, *m)).collect()
     }
 
     /// `pi(obs) + N(0, expl_noise * max_action)`, clipped to the bounds (sfujim's main.py).
@@ -120,9 +116,7 @@ impl ActorCritic {
     /// The nets in parameter order: online (actor, critic1, ...), then the targets.
     fn net_names(&self) -> (Vec<String>, Vec<String>) {
         let critics = (1..=self.critics.len()).map(|i| format!("critic{i}"));
-        let online: Vec<String> = std::iter::once("actor".to_string())
-            .chain(critics)
-            .collect();
+        let online: Vec<String> = std::iter::once("actor".to_string()).chain(critics).collect();
         let targets = online.iter().map(|n| format!("{n}_target")).collect();
         (online, targets)
     }
@@ -144,11 +138,8 @@ impl ActorCritic {
     /// As [`ActorCritic::params`], mutable.
     pub fn params_mut(&mut self) -> Vec<ParamMut<'_>> {
         let (online, targets) = self.net_names();
-        let mut v = mlp_params_mut(
-            &online[0],
-            &mut self.actor.net,
-            Some(&mut self.actor_optimizer),
-        );
+        let mut v =
+            mlp_params_mut(&online[0], &mut self.actor.net, Some(&mut self.actor_optimizer));
         let mut target_params = mlp_params_mut(&targets[0], &mut self.actor_target.net, None);
         let mut critic_targets = Vec::new();
         for ((c, name), tname) in self.critics.iter_mut().zip(&online[1..]).zip(&targets[1..]) {
@@ -207,10 +198,7 @@ impl<T: ActorCriticAlgorithm> Agent for T {
     }
     fn train_state(&self) -> TrainState {
         let p = self.parts();
-        TrainState {
-            iterations: p.total_it,
-            rng: p.rng.clone(),
-        }
+        TrainState { iterations: p.total_it, rng: p.rng.clone() }
     }
     fn set_train_state(&mut self, state: TrainState) {
         let p = self.parts_mut();

@@ -88,10 +88,7 @@ pub trait Agent: Send {
     }
     /// A uniform random action in the bounds (as `env.action_space.sample()`).
     fn random_action(&self, rng: &mut dyn RngCore) -> Vec<f64> {
-        self.max_action()
-            .iter()
-            .map(|&m| uniform(rng, -m, m))
-            .collect()
+        self.max_action().iter().map(|&m| uniform(rng, -m, m)).collect()
     }
     /// The action for environment step `step` (0-based): random before `start_steps`, then
     /// [`Agent::explore_action`].
@@ -126,11 +123,7 @@ pub trait Agent: Send {
 pub fn check_weights<A: Agent + ?Sized>(agent: &A, iteration: u64) -> Result<()> {
     for p in agent.params() {
         if let Some(&v) = p.data.iter().find(|v| !v.is_finite()) {
-            return Err(crate::AgentError::Diverged {
-                iteration,
-                what: p.name,
-                value: v as f64,
-            });
+            return Err(crate::AgentError::Diverged { iteration, what: p.name, value: v as f64 });
         }
     }
     Ok(())
@@ -141,11 +134,7 @@ pub fn finite(iteration: u64, what: &str, value: f64) -> Result<()> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(crate::AgentError::Diverged {
-            iteration,
-            what: what.into(),
-            value,
-        })
+        Err(crate::AgentError::Diverged { iteration, what: what.into(), value })
     }
 }
 

@@ -118,15 +118,8 @@ pub fn save_agent<A: Agent + ?Sized>(agent: &A, dir: &Path) -> Result<()> {
         tensors.push((p.name.clone(), p.shape.clone(), p.data));
         if let Some(o) = &p.optim {
             moments.push((format!("{}.exp_avg", p.name), p.shape.clone(), o.exp_avg));
-            moments.push((
-                format!("{}.exp_avg_sq", p.name),
-                p.shape.clone(),
-                o.exp_avg_sq,
-            ));
-            adam_steps
-                .entry(net_of(&p.name).to_string())
-                .or_default()
-                .push(o.step);
+            moments.push((format!("{}.exp_avg_sq", p.name), p.shape.clone(), o.exp_avg_sq));
+            adam_steps.entry(net_of(&p.name).to_string()).or_default().push(o.step);
         }
     }
     export_actor(agent, &dir.join(ACTOR_FILE))?;
@@ -171,11 +164,9 @@ fn take(
 /// Restore a state written by [`save_agent`] into an agent of the same algorithm, sizes and config.
 pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
     let meta_path = dir.join(AGENT_FILE);
-    let meta: AgentMeta =
-        serde_json::from_slice(&read(&meta_path)?).map_err(|e| AgentError::Checkpoint {
-            path: meta_path.clone(),
-            msg: format!("unreadable: {e}"),
-        })?;
+    let meta: AgentMeta = serde_json::from_slice(&read(&meta_path)?).map_err(|e| {
+        AgentError::Checkpoint { path: meta_path.clone(), msg: format!("unreadable: {e}") }
+    })?;
     let mismatch = |what: &str, saved: String, here: String| {
         AgentError::Checkpoint {
         path: meta_path.clone(),
@@ -189,11 +180,7 @@ pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
         problems.push(mismatch("format", meta.format.clone(), FORMAT.into()));
     }
     if meta.algorithm != agent.algorithm() {
-        problems.push(mismatch(
-            "algorithm",
-            meta.algorithm.clone(),
-            agent.algorithm().into(),
-        ));
+        problems.push(mismatch("algorithm", meta.algorithm.clone(), agent.algorithm().into()));
     }
     if meta.obs_dim != agent.obs_dim() || meta.max_action != agent.max_action() {
         let sizes = |o: usize, m: &[f64]| format!("obs_dim {o} / max_action {m:?}");
@@ -204,11 +191,7 @@ pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
         ));
     }
     if meta.config != agent.config_json() {
-        problems.push(mismatch(
-            "config",
-            meta.config.to_string(),
-            agent.config_json().to_string(),
-        ));
+        problems.push(mismatch("config", meta.config.to_string(), agent.config_json().to_string()));
     }
     AgentError::from_list(problems)?;
 
@@ -271,27 +254,19 @@ pub fn save_replay(buffer: &ReplayBuffer, path: &Path) -> Result<()> {
         ("next_obs".into(), vec![n, o], &buffer.next_obs),
         ("not_done".into(), vec![n], &buffer.not_done),
     ];
-    let cap = buffer
-        .capacity()
-        .map_or("none".to_string(), |c| c.to_string());
+    let cap = buffer.capacity().map_or("none".to_string(), |c| c.to_string());
     let meta = BTreeMap::from([
         ("obs_dim".to_string(), o.to_string()),
         ("act_dim".to_string(), a.to_string()),
         ("capacity".to_string(), cap),
-        (
-            "write_position".to_string(),
-            buffer.write_position().to_string(),
-        ),
+        ("write_position".to_string(), buffer.write_position().to_string()),
     ]);
     write_safetensors(path, &t, meta)
 }
 
 /// Read a replay buffer written by [`save_replay`].
 pub fn load_replay(path: &Path) -> Result<ReplayBuffer> {
-    let bad = |msg: String| AgentError::Checkpoint {
-        path: path.into(),
-        msg,
-    };
+    let bad = |msg: String| AgentError::Checkpoint { path: path.into(), msg };
     let (mut t, meta) = read_safetensors(path)?;
     let num = |k: &str| -> Result<usize> {
         meta.get(k)
@@ -303,18 +278,10 @@ pub fn load_replay(path: &Path) -> Result<ReplayBuffer> {
         Some("none") => None,
         _ => Some(num("capacity")?),
     };
-    let mut col = |k: &str| {
-        t.remove(k)
-            .map(|t| t.data)
-            .ok_or_else(|| bad(format!("tensor `{k}` missing")))
-    };
-    let (obs, action, reward, next_obs, not_done) = (
-        col("obs")?,
-        col("action")?,
-        col("reward")?,
-        col("next_obs")?,
-        col("not_done")?,
-    );
+    let mut col =
+        |k: &str| t.remove(k).map(|t| t.data).ok_or_else(|| bad(format!("tensor `{k}` missing")));
+    let (obs, action, reward, next_obs, not_done) =
+        (col("obs")?, col("action")?, col("reward")?, col("next_obs")?, col("not_done")?);
     ReplayBuffer::from_parts(o, a, capacity, ptr, obs, action, reward, next_obs, not_done)
         .map_err(bad)
 }

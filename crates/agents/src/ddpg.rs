@@ -21,9 +21,7 @@ crate::hyperparameters! {
 impl DdpgConfig {
     /// sfujim/TD3 HEAD's sizes: 256-256 nets, lr 3e-4, batch 256, 25k random steps, 1e6 buffer.
     pub fn sfujim_head() -> Self {
-        DdpgConfig {
-            common: CommonConfig::sfujim_head(),
-        }
+        DdpgConfig { common: CommonConfig::sfujim_head() }
     }
 
     /// Every out-of-range value, reported together.
@@ -77,12 +75,7 @@ impl Algorithm for Ddpg {
         max_action: &[f64],
         seed: u64,
     ) -> Result<Box<dyn Agent>> {
-        Ok(Box::new(Ddpg::new(
-            obs_dim,
-            max_action,
-            config.clone(),
-            seed,
-        )?))
+        Ok(Box::new(Ddpg::new(obs_dim, max_action, config.clone(), seed)?))
     }
 }
 
@@ -99,23 +92,9 @@ impl ActorCriticAlgorithm for Ddpg {
 
     fn update(&mut self, batch: &Batch, it: u64) -> Result<TrainStats> {
         let b = batch.size;
-        let Batch {
-            obs: state,
-            action,
-            reward,
-            next_obs: next_state,
-            not_done,
-            ..
-        } = batch;
-        let ActorCritic {
-            actor,
-            actor_target,
-            actor_optimizer,
-            critics,
-            target_q,
-            common,
-            ..
-        } = &mut self.ac;
+        let Batch { obs: state, action, reward, next_obs: next_state, not_done, .. } = batch;
+        let ActorCritic { actor, actor_target, actor_optimizer, critics, target_q, common, .. } =
+            &mut self.ac;
         let critic = &mut critics[0];
 
         // Target: y = r + gamma * not_done * Q'(s', pi'(s')).
@@ -129,9 +108,7 @@ impl ActorCriticAlgorithm for Ddpg {
         }
 
         // Critic loss mse(Q, y).
-        let c = critic
-            .net
-            .mse_backward_step(state, action, target_q, &mut critic.optimizer);
+        let c = critic.net.mse_backward_step(state, action, target_q, &mut critic.optimizer);
         let critic_grad_norm = critic.net.net.grad_sq_norm().sqrt();
         finite(it, "critic_loss", c.loss)?;
         finite(it, "q1", c.q_mean)?;

@@ -8,17 +8,11 @@ use std::fs;
 use std::path::Path;
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> AgentError + '_ {
-    move |source| AgentError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| AgentError::Io { path: path.to_path_buf(), source }
 }
 
 fn bad(path: &Path, msg: impl Into<String>) -> AgentError {
-    AgentError::Checkpoint {
-        path: path.to_path_buf(),
-        msg: msg.into(),
-    }
+    AgentError::Checkpoint { path: path.to_path_buf(), msg: msg.into() }
 }
 
 /// Write `bytes` to `path` atomically (the workspace's one helper, [`tb_util::fs::write_atomic`]).
@@ -50,10 +44,8 @@ pub fn to_safetensors(
     tensors: &[(String, Vec<usize>, &[f32])],
     metadata: BTreeMap<String, String>,
 ) -> Result<Vec<u8>> {
-    let bytes: Vec<Vec<u8>> = tensors
-        .iter()
-        .map(|(_, _, d)| d.iter().flat_map(|v| v.to_le_bytes()).collect())
-        .collect();
+    let bytes: Vec<Vec<u8>> =
+        tensors.iter().map(|(_, _, d)| d.iter().flat_map(|v| v.to_le_bytes()).collect()).collect();
     let mut views = Vec::with_capacity(tensors.len());
     for ((name, shape, _), b) in tensors.iter().zip(&bytes) {
         let view = TensorView::new(Dtype::F32, shape.clone(), b)
@@ -87,29 +79,15 @@ pub fn read_safetensors(
     let mut out = BTreeMap::new();
     for (name, view) in st.iter() {
         if view.dtype() != Dtype::F32 {
-            return Err(bad(
-                path,
-                format!("tensor `{name}` is {:?}, expected F32", view.dtype()),
-            ));
+            return Err(bad(path, format!("tensor `{name}` is {:?}, expected F32", view.dtype())));
         }
         let data = view
             .data()
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();
-        out.insert(
-            name.to_string(),
-            Tensor {
-                shape: view.shape().to_vec(),
-                data,
-            },
-        );
+        out.insert(name.to_string(), Tensor { shape: view.shape().to_vec(), data });
     }
-    let meta = meta
-        .metadata()
-        .clone()
-        .unwrap_or_default()
-        .into_iter()
-        .collect();
+    let meta = meta.metadata().clone().unwrap_or_default().into_iter().collect();
     Ok((out, meta))
 }

@@ -27,13 +27,7 @@ impl Actor {
         let mut sizes = vec![obs_dim];
         sizes.extend_from_slice(hidden);
         sizes.push(max_action.len());
-        let net = Mlp::new(
-            &sizes,
-            Activation::Relu,
-            Activation::Tanh,
-            batch_capacity,
-            rng,
-        );
+        let net = Mlp::new(&sizes, Activation::Relu, Activation::Tanh, batch_capacity, rng);
         let cap = batch_capacity.max(1) * max_action.len();
         Actor {
             net,
@@ -62,10 +56,7 @@ impl Actor {
             self.grad.resize(batch * na, 0.0);
         }
         let t = self.net.forward(obs, batch);
-        for (a, (t, m)) in self
-            .action
-            .iter_mut()
-            .zip(t.iter().zip(self.max_action.iter().cycle()))
+        for (a, (t, m)) in self.action.iter_mut().zip(t.iter().zip(self.max_action.iter().cycle()))
         {
             *a = m * t;
         }
@@ -88,14 +79,8 @@ impl Actor {
 
     fn seed(&mut self, grad_action: &[f32]) {
         let g = self.net.output_grad_mut();
-        assert_eq!(
-            g.len(),
-            grad_action.len(),
-            "actor backward: gradient length"
-        );
-        for (g, (d, m)) in g
-            .iter_mut()
-            .zip(grad_action.iter().zip(self.max_action.iter().cycle()))
+        assert_eq!(g.len(), grad_action.len(), "actor backward: gradient length");
+        for (g, (d, m)) in g.iter_mut().zip(grad_action.iter().zip(self.max_action.iter().cycle()))
         {
             *g = d * m;
         }
@@ -123,27 +108,14 @@ impl Critic {
         let mut sizes = vec![obs_dim + act_dim];
         sizes.extend_from_slice(hidden);
         sizes.push(1);
-        let net = Mlp::new(
-            &sizes,
-            Activation::Relu,
-            Activation::Identity,
-            batch_capacity,
-            rng,
-        );
-        Critic {
-            net,
-            obs_dim,
-            act_dim,
-        }
+        let net = Mlp::new(&sizes, Activation::Relu, Activation::Identity, batch_capacity, rng);
+        Critic { net, obs_dim, act_dim }
     }
 
     /// `Q(s, a)` for `batch` rows, `[batch]`.
     pub fn forward(&mut self, obs: &[f32], act: &[f32], batch: usize) -> &[f32] {
         let (o, a) = (self.obs_dim, self.act_dim);
-        assert!(
-            obs.len() == batch * o && act.len() == batch * a,
-            "critic forward: input length"
-        );
+        assert!(obs.len() == batch * o && act.len() == batch * a, "critic forward: input length");
         self.net.forward_concat(&[obs, act], batch)
     }
 
@@ -173,17 +145,9 @@ impl Critic {
         self.forward(obs, act, batch);
         let out = self.net.output();
         let q_mean = out.iter().map(|&q| q as f64).sum::<f64>() / batch as f64;
-        let q_max = out
-            .iter()
-            .fold(f64::NEG_INFINITY, |m, &q| nan_max(m, q as f64));
-        let loss = self
-            .net
-            .with_output_grad(|q, g| crate::nn::mse_loss(q, target, g));
-        CriticLoss {
-            loss,
-            q_mean,
-            q_max,
-        }
+        let q_max = out.iter().fold(f64::NEG_INFINITY, |m, &q| nan_max(m, q as f64));
+        let loss = self.net.with_output_grad(|q, g| crate::nn::mse_loss(q, target, g));
+        CriticLoss { loss, q_mean, q_max }
     }
 
     /// `-Q(s, a).mean()` and its gradient w.r.t. the actions `act` (`[batch x act_dim]`),

@@ -143,11 +143,7 @@ pub fn mlp_params_mut<'a>(
                 .zip(v)
                 .zip(a.steps.iter_mut())
                 .map(|((exp_avg, exp_avg_sq), step)| {
-                    Some(OptimStateMut {
-                        exp_avg,
-                        exp_avg_sq,
-                        step,
-                    })
+                    Some(OptimStateMut { exp_avg, exp_avg_sq, step })
                 })
                 .collect()
         }

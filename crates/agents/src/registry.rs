@@ -151,12 +151,7 @@ impl AgentConfig {
             } else {
                 problems.push(AgentError::Config(format!(
                     "unknown {algorithm} config field `{k}`; valid: {}",
-                    entry
-                        .fields()
-                        .iter()
-                        .map(|f| f.0)
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    entry.fields().iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
                 )));
             }
         }
@@ -255,13 +250,7 @@ pub fn names() -> Vec<&'static str> {
 
 /// The algorithm named `name`, or an error listing the valid names.
 pub fn find(name: &str) -> Result<&'static dyn Entry> {
-    algorithms()
-        .into_iter()
-        .find(|e| e.name() == name)
-        .ok_or_else(|| {
-            AgentError::Config(format!(
-                "unknown algorithm `{name}`; valid: {}",
-                names().join(", ")
-            ))
-        })
+    algorithms().into_iter().find(|e| e.name() == name).ok_or_else(|| {
+        AgentError::Config(format!("unknown algorithm `{name}`; valid: {}", names().join(", ")))
+    })
 }

@@ -149,9 +149,7 @@ impl ReplayBuffer {
     /// Fill `batch` with `batch.size` transitions drawn uniformly with replacement.
     pub fn sample(&self, rng: &mut dyn RngCore, batch: &mut Batch) -> Result<()> {
         if self.is_empty() {
-            return Err(AgentError::Dimension(
-                "cannot sample from an empty replay buffer".into(),
-            ));
+            return Err(AgentError::Dimension("cannot sample from an empty replay buffer".into()));
         }
         if batch.obs.len() != batch.size * self.obs_dim
             || batch.action.len() != batch.size * self.act_dim
@@ -231,13 +229,7 @@ mod tests {
     use crate::rng::seeded;
 
     fn push(buf: &mut ReplayBuffer, k: f64) {
-        buf.add(
-            &[k, -k],
-            &[k / 10.0],
-            k,
-            &[k + 1.0, -k - 1.0],
-            k as i64 % 3 == 0,
-        );
+        buf.add(&[k, -k], &[k / 10.0], k, &[k + 1.0, -k - 1.0], k as i64 % 3 == 0);
     }
 
     #[test]
@@ -271,8 +263,6 @@ mod tests {
             assert_eq!(b1.next_obs[2 * r + 1], -k - 1.0);
             assert_eq!(b1.action[r], (k as f64 / 10.0) as f32);
         }
-        assert!(ReplayBuffer::new(2, 1, None)
-            .sample(&mut seeded(0), &mut b1)
-            .is_err());
+        assert!(ReplayBuffer::new(2, 1, None).sample(&mut seeded(0), &mut b1).is_err());
     }
 }

@@ -27,10 +27,7 @@ crate::hyperparameters! {
 impl Td3Config {
     /// sfujim/TD3 HEAD: 256-256 nets, lr 3e-4, batch 256, 25k random steps, 1e6 buffer.
     pub fn sfujim_head() -> Self {
-        Td3Config {
-            common: CommonConfig::sfujim_head(),
-            ..Self::default()
-        }
+        Td3Config { common: CommonConfig::sfujim_head(), ..Self::default() }
     }
 
     /// Every out-of-range value, reported together.
@@ -99,12 +96,7 @@ impl Algorithm for Td3 {
         max_action: &[f64],
         seed: u64,
     ) -> Result<Box<dyn Agent>> {
-        Ok(Box::new(Td3::new(
-            obs_dim,
-            max_action,
-            config.clone(),
-            seed,
-        )?))
+        Ok(Box::new(Td3::new(obs_dim, max_action, config.clone(), seed)?))
     }
 }
 
@@ -121,14 +113,7 @@ impl ActorCriticAlgorithm for Td3 {
 
     fn update(&mut self, batch: &Batch, it: u64) -> Result<TrainStats> {
         let b = batch.size;
-        let Batch {
-            obs: state,
-            action,
-            reward,
-            next_obs: next_state,
-            not_done,
-            ..
-        } = batch;
+        let Batch { obs: state, action, reward, next_obs: next_state, not_done, .. } = batch;
         let ActorCritic {
             actor,
             actor_target,
@@ -139,19 +124,14 @@ impl ActorCriticAlgorithm for Td3 {
             common,
             ..
         } = &mut self.ac;
-        let [q1, q2] = &mut critics[..] else {
-            unreachable!("TD3 has two critics")
-        };
+        let [q1, q2] = &mut critics[..] else { unreachable!("TD3 has two critics") };
 
         // Target policy smoothing: a' = clip(pi'(s') + clip(N(0, sigma), -c, c), -max, max).
         let pi_next = actor_target.forward(next_state, b);
         let max = actor.max_action().iter().cycle();
         let per_dim = self.noise_sd.iter().zip(&self.noise_clip).cycle();
-        for ((a, &pi), (m, (sd, clip))) in self
-            .next_action
-            .iter_mut()
-            .zip(pi_next)
-            .zip(max.zip(per_dim))
+        for ((a, &pi), (m, (sd, clip))) in
+            self.next_action.iter_mut().zip(pi_next).zip(max.zip(per_dim))
         {
             let noise = (standard_normal(rng) as f32 * sd).clamp(-clip, *clip);
             *a = (pi + noise).clamp(-m, *m);
@@ -168,12 +148,8 @@ impl ActorCriticAlgorithm for Td3 {
         }
 
         // Critic loss mse(Q1, y) + mse(Q2, y); backward and Adam step for each critic.
-        let c1 = q1
-            .net
-            .mse_backward_step(state, action, target_q, &mut q1.optimizer);
-        let c2 = q2
-            .net
-            .mse_backward_step(state, action, target_q, &mut q2.optimizer);
+        let c1 = q1.net.mse_backward_step(state, action, target_q, &mut q1.optimizer);
+        let c2 = q2.net.mse_backward_step(state, action, target_q, &mut q2.optimizer);
         let critic_loss = c1.loss + c2.loss;
         let critic_grad_sq = q1.net.net.grad_sq_norm() + q2.net.net.grad_sq_norm();
         finite(it, "critic_loss", critic_loss)?;

@@ -38,31 +38,20 @@ pub struct TransferOptions {
 
 impl Default for TransferOptions {
     fn default() -> Self {
-        TransferOptions {
-            layers: Vec::new(),
-            targets: true,
-            reset_optimizer: true,
-        }
+        TransferOptions { layers: Vec::new(), targets: true, reset_optimizer: true }
     }
 }
 
 impl TransferOptions {
     /// Default options for a comma-separated pattern list such as `"l1,l2"` or `"actor.l3"`.
     pub fn parse(layers: &str) -> Self {
-        TransferOptions {
-            layers: split_patterns(layers),
-            ..Self::default()
-        }
+        TransferOptions { layers: split_patterns(layers), ..Self::default() }
     }
 }
 
 /// `"l1, l2"` -> `["l1", "l2"]` (empty items dropped).
 pub fn split_patterns(list: &str) -> Vec<String> {
-    list.split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(String::from)
-        .collect()
+    list.split(',').map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect()
 }
 
 /// One layer copy: source layer `src` into destination layer `dst` (equal, or `dst` the
@@ -117,10 +106,7 @@ pub fn select_layers(patterns: &[String], layers: &[String]) -> Result<Vec<Strin
         if hits.is_empty() {
             let mut valid = layers.to_vec();
             valid.push(format!("(patterns: {GRAMMAR})"));
-            problems.push(AgentError::UnknownLayer {
-                pattern: pattern.clone(),
-                valid,
-            });
+            problems.push(AgentError::UnknownLayer { pattern: pattern.clone(), valid });
         }
         for h in hits {
             if !picked.contains(h) {
@@ -135,22 +121,14 @@ pub fn select_layers(patterns: &[String], layers: &[String]) -> Result<Vec<Strin
 /// The copies `opts` asks for, given the destination's layer names.
 fn copies(dst_layers: &[String], opts: &TransferOptions) -> Result<Vec<LayerCopy>> {
     let picked = select_layers(&opts.layers, dst_layers)?;
-    let mut out: Vec<LayerCopy> = picked
-        .iter()
-        .map(|l| LayerCopy {
-            src: l.clone(),
-            dst: l.clone(),
-        })
-        .collect();
+    let mut out: Vec<LayerCopy> =
+        picked.iter().map(|l| LayerCopy { src: l.clone(), dst: l.clone() }).collect();
     if opts.targets {
         for l in picked.iter().filter(|l| !is_target(l)) {
             let (net, layer) = l.split_once('.').unwrap_or((l, ""));
             let target = format!("{net}_target.{layer}");
             if !picked.contains(&target) && dst_layers.contains(&target) {
-                out.push(LayerCopy {
-                    src: l.clone(),
-                    dst: target,
-                });
+                out.push(LayerCopy { src: l.clone(), dst: target });
             }
         }
     }

@@ -8,11 +8,7 @@ use tb_agents::{Agent, AgentError, Ddpg, DdpgConfig, ReplayBuffer, Td3, Td3Confi
 
 fn small_td3() -> Td3Config {
     Td3Config {
-        common: CommonConfig {
-            hidden: vec![32, 24],
-            batch_size: 16,
-            ..CommonConfig::default()
-        },
+        common: CommonConfig { hidden: vec![32, 24], batch_size: 16, ..CommonConfig::default() },
         ..Td3Config::default()
     }
 }
@@ -20,11 +16,8 @@ fn small_td3() -> Td3Config {
 #[test]
 fn td3_names_and_pytorch_shapes() {
     let agent = Td3::new(11, &[1.0; 3], Td3Config::default(), 0).unwrap();
-    let names: Vec<(String, Vec<usize>)> = agent
-        .params()
-        .into_iter()
-        .map(|t| (t.name, t.shape))
-        .collect();
+    let names: Vec<(String, Vec<usize>)> =
+        agent.params().into_iter().map(|t| (t.name, t.shape)).collect();
     assert_eq!(names.len(), 36);
     assert_eq!(names[0], ("actor.l1.weight".into(), vec![400, 11]));
     assert_eq!(names[3], ("actor.l2.bias".into(), vec![300]));
@@ -69,12 +62,7 @@ fn td3_delays_actor_and_target_updates() {
     let buf = synthetic_buffer(4, 1, 200, 2);
     let mut a = Td3::new(4, &[1.0], small_td3(), 0).unwrap();
     let get = |a: &Td3, name: &str| {
-        a.params()
-            .into_iter()
-            .find(|t| t.name == name)
-            .unwrap()
-            .data
-            .to_vec()
+        a.params().into_iter().find(|t| t.name == name).unwrap().data.to_vec()
     };
     let (actor0, target0, critic0) = (
         get(&a, "actor.l1.weight"),
@@ -97,11 +85,7 @@ fn td3_delays_actor_and_target_updates() {
 fn ddpg_trains_every_iteration() {
     let buf = synthetic_buffer(4, 2, 200, 2);
     let cfg = DdpgConfig {
-        common: CommonConfig {
-            hidden: vec![16, 16],
-            batch_size: 8,
-            ..CommonConfig::default()
-        },
+        common: CommonConfig { hidden: vec![16, 16], batch_size: 8, ..CommonConfig::default() },
     };
     let mut a = Ddpg::new(4, &[1.0, 1.0], cfg, 0).unwrap();
     for i in 1..=5 {
@@ -117,19 +101,13 @@ fn non_finite_data_is_a_divergence_error_not_a_panic() {
     buf.add(&[0.1, 0.2, 0.3], &[0.5], f64::NAN, &[0.0; 3], false);
     let mut td3 = Td3::new(3, &[1.0], small_td3(), 0).unwrap();
     match td3.train(&buf) {
-        Err(AgentError::Diverged {
-            iteration: 1, what, ..
-        }) => assert_eq!(what, "critic_loss"),
+        Err(AgentError::Diverged { iteration: 1, what, .. }) => assert_eq!(what, "critic_loss"),
         other => panic!("expected divergence, got {other:?}"),
     }
     let mut buf = ReplayBuffer::new(3, 1, None);
     buf.add(&[f64::INFINITY, 0.2, 0.3], &[0.5], 1.0, &[0.0; 3], false);
     let cfg = DdpgConfig {
-        common: CommonConfig {
-            batch_size: 4,
-            hidden: vec![8, 8],
-            ..CommonConfig::default()
-        },
+        common: CommonConfig { batch_size: 4, hidden: vec![8, 8], ..CommonConfig::default() },
     };
     let mut ddpg = Ddpg::new(3, &[1.0], cfg, 0).unwrap();
     let err = ddpg.train(&buf).unwrap_err();
@@ -141,18 +119,12 @@ fn non_finite_data_is_a_divergence_error_not_a_panic() {
 fn weight_check_catches_poisoned_weights() {
     let buf = synthetic_buffer(3, 1, 50, 0);
     let cfg = Td3Config {
-        common: CommonConfig {
-            check_weights_every: 1,
-            ..small_td3().common
-        },
+        common: CommonConfig { check_weights_every: 1, ..small_td3().common },
         ..small_td3()
     };
     let mut a = Td3::new(3, &[1.0], cfg, 0).unwrap();
-    a.params_mut()
-        .into_iter()
-        .find(|p| p.name == "critic2_target.l1.weight")
-        .unwrap()
-        .data[5] = f32::NAN;
+    a.params_mut().into_iter().find(|p| p.name == "critic2_target.l1.weight").unwrap().data[5] =
+        f32::NAN;
     // The poisoned target feeds min(Q1', Q2') so the loss may catch it first; either way it is reported.
     assert!(matches!(a.train(&buf), Err(AgentError::Diverged { .. })));
 }
@@ -176,10 +148,7 @@ fn config_serde_defaults_presets_and_validation() {
     assert_eq!(
         c,
         Td3Config {
-            common: CommonConfig {
-                batch_size: 64,
-                ..CommonConfig::default()
-            },
+            common: CommonConfig { batch_size: 64, ..CommonConfig::default() },
             ..Td3Config::default()
         }
     );
@@ -188,10 +157,7 @@ fn config_serde_defaults_presets_and_validation() {
     let e = tb_agents::AgentConfig::parse("td3", overrides.as_object().unwrap())
         .unwrap_err()
         .to_string();
-    assert!(
-        e.contains("unknown td3 config field `batch`") && e.contains("batch_size"),
-        "{e}"
-    );
+    assert!(e.contains("unknown td3 config field `batch`") && e.contains("batch_size"), "{e}");
     let d = Td3Config::default();
     assert_eq!(
         (
@@ -218,11 +184,7 @@ fn config_serde_defaults_presets_and_validation() {
         serde_json::from_value(serde_json::to_value(DdpgConfig::sfujim_head()).unwrap()).unwrap();
     assert_eq!(back, DdpgConfig::sfujim_head());
     let bad = Td3Config {
-        common: CommonConfig {
-            tau: 2.0,
-            batch_size: 0,
-            ..CommonConfig::default()
-        },
+        common: CommonConfig { tau: 2.0, batch_size: 0, ..CommonConfig::default() },
         policy_freq: 0,
         ..Td3Config::default()
     };

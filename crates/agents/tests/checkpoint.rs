@@ -9,11 +9,7 @@ use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Td3, Td3Config};
 
 fn cfg() -> Td3Config {
     Td3Config {
-        common: CommonConfig {
-            hidden: vec![64, 48],
-            batch_size: 32,
-            ..CommonConfig::default()
-        },
+        common: CommonConfig { hidden: vec![64, 48], batch_size: 32, ..CommonConfig::default() },
         ..Td3Config::default()
     }
 }
@@ -22,9 +18,7 @@ fn add_some(buf: &mut ReplayBuffer, k: usize) {
     let other = synthetic_buffer(buf.obs_dim(), buf.act_dim(), 1, k as u64);
     // Re-add the single synthetic transition (values are f32-exact as they come from f32 storage).
     let mut batch = tb_agents::Batch::new(1, buf.obs_dim(), buf.act_dim());
-    other
-        .sample(&mut tb_agents::rng::seeded(0), &mut batch)
-        .unwrap();
+    other.sample(&mut tb_agents::rng::seeded(0), &mut batch).unwrap();
     let f = |v: &[f32]| v.iter().map(|&x| x as f64).collect::<Vec<_>>();
     buf.add(
         &f(&batch.obs),
@@ -82,11 +76,7 @@ fn td3_resume_is_bitwise_identical() {
 #[test]
 fn ddpg_resume_is_bitwise_identical() {
     let c = DdpgConfig {
-        common: CommonConfig {
-            hidden: vec![64, 48],
-            batch_size: 32,
-            ..CommonConfig::default()
-        },
+        common: CommonConfig { hidden: vec![64, 48], batch_size: 32, ..CommonConfig::default() },
     };
     resume_is_bitwise(|| Ddpg::new(7, &[1.0, 2.0], c.clone(), 11).unwrap());
 }
@@ -117,31 +107,15 @@ fn actor_file_has_pytorch_names_and_layout() {
     export_actor(&agent, &path).unwrap();
     let (t, meta) = read_safetensors(&path).unwrap();
     let names: Vec<&str> = t.keys().map(String::as_str).collect();
-    assert_eq!(
-        names,
-        [
-            "l1.bias",
-            "l1.weight",
-            "l2.bias",
-            "l2.weight",
-            "l3.bias",
-            "l3.weight"
-        ]
-    );
+    assert_eq!(names, ["l1.bias", "l1.weight", "l2.bias", "l2.weight", "l3.bias", "l3.weight"]);
     assert_eq!(t["l1.weight"].shape, vec![400, 11]);
     assert_eq!(t["l3.weight"].shape, vec![3, 300]);
     assert_eq!(meta.get("format").map(String::as_str), Some("pt"));
-    let w = agent
-        .params()
-        .into_iter()
-        .find(|x| x.name == "actor.l2.weight")
-        .unwrap();
+    let w = agent.params().into_iter().find(|x| x.name == "actor.l2.weight").unwrap();
     assert_eq!(t["l2.weight"].data, w.data);
     // No temporary files are left behind.
-    let left: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let left: Vec<_> =
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 1, "{left:?}");
 }
 
@@ -153,34 +127,18 @@ fn loading_into_a_different_agent_is_an_error() {
     let mut other = Td3::new(
         7,
         &[1.0, 1.0],
-        Td3Config {
-            common: CommonConfig {
-                tau: 0.01,
-                ..cfg().common
-            },
-            ..cfg()
-        },
+        Td3Config { common: CommonConfig { tau: 0.01, ..cfg().common }, ..cfg() },
         0,
     )
     .unwrap();
     let msg = other.load(dir.path()).unwrap_err().to_string();
-    assert!(
-        msg.contains("config") && msg.contains("saved settings"),
-        "{msg}"
-    );
+    assert!(msg.contains("config") && msg.contains("saved settings"), "{msg}");
     let c = DdpgConfig {
-        common: CommonConfig {
-            hidden: vec![64, 48],
-            batch_size: 32,
-            ..CommonConfig::default()
-        },
+        common: CommonConfig { hidden: vec![64, 48], batch_size: 32, ..CommonConfig::default() },
     };
     let mut ddpg = Ddpg::new(5, &[1.0, 1.0], c, 0).unwrap();
     let msg = ddpg.load(dir.path()).unwrap_err().to_string();
-    assert!(
-        msg.contains("algorithm td3") && msg.contains("sizes"),
-        "{msg}"
-    );
+    assert!(msg.contains("algorithm td3") && msg.contains("sizes"), "{msg}");
     std::fs::write(dir.path().join(AGENT_FILE), b"{").unwrap();
     assert!(other.load(dir.path()).is_err());
 }

@@ -17,10 +17,7 @@ struct PointMass {
 
 impl PointMass {
     fn reset(rng: &mut Rng) -> Self {
-        PointMass {
-            x: uniform(rng, -1.0, 1.0),
-            target: uniform(rng, -0.5, 0.5),
-        }
+        PointMass { x: uniform(rng, -1.0, 1.0), target: uniform(rng, -0.5, 0.5) }
     }
     fn obs(&self) -> Vec<f64> {
         vec![self.x, self.target]
@@ -90,14 +87,8 @@ fn td3_learns_point_mass() {
         "TD3 point mass: learned {learned:.2}, random {random:.2}, {:.1} s",
         started.elapsed().as_secs_f64()
     );
-    assert!(
-        random < -8.0,
-        "the task is not trivial for a random policy: {random}"
-    );
-    assert!(
-        learned > -4.0,
-        "TD3 should move to the target: {learned} (random {random})"
-    );
+    assert!(random < -8.0, "the task is not trivial for a random policy: {random}");
+    assert!(learned > -4.0, "TD3 should move to the target: {learned} (random {random})");
 }
 
 #[test]
@@ -118,8 +109,5 @@ fn ddpg_learns_point_mass() {
         "DDPG point mass: learned {learned:.2}, random {random:.2}, {:.1} s",
         started.elapsed().as_secs_f64()
     );
-    assert!(
-        learned > -4.0,
-        "DDPG should move to the target: {learned} (random {random})"
-    );
+    assert!(learned > -4.0, "DDPG should move to the target: {learned} (random {random})");
 }

@@ -42,20 +42,13 @@ fn allocs(agent: &mut dyn Agent, buf: &tb_agents::ReplayBuffer) -> (usize, usize
     for _ in 0..4 {
         agent.train(buf).unwrap(); // warm-up (gemm sets up its thread-local workspace once)
     }
-    let (o, g, l) = (
-        OURS.load(Ordering::SeqCst),
-        GEMM.load(Ordering::SeqCst),
-        LIVE.load(Ordering::SeqCst),
-    );
+    let (o, g, l) =
+        (OURS.load(Ordering::SeqCst), GEMM.load(Ordering::SeqCst), LIVE.load(Ordering::SeqCst));
     for _ in 0..10 {
         agent.train(buf).unwrap();
     }
     let live = LIVE.load(Ordering::SeqCst) as isize - l as isize;
-    (
-        OURS.load(Ordering::SeqCst) - o,
-        GEMM.load(Ordering::SeqCst) - g,
-        live,
-    )
+    (OURS.load(Ordering::SeqCst) - o, GEMM.load(Ordering::SeqCst) - g, live)
 }
 
 #[test]
@@ -65,10 +58,7 @@ fn train_steps_do_not_allocate() {
         11,
         &[1.0; 3],
         Td3Config {
-            common: CommonConfig {
-                batch_size: 50,
-                ..CommonConfig::default()
-            },
+            common: CommonConfig { batch_size: 50, ..CommonConfig::default() },
             ..Td3Config::default()
         },
         0,
@@ -80,12 +70,7 @@ fn train_steps_do_not_allocate() {
     let mut ddpg = Ddpg::new(
         11,
         &[1.0; 3],
-        DdpgConfig {
-            common: CommonConfig {
-                batch_size: 50,
-                ..CommonConfig::default()
-            },
-        },
+        DdpgConfig { common: CommonConfig { batch_size: 50, ..CommonConfig::default() } },
         0,
     )
     .unwrap();

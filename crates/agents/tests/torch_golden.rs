@@ -29,12 +29,8 @@ fn close(got: &[f32], want: &[f32], what: &str) {
 }
 
 fn net_from(case: &Value, output: Activation) -> Mlp {
-    let sizes: Vec<usize> = case["sizes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap() as usize)
-        .collect();
+    let sizes: Vec<usize> =
+        case["sizes"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
     let mut mlp = Mlp::zeros(&sizes, Activation::Relu, output, 4);
     set(&mut mlp, &case["weights"]);
     mlp
@@ -50,31 +46,20 @@ fn set(mlp: &mut Mlp, weights: &Value) {
 
 fn check_params(mlp: &Mlp, weights: &Value, what: &str) {
     for (name, _, r) in mlp.tensors() {
-        close(
-            &mlp.params()[r],
-            &flat(&weights[&name]),
-            &format!("{what} {name}"),
-        );
+        close(&mlp.params()[r], &flat(&weights[&name]), &format!("{what} {name}"));
     }
 }
 
 fn check_grads(mlp: &Mlp, grads: &Value, what: &str) {
     for (name, _, r) in mlp.tensors() {
-        close(
-            &mlp.grads()[r],
-            &flat(&grads[&name]),
-            &format!("{what} grad {name}"),
-        );
+        close(&mlp.grads()[r], &flat(&grads[&name]), &format!("{what} grad {name}"));
     }
 }
 
 /// Actor forward with max_action scaling, as `max_action * tanh(l3(...))`.
 fn actor_forward(mlp: &mut Mlp, x: &[f32], max: &[f32]) -> Vec<f32> {
     let t = mlp.forward(x, x.len() / mlp.input_dim()).to_vec();
-    t.iter()
-        .zip(max.iter().cycle())
-        .map(|(t, m)| m * t)
-        .collect()
+    t.iter().zip(max.iter().cycle()).map(|(t, m)| m * t).collect()
 }
 
 fn actor_mse_backward(mlp: &mut Mlp, x: &[f32], max: &[f32], target: &[f32]) -> f64 {
@@ -118,11 +103,7 @@ fn critic_matches_torch() {
     let case = &doc["critic"];
     let mut critic = tb_agents::nets::Critic::new(3, 2, &[6, 4], 4, &mut tb_agents::rng::seeded(0));
     set(&mut critic.net, &case["weights"]);
-    let (s, a, y) = (
-        flat(&case["obs"]),
-        flat(&case["act"]),
-        flat(&case["target"]),
-    );
+    let (s, a, y) = (flat(&case["obs"]), flat(&case["act"]), flat(&case["target"]));
     let q = critic.forward(&s, &a, 4).to_vec();
     close(&q, &flat(&case["output"]), "critic output");
     let loss = critic.mse_backward(&s, &a, &y).loss;
@@ -134,11 +115,7 @@ fn critic_matches_torch() {
         critic.mse_backward(&s, &a, &y);
         let (p, g) = critic.net.params_and_grads();
         adam.step(p, g);
-        check_params(
-            &critic.net,
-            after,
-            &format!("critic after Adam step {}", k + 1),
-        );
+        check_params(&critic.net, after, &format!("critic after Adam step {}", k + 1));
     }
 }
 
@@ -198,15 +175,11 @@ fn check_iterations(agent: &mut dyn tb_agents::Agent, case: &Value, what: &str) 
             stats.critic_loss
         );
         match (stats.actor_loss, after["actor_loss"].as_f64()) {
-            (Some(a), Some(b)) => assert!(
-                (a - b).abs() <= 1e-5 * b.abs().max(1e-3),
-                "{what}: actor loss {a} vs {b}"
-            ),
+            (Some(a), Some(b)) => {
+                assert!((a - b).abs() <= 1e-5 * b.abs().max(1e-3), "{what}: actor loss {a} vs {b}")
+            }
             (None, None) => {}
-            (a, b) => panic!(
-                "{what} iteration {}: actor update {a:?} vs torch {b:?}",
-                k + 1
-            ),
+            (a, b) => panic!("{what} iteration {}: actor update {a:?} vs torch {b:?}", k + 1),
         }
         for p in agent.params() {
             let (net, tensor) = p.name.split_once('.').unwrap();
@@ -220,10 +193,7 @@ fn check_iterations(agent: &mut dyn tb_agents::Agent, case: &Value, what: &str) 
 /// Parameters after Adam steps: 2e-5 relative, with a floor of 1e-6 absolute.
 fn close_abs(got: &[f32], want: &[f32], what: &str) {
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
-        assert!(
-            (g - w).abs() <= 2e-5 * w.abs() + 1e-6,
-            "{what}[{i}]: got {g}, torch {w}"
-        );
+        assert!((g - w).abs() <= 2e-5 * w.abs() + 1e-6, "{what}[{i}]: got {g}, torch {w}");
     }
 }
 
@@ -256,9 +226,7 @@ fn td3_iterations_match_torch() {
 fn ddpg_iterations_match_torch() {
     let doc = golden();
     let case = &doc["ddpg_iterations"];
-    let cfg = tb_agents::DdpgConfig {
-        common: golden_common(),
-    };
+    let cfg = tb_agents::DdpgConfig { common: golden_common() };
     let mut agent = tb_agents::Ddpg::new(3, &[2.0, 0.5], cfg, 0).unwrap();
     check_iterations(&mut agent, case, "DDPG");
 }

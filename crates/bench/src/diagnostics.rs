@@ -91,10 +91,7 @@ impl Window {
             actor_grad_norm: mean(self.actor_grad_sum, self.actor_updates),
             steps_per_s,
         };
-        *self = Window {
-            opened: Some((Instant::now(), phase_step)),
-            ..Window::default()
-        };
+        *self = Window { opened: Some((Instant::now(), phase_step)), ..Window::default() };
         row
     }
 }
@@ -142,20 +139,11 @@ mod tests {
         w.add_episode(20.0);
         let r = w.row(1000);
         // critic loss (2 + 6) / 2 = 4; actor loss only from the one actor update: -3.
-        assert_eq!(
-            (r.iterations, r.critic_loss, r.actor_loss),
-            (2, Some(4.0), Some(-3.0))
-        );
-        assert_eq!(
-            (r.q_mean, r.q_max, r.actor_grad_norm),
-            (Some(2.0), Some(30.0), Some(3.0))
-        );
+        assert_eq!((r.iterations, r.critic_loss, r.actor_loss), (2, Some(4.0), Some(-3.0)));
+        assert_eq!((r.q_mean, r.q_max, r.actor_grad_norm), (Some(2.0), Some(30.0), Some(3.0)));
         assert_eq!((r.episodes, r.episode_return), (2, Some(15.0)));
         let empty = w.row(2000);
-        assert_eq!(
-            (empty.iterations, empty.critic_loss, empty.q_max),
-            (0, None, None)
-        );
+        assert_eq!((empty.iterations, empty.critic_loss, empty.q_max), (0, None, None));
     }
 
     #[test]

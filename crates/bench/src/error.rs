@@ -38,9 +38,6 @@ impl BenchError {
 
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, e: impl std::fmt::Display) -> Self {
-        Self::Io {
-            path: path.into(),
-            message: e.to_string(),
-        }
+        Self::Io { path: path.into(), message: e.to_string() }
     }
 }

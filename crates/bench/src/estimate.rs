@@ -26,10 +26,7 @@ pub fn steps_per_s(algo: &str, env: &str) -> f64 {
 /// Estimated wall seconds for the whole plan with `jobs` parallel jobs (a lower bound that
 /// ignores waiting on parents).
 pub fn wall_seconds(plan: &Plan, jobs: usize) -> f64 {
-    let total: f64 = plan
-        .nodes
-        .iter()
-        .map(|n| n.steps as f64 / steps_per_s(&n.algo, &n.env.id))
-        .sum();
+    let total: f64 =
+        plan.nodes.iter().map(|n| n.steps as f64 / steps_per_s(&n.algo, &n.env.id)).sum();
     total / jobs.max(1) as f64
 }

@@ -54,12 +54,8 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
             .node(parent_id)
             .ok_or_else(|| BenchError::invalid(format!("plan: no node `{parent_id}`")))?;
         let penv = make(&parent.env.id, &changes(&parent.env)?)?;
-        let mut source = agent_for(
-            c,
-            parent,
-            penv.observation_space().dim(),
-            &max_action(penv.as_ref())?,
-        )?;
+        let mut source =
+            agent_for(c, parent, penv.observation_space().dim(), &max_action(penv.as_ref())?)?;
         let ckpt = store.checkpoint_dir(parent_id).join("agent");
         load_agent(source.as_mut(), &ckpt)?;
         let opts = TransferOptions {
@@ -94,13 +90,7 @@ impl NodeObserver<'_> {
     /// Rewrites the logs of every run that includes this node.
     fn sync_runs(&self) -> Result<(), BenchError> {
         let tb = self.compiled.plan.loop_config.tensorboard;
-        for run in self
-            .compiled
-            .plan
-            .runs
-            .iter()
-            .filter(|r| self.node.runs.contains(&r.id))
-        {
+        for run in self.compiled.plan.runs.iter().filter(|r| self.node.runs.contains(&r.id)) {
             self.store.write_run_logs(run, tb)?;
         }
         Ok(())
@@ -125,9 +115,7 @@ impl Observer for NodeObserver<'_> {
 
     fn on_train_row(&mut self, row: &TrainRow) -> Result<(), BenchError> {
         self.train_rows.push(row.clone());
-        Ok(self
-            .store
-            .set_node_train_rows(&self.node.id, &self.train_rows)?)
+        Ok(self.store.set_node_train_rows(&self.node.id, &self.train_rows)?)
     }
 
     fn checkpoint(&mut self, trainer: &Trainer) -> Result<(), BenchError> {

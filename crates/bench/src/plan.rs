@@ -54,20 +54,11 @@ fn hash(v: &Value) -> String {
 
 /// A folder-safe form of `s`, with a short hash when characters had to be replaced.
 fn slug(s: &str) -> String {
-    let readable = s
-        .replace("*=", "_x")
-        .replace("+=", "_plus")
-        .replace('=', "_eq")
-        .replace(';', "__");
+    let readable =
+        s.replace("*=", "_x").replace("+=", "_plus").replace('=', "_eq").replace(';', "__");
     let clean: String = readable
         .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._-".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
+        .map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' })
         .collect();
     if clean == readable {
         clean
@@ -151,22 +142,10 @@ impl Builder<'_> {
                     )));
                 }
                 let mut role = r.role.clone();
-                let reference = r
-                    .reference
-                    .as_ref()
-                    .map(|c| run_id(r.experiment, c, algo, seed));
+                let reference = r.reference.as_ref().map(|c| run_id(r.experiment, c, algo, seed));
                 match &mut role {
-                    Role::Transfer {
-                        reference: slot,
-                        phase,
-                        strong_offset,
-                    }
-                    | Role::Change {
-                        reference: slot,
-                        phase,
-                        strong_offset,
-                        ..
-                    } => {
+                    Role::Transfer { reference: slot, phase, strong_offset }
+                    | Role::Change { reference: slot, phase, strong_offset, .. } => {
                         *slot = reference;
                         *strong_offset = planned[*phase].step_offset;
                     }
@@ -193,9 +172,7 @@ impl Builder<'_> {
 /// the agents' random start steps) multiplied by `scale`.
 pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
     if !(scale > 0.0 && scale.is_finite()) {
-        return Err(BenchError::invalid(format!(
-            "--scale {scale}: must be a positive number"
-        )));
+        return Err(BenchError::invalid(format!("--scale {scale}: must be a positive number")));
     }
     let mut loop_config = spec.loop_config.clone();
     loop_config.eval_every = scaled(loop_config.eval_every, scale);
@@ -238,20 +215,11 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                     experiment: n,
                     kind: Kind::MultiTask,
                     condition: "transfer".into(),
-                    role: Role::Transfer {
-                        phase: 1,
-                        reference: None,
-                        strong_offset: 0,
-                    },
+                    role: Role::Transfer { phase: 1, reference: None, strong_offset: 0 },
                     reference: has_baseline.then(|| "baseline".into()),
                     phases: vec![
                         ("source".into(), source.clone(), *source_steps, None),
-                        (
-                            "target".into(),
-                            target.clone(),
-                            *target_steps,
-                            Some(transfer.clone()),
-                        ),
+                        ("target".into(), target.clone(), *target_steps, Some(transfer.clone())),
                     ],
                 })?;
                 if has_baseline {
@@ -293,12 +261,7 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                         reference: baseline.then(|| scratch.clone()),
                         phases: vec![
                             ("pre".into(), env.clone(), *pre_steps, None),
-                            (
-                                "post".into(),
-                                changed.clone(),
-                                *post_steps,
-                                Some(transfer.clone()),
-                            ),
+                            ("post".into(), changed.clone(), *post_steps, Some(transfer.clone())),
                         ],
                     })?;
                     if *baseline {
@@ -346,10 +309,7 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
         nodes,
     };
     plan.hash = hash(&serde_json::to_value(&plan).expect("serialises"))[..16].to_string();
-    let compiled = Compiled {
-        plan,
-        agents: b.agents,
-    };
+    let compiled = Compiled { plan, agents: b.agents };
     check_transfers(&compiled)?;
     Ok(compiled)
 }
@@ -373,12 +333,7 @@ fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
         let Some(src) = c.plan.node(parent) else {
             continue;
         };
-        let key = (
-            node.algo.clone(),
-            src.env.id.clone(),
-            node.env.id.clone(),
-            t.layers.clone(),
-        );
+        let key = (node.algo.clone(), src.env.id.clone(), node.env.id.clone(), t.layers.clone());
         if checked.contains(&key) {
             continue;
         }

@@ -12,9 +12,7 @@ use tb_report::format::duration;
 const PLAIN_EVERY: Duration = Duration::from_secs(30);
 
 fn style(template: &str) -> ProgressStyle {
-    ProgressStyle::with_template(template)
-        .expect("valid template")
-        .progress_chars("=> ")
+    ProgressStyle::with_template(template).expect("valid template").progress_chars("=> ")
 }
 
 /// How progress is shown.
@@ -51,11 +49,7 @@ impl Progress {
         ));
         overall.set_prefix(name.to_string());
         overall.set_position(done_steps);
-        Progress {
-            mode,
-            multi,
-            overall,
-        }
+        Progress { mode, multi, overall }
     }
 
     /// Sets the overall message (`3/8 phases done`).
@@ -119,9 +113,7 @@ impl Job {
         }
         let secs = self.started.elapsed().as_secs_f64().max(1e-9);
         let rate = phase_step.saturating_sub(self.first_step) as f64 / secs;
-        let ret = self
-            .last_return
-            .map_or("-".to_string(), |r| format!("{r:.1}"));
+        let ret = self.last_return.map_or("-".to_string(), |r| format!("{r:.1}"));
         self.overall.inc(phase_step.saturating_sub(self.reported));
         self.reported = phase_step;
         if let Some(bar) = &self.bar {

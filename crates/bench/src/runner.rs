@@ -162,9 +162,7 @@ impl<'a> Scheduler<'a> {
         if !stopping {
             let ready = self.plan.nodes.iter().find(|n| {
                 self.state[n.id.as_str()] == State::Waiting
-                    && n.parent
-                        .as_ref()
-                        .is_none_or(|p| self.state[p.as_str()] == State::Done)
+                    && n.parent.as_ref().is_none_or(|p| self.state[p.as_str()] == State::Done)
             });
             if let Some(n) = ready {
                 self.state.insert(&n.id, State::Running);
@@ -195,11 +193,7 @@ fn job_label(plan: &Plan, node: &Node) -> String {
     } else {
         String::new()
     };
-    format!(
-        "{} {phase}{shared} {}",
-        node.runs.first().map_or("", String::as_str),
-        node.env.label()
-    )
+    format!("{} {phase}{shared} {}", node.runs.first().map_or("", String::as_str), node.env.label())
 }
 
 /// Runs every node of the plan that is not done yet.
@@ -268,9 +262,7 @@ pub fn run(
                     let _ = store.write_manifest(plan, run);
                 }
                 let (lock, cvar) = &shared;
-                lock.lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .finish(&node.id, state);
+                lock.lock().unwrap_or_else(|e| e.into_inner()).finish(&node.id, state);
                 cvar.notify_all();
             });
         }
@@ -290,13 +282,7 @@ pub fn run(
             State::Blocked => {
                 summary.blocked += 1;
                 let s = store.node_status(&n.id)?;
-                store.set_node_status(
-                    &n.id,
-                    &NodeStatus {
-                        status: Status::Blocked,
-                        ..s
-                    },
-                )?;
+                store.set_node_status(&n.id, &NodeStatus { status: Status::Blocked, ..s })?;
             }
             State::Waiting | State::Running | State::Stopped => summary.unfinished += 1,
         }
@@ -320,10 +306,7 @@ mod tests {
             algo: "td3".into(),
             seed: 0,
             agent: serde_json::json!({}),
-            env: EnvRef {
-                id: "Hopper-v5".into(),
-                changes: vec![],
-            },
+            env: EnvRef { id: "Hopper-v5".into(), changes: vec![] },
             steps: 10,
             transfer_in: None,
             runs: vec![],
@@ -353,36 +336,21 @@ mod tests {
         ]);
         let mut s = Scheduler {
             plan: &p,
-            state: p
-                .nodes
-                .iter()
-                .map(|n| (n.id.as_str(), State::Waiting))
-                .collect(),
+            state: p.nodes.iter().map(|n| (n.id.as_str(), State::Waiting)).collect(),
         };
-        let Next::Run(first) = s.next(false) else {
-            panic!()
-        };
+        let Next::Run(first) = s.next(false) else { panic!() };
         assert_eq!(first.id, "a");
-        let Next::Run(second) = s.next(false) else {
-            panic!()
-        };
+        let Next::Run(second) = s.next(false) else { panic!() };
         assert_eq!(second.id, "d", "b waits for a");
         assert!(matches!(s.next(false), Next::Wait));
         s.finish("a", State::Diverged);
-        assert_eq!(
-            (s.state["b"], s.state["c"]),
-            (State::Blocked, State::Blocked)
-        );
+        assert_eq!((s.state["b"], s.state["c"]), (State::Blocked, State::Blocked));
         s.finish("d", State::Stopped);
         assert!(matches!(s.next(false), Next::Finished));
         // Stopping: nothing new starts even if something is ready.
         let mut s = Scheduler {
             plan: &p,
-            state: p
-                .nodes
-                .iter()
-                .map(|n| (n.id.as_str(), State::Waiting))
-                .collect(),
+            state: p.nodes.iter().map(|n| (n.id.as_str(), State::Waiting)).collect(),
         };
         assert!(matches!(s.next(true), Next::Finished));
     }

@@ -20,11 +20,7 @@ pub use tb_results::plan::{BufferMode, EnvRef, OptimizerMode, TransferSpec};
 
 /// Changes in canonical form joined with `;`.
 pub fn changes_text(changes: &[Change]) -> String {
-    changes
-        .iter()
-        .map(ToString::to_string)
-        .collect::<Vec<_>>()
-        .join(";")
+    changes.iter().map(ToString::to_string).collect::<Vec<_>>().join(";")
 }
 
 /// One phase of a `chain` experiment.
@@ -132,22 +128,14 @@ type Table = toml::Table;
 impl Check<'_> {
     fn problem(&mut self, path: &str, msg: impl Into<String>) {
         let line = self.lines.get(path).unwrap_or(0);
-        self.problems
-            .push((line, format!("`{path}`: {}", msg.into())));
+        self.problems.push((line, format!("`{path}`: {}", msg.into())));
     }
 
     fn keys(&mut self, t: &Table, path: &str, valid: &[&str]) {
         for k in t.keys() {
             if !valid.contains(&k.as_str()) {
-                let p = if path.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{path}.{k}")
-                };
-                self.problem(
-                    &p,
-                    format!("unknown key; valid keys here: {}", valid.join(", ")),
-                );
+                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                self.problem(&p, format!("unknown key; valid keys here: {}", valid.join(", ")));
             }
         }
     }
@@ -208,10 +196,7 @@ impl Check<'_> {
             None => default,
             Some(toml::Value::Boolean(b)) => *b,
             Some(v) => {
-                self.problem(
-                    &join(path, key),
-                    format!("expected true or false, found {v}"),
-                );
+                self.problem(&join(path, key), format!("expected true or false, found {v}"));
                 default
             }
         }
@@ -252,10 +237,7 @@ impl Check<'_> {
     fn change_list(&mut self, v: Option<&toml::Value>, path: &str) -> Option<Vec<Change>> {
         let Some(v) = v else { return Some(Vec::new()) };
         let Some(items) = v.as_array() else {
-            self.problem(
-                path,
-                "expected an array of change strings, e.g. [\"pole.mass*=3\"]",
-            );
+            self.problem(path, "expected an array of change strings, e.g. [\"pole.mass*=3\"]");
             return None;
         };
         let mut out = Vec::new();
@@ -286,18 +268,14 @@ impl Check<'_> {
         layers_key: &str,
         default_layers: &str,
     ) -> TransferSpec {
-        let layers = self
-            .string(t, path, layers_key, Some(default_layers))
-            .unwrap_or_default();
+        let layers = self.string(t, path, layers_key, Some(default_layers)).unwrap_or_default();
         // One grammar, the agents crate's, asked of each algorithm's own layer names.
         let patterns = split_patterns(&layers);
         let errors: Vec<String> = self
             .layers
             .iter()
             .filter_map(|(algo, names)| {
-                select_layers(&patterns, names)
-                    .err()
-                    .map(|e| format!("{algo}: {e}"))
+                select_layers(&patterns, names).err().map(|e| format!("{algo}: {e}"))
             })
             .collect();
         for e in errors {
@@ -307,10 +285,7 @@ impl Check<'_> {
             Some("keep") => BufferMode::Keep,
             Some("clear") | None => BufferMode::Clear,
             Some(other) => {
-                self.problem(
-                    &join(path, "buffer"),
-                    format!("`{other}`; valid: clear, keep"),
-                );
+                self.problem(&join(path, "buffer"), format!("`{other}`; valid: clear, keep"));
                 BufferMode::Clear
             }
         };
@@ -318,19 +293,11 @@ impl Check<'_> {
             Some("keep") => OptimizerMode::Keep,
             Some("reset") | None => OptimizerMode::Reset,
             Some(other) => {
-                self.problem(
-                    &join(path, "optimizer"),
-                    format!("`{other}`; valid: reset, keep"),
-                );
+                self.problem(&join(path, "optimizer"), format!("`{other}`; valid: reset, keep"));
                 OptimizerMode::Reset
             }
         };
-        TransferSpec {
-            layers,
-            targets: self.boolean(t, path, "targets", true),
-            buffer,
-            optimizer,
-        }
+        TransferSpec { layers, targets: self.boolean(t, path, "targets", true), buffer, optimizer }
     }
 }
 
@@ -342,25 +309,15 @@ fn join(path: &str, key: &str) -> String {
     }
 }
 
-const TOP_KEYS: &[&str] = &[
-    "name",
-    "algorithms",
-    "seeds",
-    "agent",
-    "loop",
-    "report",
-    "experiment",
-];
+const TOP_KEYS: &[&str] = &["name", "algorithms", "seeds", "agent", "loop", "report", "experiment"];
 
 impl Spec {
     /// Reads and validates a spec file.
     pub fn from_file(path: &Path) -> Result<Self, BenchError> {
         let text = std::fs::read_to_string(path).map_err(|e| BenchError::io(path, e))?;
         Self::parse(&text).map_err(|problems| {
-            let list: Vec<String> = problems
-                .iter()
-                .map(|p| format!("  {}:{p}", path.display()))
-                .collect();
+            let list: Vec<String> =
+                problems.iter().map(|p| format!("  {}:{p}", path.display())).collect();
             BenchError::invalid(format!(
                 "{} has {} problem(s):\n{}",
                 path.display(),
@@ -377,18 +334,13 @@ impl Spec {
             Err(e) => {
                 return Err(vec![format!(
                     "{}: {}",
-                    e.span()
-                        .map_or(0, |s| 1 + text[..s.start].matches('\n').count()),
+                    e.span().map_or(0, |s| 1 + text[..s.start].matches('\n').count()),
                     e.message()
                 )])
             }
         };
         let lines = Lines::new(text);
-        let mut c = Check {
-            lines: &lines,
-            problems: Vec::new(),
-            layers: Vec::new(),
-        };
+        let mut c = Check { lines: &lines, problems: Vec::new(), layers: Vec::new() };
         c.keys(&doc, "", TOP_KEYS);
         let name = c.string(&doc, "", "name", None).unwrap_or_default();
         let algorithms = parse_algorithms(&mut c, doc.get("algorithms"));
@@ -410,27 +362,17 @@ impl Spec {
             }
         }
         let loop_config = parse_loop(&mut c, doc.get("loop"));
-        let report = match doc
-            .get("report")
-            .cloned()
-            .map(toml::Value::try_into::<MetricsConfig>)
-        {
+        let report = match doc.get("report").cloned().map(toml::Value::try_into::<MetricsConfig>) {
             None => Default::default(),
             Some(Ok(r)) => r,
             Some(Err(e)) => {
-                c.problem(
-                    "report",
-                    format!("{}; fields: {METRICS_FIELDS}", e.message()),
-                );
+                c.problem("report", format!("{}; fields: {METRICS_FIELDS}", e.message()));
                 Default::default()
             }
         };
         let mut experiments = Vec::new();
         match doc.get("experiment") {
-            None => c.problem(
-                "experiment",
-                "missing: add at least one [[experiment]] table",
-            ),
+            None => c.problem("experiment", "missing: add at least one [[experiment]] table"),
             Some(toml::Value::Array(items)) => {
                 let mut names: Vec<&str> = Vec::new();
                 for (i, item) in items.iter().enumerate() {
@@ -457,21 +399,10 @@ impl Spec {
             Some(_) => c.problem("experiment", "expected [[experiment]] tables"),
         }
         if c.problems.is_empty() {
-            Ok(Spec {
-                name,
-                agents,
-                seeds,
-                loop_config,
-                experiments,
-                report,
-            })
+            Ok(Spec { name, agents, seeds, loop_config, experiments, report })
         } else {
             c.problems.sort_by_key(|(l, _)| *l);
-            Err(c
-                .problems
-                .into_iter()
-                .map(|(l, m)| format!("{l}: {m}"))
-                .collect())
+            Err(c.problems.into_iter().map(|(l, m)| format!("{l}: {m}")).collect())
         }
     }
 }
@@ -552,10 +483,8 @@ fn parse_agent(
         };
         for (k, v) in t {
             match (registry::find(k), v.as_table()) {
-                (Ok(_), Some(sub)) => per.push((
-                    k.clone(),
-                    sub.iter().map(|(k, v)| (k.clone(), to_json(v))).collect(),
-                )),
+                (Ok(_), Some(sub)) => per
+                    .push((k.clone(), sub.iter().map(|(k, v)| (k.clone(), to_json(v))).collect())),
                 _ => {
                     common.insert(k.clone(), to_json(v));
                 }
@@ -569,11 +498,7 @@ fn parse_agent(
         };
         let fields = entry.fields();
         let valid: Vec<&str> = fields.iter().map(|f| f.0).collect();
-        let own = per
-            .iter()
-            .find(|(n, _)| n == a)
-            .map(|p| p.1.clone())
-            .unwrap_or_default();
+        let own = per.iter().find(|(n, _)| n == a).map(|p| p.1.clone()).unwrap_or_default();
         let mut unknown = false;
         for (k, section) in common
             .keys()
@@ -624,10 +549,7 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
             c.keys(t, path, &["name", "kind", "env", "changes", "steps"]);
             let env = c.env(t, path, "env", "changes");
             let steps = c.steps(t, path, "steps", None, None);
-            ExperimentKind::Baseline {
-                env: env?,
-                steps: steps?,
-            }
+            ExperimentKind::Baseline { env: env?, steps: steps? }
         }
         "multi_task" => {
             let mut valid = vec![
@@ -723,9 +645,7 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
         }
         "chain" => {
             c.keys(t, path, &["name", "kind", "phases"]);
-            ExperimentKind::Chain {
-                phases: parse_chain(c, t, path)?,
-            }
+            ExperimentKind::Chain { phases: parse_chain(c, t, path)? }
         }
         other => {
             c.problem(&join(path, "kind"), format!("`{other}`; valid: {KINDS}"));
@@ -759,27 +679,17 @@ fn parse_chain(c: &mut Check, t: &Table, path: &str) -> Option<Vec<ChainPhase>> 
                 let name = c
                     .string(t, &path, "name", Some(&format!("train{}", i + 1)))
                     .unwrap_or_default();
-                match (
-                    c.env(t, &path, "env", "changes"),
-                    c.steps(t, &path, "steps", None, None),
-                ) {
+                match (c.env(t, &path, "env", "changes"), c.steps(t, &path, "steps", None, None)) {
                     (Some(env), Some(steps)) => phases.push(ChainPhase::Train { name, env, steps }),
                     _ => ok = false,
                 }
             }
             Some("transfer") => {
-                c.keys(
-                    t,
-                    &path,
-                    &["kind", "layers", "targets", "buffer", "optimizer"],
-                );
+                c.keys(t, &path, &["kind", "layers", "targets", "buffer", "optimizer"]);
                 phases.push(ChainPhase::Transfer(c.transfer(t, &path, "layers", "l2")));
             }
             Some(other) => {
-                c.problem(
-                    &join(&path, "kind"),
-                    format!("`{other}`; valid: train, transfer"),
-                );
+                c.problem(&join(&path, "kind"), format!("`{other}`; valid: train, transfer"));
                 ok = false;
             }
             None => ok = false,
@@ -790,12 +700,9 @@ fn parse_chain(c: &mut Check, t: &Table, path: &str) -> Option<Vec<ChainPhase>> 
         ok = false;
     }
     if ok
-        && phases.windows(2).any(|w| {
-            matches!(
-                (&w[0], &w[1]),
-                (ChainPhase::Transfer(_), ChainPhase::Transfer(_))
-            )
-        })
+        && phases
+            .windows(2)
+            .any(|w| matches!((&w[0], &w[1]), (ChainPhase::Transfer(_), ChainPhase::Transfer(_))))
     {
         c.problem(&p, "two transfers in a row");
         ok = false;

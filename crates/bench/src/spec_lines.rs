@@ -13,11 +13,7 @@ pub struct Lines {
 }
 
 fn line_of(src: &str, offset: usize) -> usize {
-    src[..offset.min(src.len())]
-        .bytes()
-        .filter(|&b| b == b'\n')
-        .count()
-        + 1
+    src[..offset.min(src.len())].bytes().filter(|&b| b == b'\n').count() + 1
 }
 
 impl Lines {
@@ -38,8 +34,7 @@ impl Lines {
             } else {
                 format!("{prefix}.{}", k.get_ref())
             };
-            self.lines
-                .insert(path.clone(), line_of(src, k.span().start));
+            self.lines.insert(path.clone(), line_of(src, k.span().start));
             self.value(src, &path, v);
         }
     }
@@ -50,9 +45,7 @@ impl Lines {
             DeValue::Array(items) => {
                 for (i, item) in items.iter().enumerate() {
                     let p = format!("{path}[{i}]");
-                    self.lines
-                        .entry(p.clone())
-                        .or_insert_with(|| line_of(src, item.span().start));
+                    self.lines.entry(p.clone()).or_insert_with(|| line_of(src, item.span().start));
                     self.value(src, &p, item);
                 }
             }

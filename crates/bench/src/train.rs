@@ -130,24 +130,13 @@ impl Trainer {
             train_rows: Vec::new(),
             window: Window::default(),
         };
-        Self {
-            env,
-            eval_env,
-            agent,
-            buffer,
-            state,
-            seed,
-            config,
-        }
+        Self { env, eval_env, agent, buffer, state, seed, config }
     }
 
     /// Runs `eval_episodes` episodes of the deterministic policy on the evaluation env.
     pub fn evaluate(&mut self) -> Eval {
-        let mut eval = Eval {
-            phase_step: self.state.phase_step,
-            returns: Vec::new(),
-            lengths: Vec::new(),
-        };
+        let mut eval =
+            Eval { phase_step: self.state.phase_step, returns: Vec::new(), lengths: Vec::new() };
         for i in 0..self.config.eval_episodes {
             let seed = (i == 0).then_some(self.seed + self.config.eval_seed_offset);
             let mut obs = self.eval_env.reset(seed);
@@ -168,12 +157,7 @@ impl Trainer {
     }
 
     fn record_eval(&mut self, observer: &mut dyn Observer) -> Result<(), BenchError> {
-        if self
-            .state
-            .evals
-            .last()
-            .is_some_and(|e| e.phase_step == self.state.phase_step)
-        {
+        if self.state.evals.last().is_some_and(|e| e.phase_step == self.state.phase_step) {
             return Ok(());
         }
         let eval = self.evaluate();
@@ -188,11 +172,7 @@ impl Trainer {
                 self.state.window.add_iteration(&stats);
                 Ok(None)
             }
-            Err(AgentError::Diverged {
-                what,
-                iteration,
-                value,
-            }) => Ok(Some(Outcome::Diverged {
+            Err(AgentError::Diverged { what, iteration, value }) => Ok(Some(Outcome::Diverged {
                 phase_step: self.state.phase_step,
                 what: format!("{what} = {value} at training iteration {iteration}"),
             })),
@@ -205,8 +185,7 @@ impl Trainer {
         let s = &mut self.state;
         let action = self.agent.act(&s.obs, s.phase_step, &mut s.rng);
         let step = self.env.step(&action);
-        self.buffer
-            .add(&s.obs, &action, step.reward, &step.obs, step.terminated);
+        self.buffer.add(&s.obs, &action, step.reward, &step.obs, step.terminated);
         s.episode_steps += 1;
         s.episode_return += step.reward;
         s.obs = step.obs;

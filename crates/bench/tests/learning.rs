@@ -34,15 +34,9 @@ fn trainer(algo: &str, env: &str, seed: u64, config: serde_json::Value, lc: Loop
 }
 
 fn learns_inverted_pendulum(algo: &str) {
-    let lc = LoopConfig {
-        eval_every: 2500,
-        ..LoopConfig::default()
-    };
+    let lc = LoopConfig { eval_every: 2500, ..LoopConfig::default() };
     let mut t = trainer(algo, "InvertedPendulum-v5", 0, serde_json::json!({}), lc);
-    let mut obs = UntilReturn {
-        target: 900.0,
-        evals: Vec::new(),
-    };
+    let mut obs = UntilReturn { target: 900.0, evals: Vec::new() };
     t.run(30_000, &mut obs).unwrap();
     let best = obs.evals.iter().map(|e| e.1).fold(f64::MIN, f64::max);
     // A random policy keeps the pole up for a handful of steps (return < 10).
@@ -52,11 +46,7 @@ fn learns_inverted_pendulum(algo: &str) {
         algo,
         obs.evals
     );
-    assert!(
-        obs.evals[0].1 < 100.0,
-        "the untrained policy does not balance: {:?}",
-        obs.evals[0]
-    );
+    assert!(obs.evals[0].1 < 100.0, "the untrained policy does not balance: {:?}", obs.evals[0]);
 }
 
 #[test]
@@ -71,26 +61,12 @@ fn ddpg_learns_inverted_pendulum_within_30k_steps() {
 
 #[test]
 fn same_seed_same_evaluation_curve() {
-    let lc = LoopConfig {
-        eval_every: 500,
-        eval_episodes: 3,
-        ..LoopConfig::default()
-    };
+    let lc = LoopConfig { eval_every: 500, eval_episodes: 3, ..LoopConfig::default() };
     let cfg = serde_json::json!({"start_steps": 300});
     let curve = |algo| {
-        let mut t = trainer(
-            algo,
-            "InvertedDoublePendulum-v5",
-            7,
-            cfg.clone(),
-            lc.clone(),
-        );
+        let mut t = trainer(algo, "InvertedDoublePendulum-v5", 7, cfg.clone(), lc.clone());
         t.run(2000, &mut tb_bench::train::Silent).unwrap();
-        t.state
-            .evals
-            .iter()
-            .flat_map(|e| e.returns.iter().map(|r| r.to_bits()))
-            .collect::<Vec<_>>()
+        t.state.evals.iter().flat_map(|e| e.returns.iter().map(|r| r.to_bits())).collect::<Vec<_>>()
     };
     for algo in ["td3", "ddpg"] {
         assert_eq!(curve(algo), curve(algo), "{algo}");
@@ -99,18 +75,12 @@ fn same_seed_same_evaluation_curve() {
 
 #[test]
 fn hopper_training_stays_finite_and_beats_random() {
-    let lc = LoopConfig {
-        eval_every: 4000,
-        eval_episodes: 5,
-        ..LoopConfig::default()
-    };
+    let lc = LoopConfig { eval_every: 4000, eval_episodes: 5, ..LoopConfig::default() };
     let mut t = trainer("td3", "Hopper-v5", 0, serde_json::json!({}), lc);
     let outcome = t.run(4000, &mut tb_bench::train::Silent).unwrap();
     assert_eq!(outcome, tb_bench::Outcome::Done);
-    let (first, last) = (
-        t.state.evals[0].mean_return(),
-        t.state.evals.last().unwrap().mean_return(),
-    );
+    let (first, last) =
+        (t.state.evals[0].mean_return(), t.state.evals.last().unwrap().mean_return());
     assert!(last.is_finite());
     // Random actions fall within ~20 steps for a return of ~15-20 (docs/benchmarks.md).
     let mut env = make("Hopper-v5", &[]).unwrap();
@@ -119,9 +89,8 @@ fn hopper_training_stays_finite_and_beats_random() {
     for ep in 0..10 {
         env.reset(Some(ep));
         loop {
-            let a: Vec<f64> = (0..3)
-                .map(|_| tb_agents::rng::uniform(&mut rng, -1.0, 1.0))
-                .collect();
+            let a: Vec<f64> =
+                (0..3).map(|_| tb_agents::rng::uniform(&mut rng, -1.0, 1.0)).collect();
             let s = env.step(&a);
             random_total += s.reward;
             if s.terminated || s.truncated {

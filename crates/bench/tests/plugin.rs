@@ -62,9 +62,7 @@ impl Algorithm for RandomWalk {
     fn build(c: &WalkConfig, obs_dim: usize, max: &[f64], seed: u64) -> Result<Box<dyn Agent>> {
         let mut rng = seeded(seed);
         let n = obs_dim * max.len();
-        let w: Vec<f32> = (0..n)
-            .map(|_| uniform(&mut rng, -0.1, 0.1) as f32)
-            .collect();
+        let w: Vec<f32> = (0..n).map(|_| uniform(&mut rng, -0.1, 0.1) as f32).collect();
         Ok(Box::new(RandomWalk {
             config: c.clone(),
             obs_dim,
@@ -131,12 +129,7 @@ impl Agent for RandomWalk {
                     step: self.step,
                 }),
             },
-            Param {
-                name: "policy.l1.bias".into(),
-                shape: vec![a],
-                data: &self.b,
-                optim: None,
-            },
+            Param { name: "policy.l1.bias".into(), shape: vec![a], data: &self.b, optim: None },
             Param {
                 name: "policy_target.l1.weight".into(),
                 shape: vec![a, o],
@@ -173,10 +166,7 @@ impl Agent for RandomWalk {
         ]
     }
     fn train_state(&self) -> TrainState {
-        TrainState {
-            iterations: self.iterations,
-            rng: self.rng.clone(),
-        }
+        TrainState { iterations: self.iterations, rng: self.rng.clone() }
     }
     fn set_train_state(&mut self, s: TrainState) {
         self.iterations = s.iterations;
@@ -251,17 +241,9 @@ fn a_registered_algorithm_runs_end_to_end_beside_td3() {
     let store = Store::new(dir.path());
     let _lock = runner::lock(&store.dir).unwrap();
     runner::prepare(&store, &compiled.plan, &text, false).unwrap();
-    let opts = RunOptions {
-        jobs: 2,
-        progress: false,
-        stop: Default::default(),
-    };
+    let opts = RunOptions { jobs: 2, progress: false, stop: Default::default() };
     let summary = runner::run(&compiled, &store, &opts).unwrap();
-    assert_eq!(
-        (summary.done, summary.failed.len()),
-        (compiled.plan.nodes.len(), 0),
-        "{summary:?}"
-    );
+    assert_eq!((summary.done, summary.failed.len()), (compiled.plan.nodes.len(), 0), "{summary:?}");
     let files = tb_report::write_report(dir.path()).unwrap();
     assert_eq!(files.unfinished, 0);
     let metrics = std::fs::read_to_string(dir.path().join("metrics.csv")).unwrap();
@@ -284,10 +266,7 @@ fn a_registered_algorithm_runs_end_to_end_beside_td3() {
         .find(|r| r.algo == "random_walk" && r.condition == "pole.mass*=3")
         .unwrap();
     let rows = store.run_train_rows(run).unwrap();
-    assert!(
-        rows.iter().any(|r| r.row.q_mean.is_some_and(|q| q > 100.0)),
-        "{rows:?}"
-    );
+    assert!(rows.iter().any(|r| r.row.q_mean.is_some_and(|q| q > 100.0)), "{rows:?}");
     // The manifest records the role with its reference, the scratch run of the same algorithm.
     let scratch = compiled
         .plan
@@ -307,9 +286,7 @@ fn a_registered_algorithm_runs_end_to_end_beside_td3() {
 fn patterns_are_checked_against_the_plugins_own_layer_names() {
     register();
     std::env::set_current_dir(root()).unwrap();
-    let e = Spec::parse(&SPEC.replace("TRANSFER", "actor.l1"))
-        .unwrap_err()
-        .join("\n");
+    let e = Spec::parse(&SPEC.replace("TRANSFER", "actor.l1")).unwrap_err().join("\n");
     assert!(
         e.contains("random_walk: layer pattern `actor.l1` matches no layer; valid layers are: policy.l1, policy_target.l1"),
         "{e}"

@@ -20,18 +20,10 @@ fn invalid_specs_list_every_problem_with_line_field_and_choices() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/specs/bad");
     let expected = std::fs::read_to_string(dir.join("expected.txt")).unwrap();
     let mut checked = 0;
-    for line in expected
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.is_empty())
-    {
+    for line in expected.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
         let (file, needle) = line.split_once('\t').unwrap();
-        let err = Spec::from_file(&dir.join(file))
-            .expect_err(file)
-            .to_string();
-        assert!(
-            err.contains(needle),
-            "{file}: expected `{needle}` in:\n{err}"
-        );
+        let err = Spec::from_file(&dir.join(file)).expect_err(file).to_string();
+        assert!(err.contains(needle), "{file}: expected `{needle}` in:\n{err}");
         assert!(err.contains(file), "the error names the file: {err}");
         checked += 1;
     }
@@ -79,21 +71,14 @@ fn scale_multiplies_steps_intervals_and_start_steps() {
     assert_eq!(plan.loop_config.checkpoint_every, 1000);
     assert!(plan.nodes.iter().all(|n| n.steps == 5000));
     assert!(plan.nodes.iter().all(|n| n.agent["start_steps"] == 100));
-    assert_ne!(
-        plan.hash,
-        compile(&preset("fig4a.toml"), 1.0).unwrap().plan.hash
-    );
+    assert_ne!(plan.hash, compile(&preset("fig4a.toml"), 1.0).unwrap().plan.hash);
     assert!(compile(&preset("fig4a.toml"), 0.0).is_err());
 }
 
 #[test]
 fn strong_transfer_offsets_count_source_steps() {
     let plan = compile(&preset("fig2a.toml"), 1.0).unwrap().plan;
-    let run = plan
-        .runs
-        .iter()
-        .find(|r| r.condition == "transfer")
-        .unwrap();
+    let run = plan.runs.iter().find(|r| r.condition == "transfer").unwrap();
     assert_eq!(run.phases[1].step_offset, 50_000);
     assert_eq!(run.phases[1].transfer_in.as_ref().unwrap().layers, "l2");
 }

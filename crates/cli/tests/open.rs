@@ -62,37 +62,16 @@ fn algos_lists_fields_with_defaults_and_layer_names() {
     let out = bin().args(["algos", "--json"]).output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let td3 = v
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|a| a["name"] == "td3")
-        .unwrap();
+    let td3 = v.as_array().unwrap().iter().find(|a| a["name"] == "td3").unwrap();
     let field = |n: &str| {
-        td3["fields"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|f| f["name"] == n)
-            .unwrap()
-            .clone()
+        td3["fields"].as_array().unwrap().iter().find(|f| f["name"] == n).unwrap().clone()
     };
     assert_eq!(field("policy_freq")["default"], 2);
     assert_eq!(field("hidden")["default"], serde_json::json!([400, 300]));
-    assert!(field("tau")["doc"]
-        .as_str()
-        .unwrap()
-        .contains("Soft target update"));
-    let layers: Vec<&str> = td3["layers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|l| l.as_str().unwrap())
-        .collect();
-    assert!(
-        layers.contains(&"critic2_target.l3") && layers.contains(&"actor.l1"),
-        "{layers:?}"
-    );
+    assert!(field("tau")["doc"].as_str().unwrap().contains("Soft target update"));
+    let layers: Vec<&str> =
+        td3["layers"].as_array().unwrap().iter().map(|l| l.as_str().unwrap()).collect();
+    assert!(layers.contains(&"critic2_target.l3") && layers.contains(&"actor.l1"), "{layers:?}");
     let text = bin().args(["algos", "ddpg"]).output().unwrap();
     let text = String::from_utf8_lossy(&text.stdout);
     assert!(
@@ -116,10 +95,7 @@ fn plan_refuses_transfers_that_cannot_be_made_before_training() {
         e.contains("transfer `l1` from InvertedPendulum-v5 to InvertedDoublePendulum-v5 (td3)"),
         "{e}"
     );
-    assert!(
-        e.contains("actor.l1.weight") && e.contains("[16, 4]") && e.contains("[16, 9]"),
-        "{e}"
-    );
+    assert!(e.contains("actor.l1.weight") && e.contains("[16, 4]") && e.contains("[16, 9]"), "{e}");
     // An unknown layer is refused by the spec check, with the valid names.
     let out = bin().arg("plan").arg(spec(&dir, "l9")).output().unwrap();
     let e = stderr(&out);
@@ -137,11 +113,7 @@ fn plan_refuses_transfers_that_cannot_be_made_before_training() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert!(
-        !out.status.success() && !dir.join("out/nodes").exists(),
-        "{}",
-        stderr(&out)
-    );
+    assert!(!out.status.success() && !dir.join("out/nodes").exists(), "{}", stderr(&out));
     // l2 is 16x16 whatever the env.
     let ok = bin().arg("plan").arg(spec(&dir, "l2")).output().unwrap();
     assert!(ok.status.success(), "{}", stderr(&ok));
@@ -170,11 +142,7 @@ fn diagnostics_tensorboard_plain_progress_and_a_report_without_models() {
     // train.csv for every node, and per run on the run's step axis.
     for node in std::fs::read_dir(out_dir.join("nodes")).unwrap() {
         let csv = std::fs::read_to_string(node.unwrap().path().join("train.csv")).unwrap();
-        assert_eq!(
-            csv.lines().count(),
-            1 + 4,
-            "a row every 100 of 400 steps:\n{csv}"
-        );
+        assert_eq!(csv.lines().count(), 1 + 4, "a row every 100 of 400 steps:\n{csv}");
     }
     let run_csv =
         std::fs::read_to_string(out_dir.join("runs/mt.transfer.td3.s0/train.csv")).unwrap();
@@ -182,9 +150,7 @@ fn diagnostics_tensorboard_plain_progress_and_a_report_without_models() {
     assert!(run_csv.contains("\ntarget,800,400,"), "{run_csv}");
     let last = run_csv.lines().last().unwrap();
     assert!(
-        last.split(',')
-            .nth(9)
-            .is_some_and(|q| q.parse::<f64>().is_ok()),
+        last.split(',').nth(9).is_some_and(|q| q.parse::<f64>().is_ok()),
         "q_mean recorded: {last}"
     );
     // TensorBoard's own reader, when its venv exists (CI makes it: tools/make_tb_venv.sh).
@@ -199,16 +165,19 @@ fn diagnostics_tensorboard_plain_progress_and_a_report_without_models() {
         assert!(read.status.success(), "{}", stderr(&read));
         let v: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
         let run = &v["mt.transfer.td3.s0/tensorboard"];
-        let returns = run["eval/return"]
-            .as_array()
-            .unwrap_or_else(|| panic!("{v}"));
+        let returns = run["eval/return"].as_array().unwrap_or_else(|| panic!("{v}"));
         // Evaluations at 0, 200, 400 of both phases: the source's last and the target's first
         // are both at step 400.
         let steps: Vec<i64> = returns.iter().map(|p| p[0].as_i64().unwrap()).collect();
         assert_eq!(steps, [0, 200, 400, 400, 600, 800], "{returns:?}");
         // Rows every 100 steps; the row at 100 of each phase has no training yet (100 random
         // start steps), so Q is logged at 200, 300, 400 of each phase.
-        let q: Vec<i64> = run["train/q_mean"].as_array().unwrap().iter().map(|p| p[0].as_i64().unwrap()).collect();
+        let q: Vec<i64> = run["train/q_mean"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p[0].as_i64().unwrap())
+            .collect();
         assert_eq!(q, [200, 300, 400, 600, 700, 800], "{run}");
     } else if std::env::var_os("CI").is_some() {
         panic!("CI must check the TensorBoard files with TensorBoard: run tools/make_tb_venv.sh");
@@ -217,12 +186,7 @@ fn diagnostics_tensorboard_plain_progress_and_a_report_without_models() {
     }
     // The report of a copy, with the model files out of reach.
     let copy = dir.join("copy");
-    let cp = Command::new("cp")
-        .arg("-r")
-        .arg(&out_dir)
-        .arg(&copy)
-        .status()
-        .unwrap();
+    let cp = Command::new("cp").arg("-r").arg(&out_dir).arg(&copy).status().unwrap();
     assert!(cp.success());
     std::fs::remove_file(copy.join("report.html")).unwrap();
     let rep = bin()

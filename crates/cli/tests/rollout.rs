@@ -24,11 +24,7 @@ fn join(v: &Value) -> String {
 }
 
 fn bits(v: &Value) -> Vec<u64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap().to_bits())
-        .collect()
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_bits()).collect()
 }
 
 #[test]
@@ -42,22 +38,11 @@ fn rollout_json_reproduces_gymnasium_for_every_recorded_case() {
         let actions = tmp.join("actions.json");
         std::fs::write(&actions, case["actions"].to_string()).unwrap();
         let mut cmd = bin();
-        cmd.args([
-            "rollout",
-            case["env"].as_str().unwrap(),
-            "--json",
-            "--seed",
-            "0",
-        ]);
+        cmd.args(["rollout", case["env"].as_str().unwrap(), "--json", "--seed", "0"]);
         for c in case["changes"].as_array().unwrap() {
             cmd.args(["--change", c.as_str().unwrap()]);
         }
-        cmd.args([
-            "--qpos",
-            &join(&case["qpos"]),
-            "--qvel",
-            &join(&case["qvel"]),
-        ]);
+        cmd.args(["--qpos", &join(&case["qpos"]), "--qvel", &join(&case["qvel"])]);
         cmd.arg("--actions").arg(&actions);
         let out = cmd.output().unwrap();
         assert!(
@@ -73,12 +58,7 @@ fn rollout_json_reproduces_gymnasium_for_every_recorded_case() {
             .collect();
         let steps = case["steps"].as_array().unwrap();
         assert_eq!(lines.len(), steps.len() + 1, "{}", path.display());
-        assert_eq!(
-            bits(&lines[0]["obs"]),
-            bits(&case["obs0"]),
-            "{}",
-            path.display()
-        );
+        assert_eq!(bits(&lines[0]["obs"]), bits(&case["obs0"]), "{}", path.display());
         for (got, want) in lines[1..].iter().zip(steps) {
             assert_eq!(bits(&got["obs"]), bits(&want["obs"]), "{}", path.display());
             assert_eq!(
@@ -97,10 +77,7 @@ fn fails_with(args: &[&str], needle: &str) {
     let out = bin().args(args).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    assert!(
-        err.contains(needle),
-        "{args:?}: expected `{needle}` in:\n{err}"
-    );
+    assert!(err.contains(needle), "{args:?}: expected `{needle}` in:\n{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
 
@@ -113,31 +90,14 @@ fn bad_rollout_input_gets_clear_errors() {
         "unknown env `Hoper-v5`; valid envs: InvertedPendulum-v5",
     );
     fails_with(
-        &[
-            "rollout",
-            "Hopper-v5",
-            "--change",
-            "foot.lenth*=2",
-            "--actions",
-            a,
-        ],
+        &["rollout", "Hopper-v5", "--change", "foot.lenth*=2", "--actions", a],
         "unknown parameter `foot.lenth`",
     );
     fails_with(
-        &[
-            "rollout",
-            "Hopper-v5",
-            "--change",
-            "foot.length%=2",
-            "--actions",
-            a,
-        ],
+        &["rollout", "Hopper-v5", "--change", "foot.length%=2", "--actions", a],
         "unknown operator `%=`",
     );
-    fails_with(
-        &["rollout", "Hopper-v5", "--qpos", "1,2", "--actions", a],
-        "wrong shape",
-    );
+    fails_with(&["rollout", "Hopper-v5", "--qpos", "1,2", "--actions", a], "wrong shape");
     fails_with(
         &["rollout", "Hopper-v5", "--qpos", "1,x", "--actions", a],
         "--qpos: `x` is not a number",

@@ -80,12 +80,12 @@ fn some_node_mid_phase(out: &Path) -> bool {
     let Ok(nodes) = std::fs::read_dir(out.join("nodes")) else {
         return false;
     };
-    nodes
-        .filter_map(|e| std::fs::read_to_string(e.ok()?.path().join("status.json")).ok())
-        .any(|s| {
+    nodes.filter_map(|e| std::fs::read_to_string(e.ok()?.path().join("status.json")).ok()).any(
+        |s| {
             let v: serde_json::Value = serde_json::from_str(&s).unwrap_or_default();
             v["status"] == "running" && v["phase_step"].as_u64().is_some_and(|n| n >= 300)
-        })
+        },
+    )
 }
 
 #[test]
@@ -94,11 +94,7 @@ fn killed_runner_resumes_to_bitwise_identical_results() {
     let spec = write_spec(&dir, TINY);
     let (a, b) = (dir.join("a"), dir.join("b"));
     let out = run(&spec, &a, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
     let mut kills = 0;
     for _ in 0..2 {
@@ -139,31 +135,17 @@ fn killed_runner_resumes_to_bitwise_identical_results() {
     std::thread::sleep(Duration::from_millis(400));
     let interrupted = child.try_wait().unwrap().is_none();
     if interrupted {
-        Command::new("kill")
-            .args(["-INT", &child.id().to_string()])
-            .status()
-            .unwrap();
+        Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     }
     let out = child.wait_with_output().unwrap();
     if interrupted {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "Ctrl-C exits cleanly: {err}");
-        assert!(
-            err.contains("stopping") || err.contains("phases done"),
-            "{err}"
-        );
+        assert!(err.contains("stopping") || err.contains("phases done"), "{err}");
     }
     let out = run(&spec, &b, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(
-        results(&a),
-        results(&b),
-        "resumed results differ from the uninterrupted run"
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(results(&a), results(&b), "resumed results differ from the uninterrupted run");
     let manifest: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(b.join("runs/mt.transfer.td3.s0/manifest.json")).unwrap(),
     )
@@ -177,14 +159,8 @@ fn a_second_runner_on_the_same_folder_is_refused() {
     let dir = tmp("lock");
     let spec = write_spec(&dir, TINY);
     let out_dir = dir.join("out");
-    let mut first = bin()
-        .arg("run")
-        .arg(&spec)
-        .arg("--out")
-        .arg(&out_dir)
-        .args(["--quiet"])
-        .spawn()
-        .unwrap();
+    let mut first =
+        bin().arg("run").arg(&spec).arg("--out").arg(&out_dir).args(["--quiet"]).spawn().unwrap();
     let start = Instant::now();
     while !out_dir.join("plan.json").exists() && start.elapsed() < Duration::from_secs(30) {
         std::thread::sleep(Duration::from_millis(10));
@@ -192,16 +168,10 @@ fn a_second_runner_on_the_same_folder_is_refused() {
     let second = run(&spec, &out_dir, &[]);
     let err = String::from_utf8_lossy(&second.stderr);
     assert!(!second.status.success());
-    assert!(
-        err.contains("is in use by another `transfer-bench run`"),
-        "{err}"
-    );
+    assert!(err.contains("is in use by another `transfer-bench run`"), "{err}");
     assert!(first.wait().unwrap().success());
     let again = run(&spec, &out_dir, &[]);
-    assert!(
-        again.status.success(),
-        "after the first one ends the folder is free"
-    );
+    assert!(again.status.success(), "after the first one ends the folder is free");
 }
 
 #[test]
@@ -212,11 +182,7 @@ fn divergence_stops_only_its_own_run() {
     let spec = write_spec(&dir, &text);
     let out_dir = dir.join("out");
     let out = run(&spec, &out_dir, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let manifest = |run: &str| -> serde_json::Value {
         serde_json::from_str(
             &std::fs::read_to_string(out_dir.join("runs").join(run).join("manifest.json")).unwrap(),
@@ -230,10 +196,7 @@ fn divergence_stops_only_its_own_run() {
     assert_eq!(manifest("mt.baseline.ddpg.s0")["status"], "done");
     assert_eq!(manifest("mt.transfer.ddpg.s0")["status"], "done");
     let evals = std::fs::read_to_string(out_dir.join("runs/mt.baseline.td3.s0/evals.csv")).unwrap();
-    assert!(
-        evals.lines().count() >= 3,
-        "evaluations before the divergence are kept:\n{evals}"
-    );
+    assert!(evals.lines().count() >= 3, "evaluations before the divergence are kept:\n{evals}");
 }
 
 #[test]
@@ -246,19 +209,12 @@ fn a_changed_spec_is_refused_unless_forced() {
     let spec = write_spec(&dir, &small);
     let out_dir = dir.join("out");
     assert!(run(&spec, &out_dir, &[]).status.success());
-    let spec2 = write_spec(
-        &dir,
-        &small.replace("baseline_steps = 300", "baseline_steps = 400"),
-    );
+    let spec2 = write_spec(&dir, &small.replace("baseline_steps = 300", "baseline_steps = 400"));
     let out = run(&spec2, &out_dir, &[]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("holds results of a different spec"));
     let out = run(&spec2, &out_dir, &["--force"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]
@@ -289,11 +245,7 @@ fn train_writes_evals_and_checkpoints_and_report_redraws() {
         "--out",
     ];
     let out = bin().args(args).arg(&out_dir).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("final evaluation at step 600"), "{text}");
     let evals = std::fs::read_to_string(out_dir.join("evals.csv")).unwrap();
@@ -310,22 +262,10 @@ fn train_writes_evals_and_checkpoints_and_report_redraws() {
     // The same command again finds everything done and gives the same numbers.
     let again = bin().args(args).arg(&out_dir).output().unwrap();
     assert!(again.status.success());
-    assert_eq!(
-        std::fs::read_to_string(out_dir.join("evals.csv")).unwrap(),
-        evals
-    );
+    assert_eq!(std::fs::read_to_string(out_dir.join("evals.csv")).unwrap(), evals);
     // Bad input is refused before training.
     let bad = bin()
-        .args([
-            "train",
-            "--env",
-            "InvertedPendulum-v5",
-            "--algo",
-            "sac",
-            "--steps",
-            "10",
-            "--out",
-        ])
+        .args(["train", "--env", "InvertedPendulum-v5", "--algo", "sac", "--steps", "10", "--out"])
         .arg(dir.join("bad"))
         .output()
         .unwrap();
@@ -347,17 +287,10 @@ fn train_writes_evals_and_checkpoints_and_report_redraws() {
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown td3 config field `batch_sise`"));
-    assert!(
-        !dir.join("bad").join("runs").exists(),
-        "nothing written for bad input"
-    );
+    assert!(!dir.join("bad").join("runs").exists(), "nothing written for bad input");
     // The report reads the folder alone.
     let rep = bin().arg("report").arg(&out_dir).output().unwrap();
-    assert!(
-        rep.status.success(),
-        "{}",
-        String::from_utf8_lossy(&rep.stderr)
-    );
+    assert!(rep.status.success(), "{}", String::from_utf8_lossy(&rep.stderr));
     let html = std::fs::read_to_string(out_dir.join("report.html")).unwrap();
     assert!(html.contains("data:image/png;base64,") && html.contains("Hyperparameters"));
     assert!(

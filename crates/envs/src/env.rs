@@ -16,10 +16,7 @@ pub struct BoxSpace {
 impl BoxSpace {
     /// A space of `dim` dimensions, unbounded in every direction.
     pub fn unbounded(dim: usize) -> Self {
-        Self {
-            low: vec![f64::NEG_INFINITY; dim],
-            high: vec![f64::INFINITY; dim],
-        }
+        Self { low: vec![f64::NEG_INFINITY; dim], high: vec![f64::INFINITY; dim] }
     }
 
     /// Number of dimensions.
@@ -30,10 +27,7 @@ impl BoxSpace {
     /// Whether every value lies within its bounds.
     pub fn contains(&self, x: &[f64]) -> bool {
         x.len() == self.dim()
-            && x.iter()
-                .zip(&self.low)
-                .zip(&self.high)
-                .all(|((v, l), h)| l <= v && v <= h)
+            && x.iter().zip(&self.low).zip(&self.high).all(|((v, l), h)| l <= v && v <= h)
     }
 }
 

@@ -44,12 +44,8 @@ pub use error::EnvError;
 pub use mujoco_env::{MujocoEnv, Task, MAX_EPISODE_STEPS};
 
 /// The env ids this crate provides.
-pub const ENV_IDS: [&str; 4] = [
-    "InvertedPendulum-v5",
-    "InvertedDoublePendulum-v5",
-    "Hopper-v5",
-    "Walker2d-v5",
-];
+pub const ENV_IDS: [&str; 4] =
+    ["InvertedPendulum-v5", "InvertedDoublePendulum-v5", "Hopper-v5", "Walker2d-v5"];
 
 /// The constructor options of one env (Gymnasium's keyword arguments), tagged by env id.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -23,9 +23,8 @@ pub fn assets_dir() -> PathBuf {
 
 /// Reads the model file `path` and checks `changes` against it (no MuJoCo call).
 pub fn read_and_validate(id: &str, path: &Path, changes: &[Change]) -> Result<String, EnvError> {
-    let xml = std::fs::read_to_string(path).map_err(|_| EnvError::MissingAsset {
-        path: path.display().to_string(),
-    })?;
+    let xml = std::fs::read_to_string(path)
+        .map_err(|_| EnvError::MissingAsset { path: path.display().to_string() })?;
     validate_changes(id, &xml, changes)?;
     Ok(xml)
 }
@@ -48,11 +47,7 @@ pub fn compile(id: &str, path: &Path, changes: &[Change]) -> Result<MjModel, Env
         } else {
             format!("{} with changes [{}]", what(), list.join(", "))
         };
-        EnvError::Mujoco {
-            action: "compile",
-            what,
-            message: e.to_string(),
-        }
+        EnvError::Mujoco { action: "compile", what, message: e.to_string() }
     })
 }
 

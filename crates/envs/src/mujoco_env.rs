@@ -143,18 +143,8 @@ impl<T: Task> Env for MujocoEnv<T> {
 
     fn set_state(&mut self, state: &EnvState) -> Result<(), EnvError> {
         let d = self.sim.data();
-        let shapes = (
-            d.qpos().len(),
-            d.qvel().len(),
-            d.act().len(),
-            self.obs.len(),
-        );
-        let got = (
-            state.qpos.len(),
-            state.qvel.len(),
-            state.act.len(),
-            state.obs.len(),
-        );
+        let shapes = (d.qpos().len(), d.qvel().len(), d.act().len(), self.obs.len());
+        let got = (state.qpos.len(), state.qvel.len(), state.act.len(), state.obs.len());
         if shapes != got || state.qacc_warmstart.len() != shapes.1 {
             return Err(EnvError::StateShape {
                 env: self.task.id().to_string(),
@@ -169,8 +159,7 @@ impl<T: Task> Env for MujocoEnv<T> {
         d.set_time(state.time);
         d.forward();
         // mj_forward may touch the warm start; the saved one is what the next step must see.
-        d.qacc_warmstart_mut()
-            .copy_from_slice(&state.qacc_warmstart);
+        d.qacc_warmstart_mut().copy_from_slice(&state.qacc_warmstart);
         self.elapsed_steps = state.elapsed_steps;
         self.obs.clone_from(&state.obs);
         self.rng = rng::restore(&state.rng);

@@ -8,9 +8,7 @@ use crate::sim::Sim;
 
 /// `base + U(-scale, scale)` per element, as `np_random.uniform(low=-scale, high=scale)`.
 pub fn uniform(rng: &mut ChaCha8Rng, base: &[f64], scale: f64) -> Vec<f64> {
-    base.iter()
-        .map(|b| b + (-scale + 2.0 * scale * rng.random::<f64>()))
-        .collect()
+    base.iter().map(|b| b + (-scale + 2.0 * scale * rng.random::<f64>())).collect()
 }
 
 /// `init + U(-scale, scale)` for both qpos and qvel, drawn in that order.
@@ -22,7 +20,5 @@ pub fn uniform_state(rng: &mut ChaCha8Rng, sim: &Sim, scale: f64) -> (Vec<f64>, 
 
 /// `base + N(0, 1) * scale` per element, as `np_random.standard_normal(n) * scale`.
 pub fn normal(rng: &mut ChaCha8Rng, base: &[f64], scale: f64) -> Vec<f64> {
-    base.iter()
-        .map(|b| b + rng.sample::<f64, _>(StandardNormal) * scale)
-        .collect()
+    base.iter().map(|b| b + rng.sample::<f64, _>(StandardNormal) * scale).collect()
 }

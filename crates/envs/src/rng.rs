@@ -12,11 +12,7 @@ pub fn seeded(seed: u64) -> ChaCha8Rng {
 
 /// The state of `rng`, to store in a checkpoint.
 pub fn save(rng: &ChaCha8Rng) -> RngState {
-    RngState {
-        seed: rng.get_seed(),
-        stream: rng.get_stream(),
-        word_pos: rng.get_word_pos(),
-    }
+    RngState { seed: rng.get_seed(), stream: rng.get_stream(), word_pos: rng.get_word_pos() }
 }
 
 /// Rebuilds an RNG from [`save`]'s output; it continues exactly where the saved one was.

@@ -27,12 +27,7 @@ impl Sim {
         let data = MjData::new(Box::new(model));
         let init_qpos = data.qpos().to_vec();
         let init_qvel = data.qvel().to_vec();
-        Self {
-            data,
-            frame_skip,
-            init_qpos,
-            init_qvel,
-        }
+        Self { data, frame_skip, init_qpos, init_qvel }
     }
 
     /// The compiled model.

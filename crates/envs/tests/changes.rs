@@ -24,10 +24,7 @@ fn bid(m: &MjModel, name: &str) -> usize {
 fn every_bad_change_in_the_corpus_gets_a_clear_error() {
     let corpus = include_str!("data/bad_changes.tsv");
     let mut n = 0;
-    for line in corpus
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-    {
+    for line in corpus.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()) {
         let fields: Vec<&str> = line.split('\t').collect();
         let (id, text, expected) = (fields[0], fields[1], fields[2]);
         let result = std::panic::catch_unwind(|| match text.parse::<Change>() {
@@ -43,10 +40,8 @@ fn every_bad_change_in_the_corpus_gets_a_clear_error() {
             message.contains(expected),
             "`{text}` on {id}: expected `{expected}` in:\n{message}"
         );
-        let canonical = text
-            .parse::<Change>()
-            .map(|c| c.to_string())
-            .unwrap_or_else(|_| text.to_string());
+        let canonical =
+            text.parse::<Change>().map(|c| c.to_string()).unwrap_or_else(|_| text.to_string());
         let names_it = message.contains(text)
             || message.contains(&canonical)
             || message.contains("unknown env");
@@ -58,10 +53,9 @@ fn every_bad_change_in_the_corpus_gets_a_clear_error() {
 
 #[test]
 fn errors_list_every_problem_and_the_valid_parameters() {
-    let Err(e) = make(
-        "Hopper-v5",
-        &changes(&["foot.lenth*=2", "geom:nope.size[0]=1", "foot.mass*=-1"]),
-    ) else {
+    let Err(e) =
+        make("Hopper-v5", &changes(&["foot.lenth*=2", "geom:nope.size[0]=1", "foot.mass*=-1"]))
+    else {
         panic!("accepted")
     };
     let msg = e.to_string();
@@ -79,10 +73,8 @@ fn errors_list_every_problem_and_the_valid_parameters() {
 
 #[test]
 fn pole_mass_scales_mass_and_inertia_of_that_body_only() {
-    let (a, b) = (
-        env_with("InvertedPendulum-v5", &[]),
-        env_with("InvertedPendulum-v5", &["pole.mass*=3"]),
-    );
+    let (a, b) =
+        (env_with("InvertedPendulum-v5", &[]), env_with("InvertedPendulum-v5", &["pole.mass*=3"]));
     let (m0, m1) = (a.model(), b.model());
     let pole = bid(m0, "pole");
     for i in 0..m0.body_mass().len() {
@@ -125,23 +117,13 @@ fn foot_length_keeps_the_heel_fixed() {
 
 #[test]
 fn thigh_length_moves_what_hangs_below() {
-    let (a, b) = (
-        env_with("Hopper-v5", &[]),
-        env_with("Hopper-v5", &["thigh.length*=1.2"]),
-    );
+    let (a, b) = (env_with("Hopper-v5", &[]), env_with("Hopper-v5", &["thigh.length*=1.2"]));
     let (m0, m1) = (a.model(), b.model());
     let leg = bid(m0, "leg");
     let dz = m1.body_pos()[leg][2] - m0.body_pos()[leg][2];
-    assert!(
-        (dz - (-2.0 * 0.225 * 0.2)).abs() < 1e-12,
-        "leg moved by {dz}"
-    );
+    assert!((dz - (-2.0 * 0.225 * 0.2)).abs() < 1e-12, "leg moved by {dz}");
     let foot = bid(m0, "foot");
-    assert_eq!(
-        m1.body_pos()[foot],
-        m0.body_pos()[foot],
-        "the foot stays put relative to the leg"
-    );
+    assert_eq!(m1.body_pos()[foot], m0.body_pos()[foot], "the foot stays put relative to the leg");
     // The hip end stays at the thigh body's origin.
     let g = gid(m1, "thigh_geom");
     assert!((m1.geom_pos()[g][2] + m1.geom_size()[g][1]).abs() < 1e-12);
@@ -159,25 +141,15 @@ fn pole_length_moves_the_second_pole_and_tip() {
 
 #[test]
 fn generic_form_writes_exactly_one_attribute() {
-    let (a, b) = (
-        env_with("Hopper-v5", &[]),
-        env_with("Hopper-v5", &["geom:foot_geom.size[1]*=0.5"]),
-    );
+    let (a, b) =
+        (env_with("Hopper-v5", &[]), env_with("Hopper-v5", &["geom:foot_geom.size[1]*=0.5"]));
     let (m0, m1) = (a.model(), b.model());
     let g = gid(m0, "foot_geom");
     assert_eq!(m1.geom_size()[g][1], m0.geom_size()[g][1] * 0.5);
-    assert_eq!(
-        m1.geom_pos()[g],
-        m0.geom_pos()[g],
-        "the generic form does not move the geom"
-    );
+    assert_eq!(m1.geom_pos()[g], m0.geom_pos()[g], "the generic form does not move the geom");
     let c = env_with(
         "Walker2d-v5",
-        &[
-            "actuator:thigh_joint.gear[0]*=2",
-            "joint:leg_joint.damping=3",
-            "option.gravity[2]=-4.9",
-        ],
+        &["actuator:thigh_joint.gear[0]*=2", "joint:leg_joint.damping=3", "option.gravity[2]=-4.9"],
     );
     let m = c.model();
     assert_eq!(m.actuator_gear()[0][0], 200.0);
@@ -197,16 +169,8 @@ fn changes_apply_in_order() {
 
 #[test]
 fn friction_scales_every_geom() {
-    let (a, b) = (
-        env_with("Walker2d-v5", &[]),
-        env_with("Walker2d-v5", &["friction*=0.5"]),
-    );
-    for (f0, f1) in a
-        .model()
-        .geom_friction()
-        .iter()
-        .zip(b.model().geom_friction())
-    {
+    let (a, b) = (env_with("Walker2d-v5", &[]), env_with("Walker2d-v5", &["friction*=0.5"]));
+    for (f0, f1) in a.model().geom_friction().iter().zip(b.model().geom_friction()) {
         assert_eq!(f1[0], f0[0] * 0.5);
         assert_eq!(f1[1..], f0[1..]);
     }
@@ -215,12 +179,8 @@ fn friction_scales_every_geom() {
 #[test]
 fn equal_changes_compare_and_hash_equal() {
     use std::collections::HashSet;
-    let set: HashSet<Change> = changes(&["pole.mass*=3", " pole.mass *= 3.0 ", "pole.mass*=3e0"])
-        .into_iter()
-        .collect();
+    let set: HashSet<Change> =
+        changes(&["pole.mass*=3", " pole.mass *= 3.0 ", "pole.mass*=3e0"]).into_iter().collect();
     assert_eq!(set.len(), 1);
-    assert_ne!(
-        "pole.mass*=3".parse::<Change>().unwrap(),
-        "pole.mass=3".parse::<Change>().unwrap()
-    );
+    assert_ne!("pole.mass*=3".parse::<Change>().unwrap(), "pole.mass=3".parse::<Change>().unwrap());
 }

@@ -32,10 +32,7 @@ fn step_a_nan_state() {
 }
 
 fn assert_no_log_file(dir: &Path) {
-    let files: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let files: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(
         !dir.join(LOG_FILE).exists(),
         "MuJoCo wrote {LOG_FILE} in {} (files there: {files:?})",
@@ -54,10 +51,7 @@ impl log::Log for Capture {
     }
     fn log(&self, r: &log::Record) {
         if self.enabled(r.metadata()) {
-            RECORDS
-                .lock()
-                .unwrap()
-                .push(format!("{} {}: {}", r.level(), r.target(), r.args()));
+            RECORDS.lock().unwrap().push(format!("{} {}: {}", r.level(), r.target(), r.args()));
         }
     }
     fn flush(&self) {}
@@ -77,9 +71,7 @@ fn warning_goes_to_the_logger_not_to_a_file() {
     assert_no_log_file(&dir);
     let records = RECORDS.lock().unwrap().clone();
     assert!(
-        records
-            .iter()
-            .any(|r| r.starts_with("WARN mujoco: ") && r.contains(WARNING)),
+        records.iter().any(|r| r.starts_with("WARN mujoco: ") && r.contains(WARNING)),
         "no MuJoCo warning reached the logger: {records:?}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
@@ -101,15 +93,10 @@ fn warning_goes_to_stderr_without_a_logger() {
     assert!(out.status.success(), "child failed:\n{stdout}\n{stderr}");
     assert_no_log_file(&dir);
     assert!(
-        stderr
-            .lines()
-            .any(|l| l.starts_with("mujoco: ") && l.contains(WARNING)),
+        stderr.lines().any(|l| l.starts_with("mujoco: ") && l.contains(WARNING)),
         "no `mujoco: {WARNING} ...` line on the child's stderr:\n{stderr}"
     );
-    assert!(
-        !stdout.contains(WARNING),
-        "MuJoCo's warning on stdout:\n{stdout}"
-    );
+    assert!(!stdout.contains(WARNING), "MuJoCo's warning on stdout:\n{stdout}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -33,9 +33,7 @@ fn replay(case: &Case) -> Result<(), String> {
     let changes: Vec<Change> = case.changes.iter().map(|c| c.parse().unwrap()).collect();
     let mut env = make(&case.env, &changes).map_err(|e| e.to_string())?;
     env.reset(Some(0));
-    let obs0 = env
-        .set_qpos_qvel(&case.qpos, &case.qvel)
-        .map_err(|e| e.to_string())?;
+    let obs0 = env.set_qpos_qvel(&case.qpos, &case.qvel).map_err(|e| e.to_string())?;
     if bits(&obs0) != bits(&case.obs0) {
         return Err(format!("obs0: {obs0:?} != {:?}", case.obs0));
     }
@@ -45,10 +43,7 @@ fn replay(case: &Case) -> Result<(), String> {
             return Err(format!("step {t}: obs {:?} != {:?}", got.obs, want.obs));
         }
         if got.reward.to_bits() != want.reward.to_bits() {
-            return Err(format!(
-                "step {t}: reward {} != {}",
-                got.reward, want.reward
-            ));
+            return Err(format!("step {t}: reward {} != {}", got.reward, want.reward));
         }
         if (got.terminated, got.truncated) != (want.terminated, want.truncated) {
             return Err(format!(
@@ -64,10 +59,7 @@ fn replay(case: &Case) -> Result<(), String> {
 #[test]
 fn trajectories_match_gymnasium_bit_for_bit() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/parity");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
     files.sort();
     let mut failures = Vec::new();
     let mut envs_seen = std::collections::BTreeSet::new();
@@ -77,10 +69,7 @@ fn trajectories_match_gymnasium_bit_for_bit() {
         envs_seen.insert(case.env.clone());
         with_changes += usize::from(!case.changes.is_empty());
         if let Err(e) = replay(&case) {
-            failures.push(format!(
-                "{} {} {:?}: {e}",
-                case.env, case.case, case.changes
-            ));
+            failures.push(format!("{} {} {:?}: {e}", case.env, case.case, case.changes));
         }
     }
     assert!(
@@ -91,8 +80,5 @@ fn trajectories_match_gymnasium_bit_for_bit() {
         failures.join("\n")
     );
     assert_eq!(envs_seen.len(), 4, "cases for all four envs");
-    assert!(
-        with_changes >= 10,
-        "cases with dynamics changes: {with_changes}"
-    );
+    assert!(with_changes >= 10, "cases with dynamics changes: {with_changes}");
 }

@@ -28,16 +28,8 @@ fn same_seed_same_numbers() {
         let mut b = make(id, &[]).unwrap();
         assert_eq!(a.reset(Some(7)), b.reset(Some(7)), "{id}");
         let (mut ra, mut rb) = (ChaCha8Rng::seed_from_u64(1), ChaCha8Rng::seed_from_u64(1));
-        assert_eq!(
-            run(a.as_mut(), &mut ra, 300),
-            run(b.as_mut(), &mut rb, 300),
-            "{id}"
-        );
-        assert_ne!(
-            a.reset(Some(7)),
-            a.reset(Some(8)),
-            "{id}: different seeds, different starts"
-        );
+        assert_eq!(run(a.as_mut(), &mut ra, 300), run(b.as_mut(), &mut rb, 300), "{id}");
+        assert_ne!(a.reset(Some(7)), a.reset(Some(8)), "{id}: different seeds, different starts");
     }
 }
 
@@ -59,11 +51,8 @@ fn reset_noise_has_gymnasiums_scale() {
 #[test]
 fn restored_state_continues_bitwise() {
     for id in ENV_IDS {
-        let changes = if id == "Hopper-v5" {
-            vec!["foot.length*=0.75".parse().unwrap()]
-        } else {
-            vec![]
-        };
+        let changes =
+            if id == "Hopper-v5" { vec!["foot.length*=0.75".parse().unwrap()] } else { vec![] };
         let mut a = make(id, &changes).unwrap();
         a.reset(Some(3));
         let mut rng = ChaCha8Rng::seed_from_u64(9);

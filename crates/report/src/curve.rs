@@ -26,9 +26,7 @@ impl Curve {
     pub fn from_rows<'a>(rows: impl IntoIterator<Item = &'a EvalRow>, phase: &str) -> Self {
         let mut by_step: std::collections::BTreeMap<u64, (u64, f64, usize)> = Default::default();
         for r in rows.into_iter().filter(|r| r.phase == phase) {
-            let e = by_step
-                .entry(r.phase_step)
-                .or_insert((r.global_step, 0.0, 0));
+            let e = by_step.entry(r.phase_step).or_insert((r.global_step, 0.0, 0));
             e.1 += r.ret;
             e.2 += 1;
         }

@@ -104,20 +104,12 @@ impl ReportData {
         for n in &plan.nodes {
             wall_s += store.node_status(&n.id)?.wall_s;
         }
-        Ok(ReportData {
-            plan,
-            spec_text,
-            metrics_config,
-            runs,
-            wall_s,
-        })
+        Ok(ReportData { plan, spec_text, metrics_config, runs, wall_s })
     }
 
     /// Runs of `experiment`.
     pub fn experiment_runs<'a>(&'a self, experiment: &'a str) -> impl Iterator<Item = &'a RunData> {
-        self.runs
-            .iter()
-            .filter(move |r| r.plan.experiment == experiment)
+        self.runs.iter().filter(move |r| r.plan.experiment == experiment)
     }
 
     /// Experiment names in plan order.
@@ -176,11 +168,7 @@ impl ReportData {
                 }
             };
             match &p.role {
-                Role::Transfer {
-                    phase,
-                    strong_offset,
-                    ..
-                } => {
+                Role::Transfer { phase, strong_offset, .. } => {
                     if let Some(b) = self.reference_of(run) {
                         let target = run.curve(&p.phases[*phase].name);
                         let base = b.curve(b.last_phase());
@@ -191,26 +179,14 @@ impl ReportData {
                         }
                     }
                 }
-                Role::Change {
-                    phase,
-                    threshold_phase,
-                    threshold_k,
-                    strong_offset,
-                    ..
-                } => {
+                Role::Change { phase, threshold_phase, threshold_k, strong_offset, .. } => {
                     let pre = run.curve(&p.phases[*threshold_phase].name);
                     let post = run.curve(&p.phases[*phase].name);
                     if let (Some(th), false) = (pre.last_mean(*threshold_k), post.is_empty()) {
                         let scratch = self.reference_of(run).map(|s| s.curve(s.last_phase()));
                         let s = *strong_offset as f64;
-                        push(
-                            "weak",
-                            &dynamics_change(&post, th, scratch.as_ref(), s, false, cfg),
-                        );
-                        push(
-                            "strong",
-                            &dynamics_change(&post, th, scratch.as_ref(), s, true, cfg),
-                        );
+                        push("weak", &dynamics_change(&post, th, scratch.as_ref(), s, false, cfg));
+                        push("strong", &dynamics_change(&post, th, scratch.as_ref(), s, true, cfg));
                     }
                 }
                 _ => {
@@ -281,46 +257,36 @@ pub fn summarize(rows: &[MetricRow], cfg: &MetricsConfig) -> Vec<Summary> {
     }
     groups
         .into_iter()
-        .map(
-            |((experiment, condition, algorithm, convention, metric), rs)| {
-                let vals: Vec<f64> = rs
-                    .iter()
-                    .filter_map(|r| r.value)
-                    .filter(|v| v.is_finite())
-                    .collect();
-                let (mean, std, iqm, ci) = if vals.is_empty() {
-                    (f64::NAN, f64::NAN, f64::NAN, (f64::NAN, f64::NAN))
-                } else {
-                    let iv = stats::aggregate(
-                        std::slice::from_ref(&vals),
-                        stats::aggregate_mean,
-                        cfg.bootstrap_reps,
-                        cfg.bootstrap_seed,
-                    );
-                    (
-                        stats::mean(&vals),
-                        stats::std_dev(&vals),
-                        stats::iqm(&vals),
-                        (iv.lo, iv.hi),
-                    )
-                };
-                Summary {
-                    experiment,
-                    condition,
-                    algorithm,
-                    convention,
-                    metric,
-                    n: rs.len(),
-                    defined: vals.len(),
-                    mean,
-                    std,
-                    iqm,
-                    ci,
-                    stuck: rs.iter().filter(|r| r.stuck).count(),
-                    diverged: rs.iter().filter(|r| r.diverged).count(),
-                }
-            },
-        )
+        .map(|((experiment, condition, algorithm, convention, metric), rs)| {
+            let vals: Vec<f64> =
+                rs.iter().filter_map(|r| r.value).filter(|v| v.is_finite()).collect();
+            let (mean, std, iqm, ci) = if vals.is_empty() {
+                (f64::NAN, f64::NAN, f64::NAN, (f64::NAN, f64::NAN))
+            } else {
+                let iv = stats::aggregate(
+                    std::slice::from_ref(&vals),
+                    stats::aggregate_mean,
+                    cfg.bootstrap_reps,
+                    cfg.bootstrap_seed,
+                );
+                (stats::mean(&vals), stats::std_dev(&vals), stats::iqm(&vals), (iv.lo, iv.hi))
+            };
+            Summary {
+                experiment,
+                condition,
+                algorithm,
+                convention,
+                metric,
+                n: rs.len(),
+                defined: vals.len(),
+                mean,
+                std,
+                iqm,
+                ci,
+                stuck: rs.iter().filter(|r| r.stuck).count(),
+                diverged: rs.iter().filter(|r| r.diverged).count(),
+            }
+        })
         .collect()
 }
 
@@ -328,9 +294,7 @@ pub fn summarize(rows: &[MetricRow], cfg: &MetricsConfig) -> Vec<Summary> {
 pub fn metrics_csv(rows: &[MetricRow]) -> Result<Vec<u8>, ResultsError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
-        w.serialize(r)
-            .map_err(|e| ResultsError::io("metrics.csv", e))?;
+        w.serialize(r).map_err(|e| ResultsError::io("metrics.csv", e))?;
     }
-    w.into_inner()
-        .map_err(|e| ResultsError::io("metrics.csv", e))
+    w.into_inner().map_err(|e| ResultsError::io("metrics.csv", e))
 }

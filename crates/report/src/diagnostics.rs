@@ -24,9 +24,7 @@ fn column(
     run.train
         .iter()
         .filter_map(|r| {
-            pick(&r.row)
-                .filter(|v| v.is_finite())
-                .map(|v| (r.global_step as f64, symlog(v)))
+            pick(&r.row).filter(|v| v.is_finite()).map(|v| (r.global_step as f64, symlog(v)))
         })
         .collect()
 }
@@ -34,10 +32,7 @@ fn column(
 /// Q and critic-loss panels per algorithm; `None` when no run has diagnostics.
 pub fn figure(data: &ReportData, exp: &str) -> Option<Figure> {
     let runs: Vec<&RunData> = data.experiment_runs(exp).collect();
-    if runs
-        .iter()
-        .all(|r| r.train.iter().all(|t| t.row.iterations == 0))
-    {
+    if runs.iter().all(|r| r.train.iter().all(|t| t.row.iterations == 0)) {
         return None;
     }
     let mut algos: Vec<&str> = Vec::new();
@@ -47,10 +42,8 @@ pub fn figure(data: &ReportData, exp: &str) -> Option<Figure> {
         }
     }
     type Pick = fn(&tb_results::train_log::TrainRow) -> Option<f64>;
-    let columns: [(&str, Pick); 2] = [
-        ("mean Q(s, a) of the batch", |r| r.q_mean),
-        ("critic loss", |r| r.critic_loss),
-    ];
+    let columns: [(&str, Pick); 2] =
+        [("mean Q(s, a) of the batch", |r| r.q_mean), ("critic loss", |r| r.critic_loss)];
     let mut panels = Vec::new();
     for algo in algos {
         for (what, pick) in columns {
@@ -90,10 +83,7 @@ pub fn figure(data: &ReportData, exp: &str) -> Option<Figure> {
             panels.push(p);
         }
     }
-    Some(Figure {
-        title: format!("{}: {exp}, training diagnostics", data.plan.name),
-        panels,
-    })
+    Some(Figure { title: format!("{}: {exp}, training diagnostics", data.plan.name), panels })
 }
 
 #[cfg(test)]

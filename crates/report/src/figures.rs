@@ -85,11 +85,7 @@ fn flagged_phase(
         let diverged = r.status == Status::Diverged;
         if stuck || diverged {
             series.push(Series {
-                label: if diverged {
-                    "diverged run (x: stop)".into()
-                } else {
-                    "stuck run".into()
-                },
+                label: if diverged { "diverged run (x: stop)".into() } else { "stuck run".into() },
                 color: col.into(),
                 width: 0.8,
                 dash: "1 2".into(),
@@ -102,10 +98,7 @@ fn flagged_phase(
 }
 
 fn group<'a>(runs: &[&'a RunData], condition: &str, algo: &str) -> Vec<&'a RunData> {
-    runs.iter()
-        .copied()
-        .filter(|r| r.plan.condition == condition && r.plan.algo == algo)
-        .collect()
+    runs.iter().copied().filter(|r| r.plan.condition == condition && r.plan.algo == algo).collect()
 }
 
 fn algorithms(runs: &[&RunData]) -> Vec<String> {
@@ -153,18 +146,13 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         at: r.plan.phases[1].step_offset as f64,
                         label: format!(
                             "transfer ({})",
-                            r.plan.phases[1]
-                                .transfer_in
-                                .as_ref()
-                                .map_or("", |t| t.layers.as_str())
+                            r.plan.phases[1].transfer_in.as_ref().map_or("", |t| t.layers.as_str())
                         ),
                         color: "#555".into(),
                     });
                 }
                 let (line, band) = mean_band(
-                    &tr.iter()
-                        .map(|r| points(r, &r.plan.phases[0].name, true))
-                        .collect::<Vec<_>>(),
+                    &tr.iter().map(|r| points(r, &r.plan.phases[0].name, true)).collect::<Vec<_>>(),
                 );
                 p.series.push(Series {
                     label: "source task (with transfer)".into(),
@@ -176,9 +164,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     ..Default::default()
                 });
                 let (line, band) = mean_band(
-                    &tr.iter()
-                        .map(|r| points(r, r.last_phase(), true))
-                        .collect::<Vec<_>>(),
+                    &tr.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
                 );
                 p.series.push(Series {
                     label: format!("{algo} transfer (n={})", tr.len()),
@@ -189,9 +175,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     ..Default::default()
                 });
                 let (line, band) = mean_band(
-                    &bl.iter()
-                        .map(|r| points(r, r.last_phase(), true))
-                        .collect::<Vec<_>>(),
+                    &bl.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
                 );
                 p.series.push(Series {
                     label: format!("{algo} baseline, from scratch (n={})", bl.len()),
@@ -218,26 +202,18 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     v
                 };
                 p.x_label = "env steps (before and after the change)".into();
-                if let Some(first) = conds
-                    .first()
-                    .and_then(|c| group(&runs, c, algo).first().copied())
+                if let Some(first) =
+                    conds.first().and_then(|c| group(&runs, c, algo).first().copied())
                 {
                     let (pre_phase, k) = match &first.plan.role {
-                        Role::Change {
-                            threshold_phase,
-                            threshold_k,
-                            ..
-                        } => (
-                            first.plan.phases[*threshold_phase].name.clone(),
-                            *threshold_k,
-                        ),
+                        Role::Change { threshold_phase, threshold_k, .. } => {
+                            (first.plan.phases[*threshold_phase].name.clone(), *threshold_k)
+                        }
                         _ => unreachable!("conditions of Change runs"),
                     };
                     let pre_runs = group(&runs, first.plan.condition.as_str(), algo);
-                    let pre: Vec<_> = pre_runs
-                        .iter()
-                        .map(|r| points(r, &pre_phase, true))
-                        .collect();
+                    let pre: Vec<_> =
+                        pre_runs.iter().map(|r| points(r, &pre_phase, true)).collect();
                     let (line, band) = mean_band(&pre);
                     p.series.push(Series {
                         label: "before the change".into(),
@@ -248,10 +224,8 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         ..Default::default()
                     });
                     flagged_phase(&mut p.series, &pre_runs, &pre_phase, "#444444", data);
-                    let th: Vec<f64> = pre_runs
-                        .iter()
-                        .filter_map(|r| r.curve(&pre_phase).last_mean(k))
-                        .collect();
+                    let th: Vec<f64> =
+                        pre_runs.iter().filter_map(|r| r.curve(&pre_phase).last_mean(k)).collect();
                     if !th.is_empty() {
                         p.hlines.push(Rule {
                             at: stats::mean(&th),
@@ -268,9 +242,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                 for (ci, c) in conds.iter().enumerate() {
                     let g = group(&runs, c, algo);
                     let (line, band) = mean_band(
-                        &g.iter()
-                            .map(|r| points(r, r.last_phase(), true))
-                            .collect::<Vec<_>>(),
+                        &g.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
                     );
                     let col = color(ci);
                     p.series.push(Series {
@@ -285,9 +257,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     let sc = references(data, &g);
                     if !sc.is_empty() {
                         let (line, band) = mean_band(
-                            &sc.iter()
-                                .map(|r| points(r, r.last_phase(), true))
-                                .collect::<Vec<_>>(),
+                            &sc.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
                         );
                         p.series.push(Series {
                             label: format!("{c} from scratch"),
@@ -312,9 +282,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     let g = group(&runs, c, algo);
                     for (pi, ph) in g[0].plan.phases.iter().enumerate() {
                         let (line, band) = mean_band(
-                            &g.iter()
-                                .map(|r| points(r, &ph.name, true))
-                                .collect::<Vec<_>>(),
+                            &g.iter().map(|r| points(r, &ph.name, true)).collect::<Vec<_>>(),
                         );
                         p.series.push(Series {
                             label: format!("{} {} (n={})", ph.name, ph.env.label(), g.len()),
@@ -338,10 +306,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
         }
         panels.push(p);
     }
-    Figure {
-        title: format!("{}: {exp}", data.plan.name),
-        panels,
-    }
+    Figure { title: format!("{}: {exp}", data.plan.name), panels }
 }
 
 /// Metric estimates with 95% intervals: one row per condition and algorithm, one panel per
@@ -381,10 +346,7 @@ fn aggregate_figure(
         let mut p = Panel {
             title: title.to_string(),
             x_label: "mean across seeds and 95% bootstrap interval".into(),
-            y_categories: rows
-                .iter()
-                .map(|(c, a)| format!("{c} · {}", a.to_uppercase()))
-                .collect(),
+            y_categories: rows.iter().map(|(c, a)| format!("{c} · {}", a.to_uppercase())).collect(),
             ..Default::default()
         };
         for (i, (c, a)) in rows.iter().enumerate() {
@@ -421,18 +383,11 @@ fn aggregate_figure(
             });
         }
         if *metric != "time_to_threshold" {
-            p.vlines.push(Rule {
-                at: 0.0,
-                label: "no effect".into(),
-                color: "#888".into(),
-            });
+            p.vlines.push(Rule { at: 0.0, label: "no effect".into(), color: "#888".into() });
         }
         panels.push(p);
     }
-    Some(Figure {
-        title: format!("{}: {exp}, transfer metrics", data.plan.name),
-        panels,
-    })
+    Some(Figure { title: format!("{}: {exp}, transfer metrics", data.plan.name), panels })
 }
 
 /// Every figure of the report.

@@ -29,11 +29,7 @@ fn columns(kind: Option<Kind>) -> Vec<(&'static str, &'static str, &'static str)
             ("weak", "threshold", "threshold (pre-change)"),
             ("weak", "jumpstart", "jumpstart"),
             ("weak", "asymptotic", "asymptotic"),
-            (
-                "weak",
-                "time_to_threshold",
-                "steps to threshold after the change",
-            ),
+            ("weak", "time_to_threshold", "steps to threshold after the change"),
             ("weak", "area", "area above threshold"),
             ("weak", "transfer_ratio", "transfer ratio vs scratch"),
         ],
@@ -181,17 +177,10 @@ fn missing(data: &ReportData) -> Vec<String> {
         .filter(|r| !matches!(r.status, Status::Done | Status::Diverged))
         .map(|r| {
             let total: u64 = r.plan.phases.iter().map(|p| p.steps).sum();
-            let err = r
-                .error
-                .as_deref()
-                .map(|e| format!(": {e}"))
-                .unwrap_or_default();
-            format!(
-                "{} is {:?} ({} of {} steps){err}",
-                r.plan.id, r.status, r.steps_done, total
-            )
-            .replace("Pending", "pending")
-            .replace("Running", "unfinished")
+            let err = r.error.as_deref().map(|e| format!(": {e}")).unwrap_or_default();
+            format!("{} is {:?} ({} of {} steps){err}", r.plan.id, r.status, r.steps_done, total)
+                .replace("Pending", "pending")
+                .replace("Running", "unfinished")
         })
         .collect()
 }
@@ -199,16 +188,8 @@ fn missing(data: &ReportData) -> Vec<String> {
 const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal line is the threshold (the performance before the change). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% bootstrap intervals of the mean across seeds. Stuck runs (never above their first evaluation) and diverged runs are counted in the tables and drawn as thin dotted lines; they are never dropped.";
 
 fn header_lines(data: &ReportData) -> Vec<String> {
-    let done = data
-        .runs
-        .iter()
-        .filter(|r| r.status == Status::Done)
-        .count();
-    let diverged = data
-        .runs
-        .iter()
-        .filter(|r| r.status == Status::Diverged)
-        .count();
+    let done = data.runs.iter().filter(|r| r.status == Status::Done).count();
+    let diverged = data.runs.iter().filter(|r| r.status == Status::Diverged).count();
     vec![
         format!("spec `{}`, plan {}, scale {}", data.plan.name, data.plan.hash, data.plan.scale),
         format!("{} runs: {done} done, {diverged} diverged, {} not finished; {} training phases; training wall time {} (sum over jobs)", data.runs.len(), data.runs.len() - done - diverged, data.plan.nodes.len(), fmt_duration(data.wall_s)),
@@ -225,16 +206,10 @@ fn hyperparameters(data: &ReportData) -> String {
             let _ = writeln!(s, "{}: {}", r.plan.algo, r.plan.agent);
         }
     }
-    let _ = writeln!(
-        s,
-        "loop: {}",
-        serde_json::to_string(&data.plan.loop_config).unwrap_or_default()
-    );
-    let _ = writeln!(
-        s,
-        "report: {}",
-        serde_json::to_string(&data.metrics_config).unwrap_or_default()
-    );
+    let _ =
+        writeln!(s, "loop: {}", serde_json::to_string(&data.plan.loop_config).unwrap_or_default());
+    let _ =
+        writeln!(s, "report: {}", serde_json::to_string(&data.metrics_config).unwrap_or_default());
     s
 }
 
@@ -242,11 +217,7 @@ fn hyperparameters(data: &ReportData) -> String {
 pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> String {
     let mut h = String::new();
     let _ = write!(h, "<!doctype html><html><head><meta charset=\"utf-8\"><title>transfer-bench: {}</title><style>body{{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em;color:#222}}table{{border-collapse:collapse;margin:1em 0;font-size:14px}}td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}td:first-child,td:nth-child(2){{text-align:left}}th{{background:#f3f3f3}}img{{max-width:100%}}pre{{background:#f6f6f6;padding:1em;overflow-x:auto}}.warn{{color:#b00}}</style></head><body>", esc(&data.plan.name));
-    let _ = write!(
-        h,
-        "<h1>transfer-bench report: {}</h1>",
-        esc(&data.plan.name)
-    );
+    let _ = write!(h, "<h1>transfer-bench report: {}</h1>", esc(&data.plan.name));
     for l in header_lines(data) {
         let _ = write!(h, "<p>{}</p>", esc(&l));
     }
@@ -258,22 +229,10 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
         }
         h.push_str("</ul>");
     }
-    let _ = write!(
-        h,
-        "<h2>How to read this report</h2><p>{}</p>",
-        esc(HOW_TO_READ)
-    );
+    let _ = write!(h, "<h2>How to read this report</h2><p>{}</p>", esc(HOW_TO_READ));
     for (exp, kind, header, rows) in tables(data, sums) {
-        let _ = write!(
-            h,
-            "<h2>Experiment <code>{}</code> ({})</h2>",
-            esc(&exp),
-            esc(&kind)
-        );
-        for f in figs
-            .iter()
-            .filter(|f| f.name.starts_with(&format!("{exp}_")))
-        {
+        let _ = write!(h, "<h2>Experiment <code>{}</code> ({})</h2>", esc(&exp), esc(&kind));
+        for f in figs.iter().filter(|f| f.name.starts_with(&format!("{exp}_"))) {
             let b64 = base64::engine::general_purpose::STANDARD.encode(&f.png);
             let _ = write!(h, "<figure><img alt=\"{}\" src=\"data:image/png;base64,{b64}\"><figcaption>{}</figcaption></figure>", esc(&f.name), esc(&f.caption));
         }
@@ -294,11 +253,7 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
             let _ = write!(h, "<p>{}</p>", esc(&p));
         }
     }
-    let _ = write!(
-        h,
-        "<h2>Hyperparameters</h2><pre>{}</pre>",
-        esc(&hyperparameters(data))
-    );
+    let _ = write!(h, "<h2>Hyperparameters</h2><pre>{}</pre>", esc(&hyperparameters(data)));
     let _ = write!(h, "<h2>Spec</h2><pre>{}</pre>", esc(&data.spec_text));
     h.push_str("<p>Per-run data: <code>runs/&lt;run&gt;/evals.csv</code>, per-run metrics: <code>metrics.csv</code>, plots: <code>plots/</code>.</p></body></html>");
     h
@@ -320,10 +275,7 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
     let _ = writeln!(m, "\n## How to read this report\n\n{HOW_TO_READ}\n");
     for (exp, kind, header, rows) in tables(data, sums) {
         let _ = writeln!(m, "## Experiment `{exp}` ({kind})\n");
-        for f in figs
-            .iter()
-            .filter(|f| f.name.starts_with(&format!("{exp}_")))
-        {
+        for f in figs.iter().filter(|f| f.name.starts_with(&format!("{exp}_"))) {
             let _ = writeln!(m, "![{}](plots/{}.png)\n\n{}\n", f.name, f.name, f.caption);
         }
         let _ = writeln!(m, "| {} |", header.join(" | "));

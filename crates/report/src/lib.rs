@@ -53,19 +53,12 @@ pub fn write_report(dir: &Path) -> Result<ReportFiles, ResultsError> {
     let rows = data.metric_rows();
     let summaries = summarize(&rows, &data.metrics_config);
     write_atomic(&dir.join("metrics.csv"), &data::metrics_csv(&rows)?)?;
-    write_atomic(
-        &dir.join("report.md"),
-        html::markdown(&data, &summaries, &figs).as_bytes(),
-    )?;
+    write_atomic(&dir.join("report.md"), html::markdown(&data, &summaries, &figs).as_bytes())?;
     let html_path = dir.join("report.html");
     write_atomic(&html_path, html::html(&data, &summaries, &figs).as_bytes())?;
     Ok(ReportFiles {
         html: html_path,
         runs: data.runs.len(),
-        unfinished: data
-            .runs
-            .iter()
-            .filter(|r| r.status != tb_results::Status::Done)
-            .count(),
+        unfinished: data.runs.iter().filter(|r| r.status != tb_results::Status::Done).count(),
     })
 }

@@ -23,10 +23,7 @@ pub fn area(curve: &Curve, lo: f64, hi: f64, floor: f64, global: bool) -> Option
     xs.push(hi);
     let mut total = 0.0;
     for w in xs.windows(2) {
-        let (a, b) = (
-            curve.value_at(w[0], global)? - floor,
-            curve.value_at(w[1], global)? - floor,
-        );
+        let (a, b) = (curve.value_at(w[0], global)? - floor, curve.value_at(w[1], global)? - floor);
         total += 0.5 * (a + b) * (w[1] - w[0]);
     }
     Some(total)
@@ -40,12 +37,13 @@ pub fn time_to_threshold(
     smoothing: usize,
     global: bool,
 ) -> Option<f64> {
-    curve
-        .smoothed(smoothing)
-        .points
-        .iter()
-        .find(|p| p.value >= threshold)
-        .map(|p| if global { p.global_step } else { p.phase_step })
+    curve.smoothed(smoothing).points.iter().find(|p| p.value >= threshold).map(|p| {
+        if global {
+            p.global_step
+        } else {
+            p.phase_step
+        }
+    })
 }
 
 /// `(area_t - area_b) / area_b` with both areas measured above the same floor (the lowest
@@ -68,17 +66,12 @@ pub fn transfer_ratio(
             .map(|p| p.value)
             .collect::<Vec<_>>()
     };
-    let floor = in_window(transfer)
-        .into_iter()
-        .chain(in_window(baseline))
-        .fold(f64::INFINITY, f64::min);
+    let floor =
+        in_window(transfer).into_iter().chain(in_window(baseline)).fold(f64::INFINITY, f64::min);
     if !floor.is_finite() {
         return None;
     }
-    let (at, ab) = (
-        area(transfer, lo, hi, floor, global)?,
-        area(baseline, lo, hi, floor, global)?,
-    );
+    let (at, ab) = (area(transfer, lo, hi, floor, global)?, area(baseline, lo, hi, floor, global)?);
     (ab > 0.0).then(|| (at - ab) / ab)
 }
 
@@ -126,11 +119,7 @@ pub fn multi_task(
     let global = strong;
     let x_of = |p: &Point| if global { p.global_step } else { p.phase_step };
     let t_len = target.points.last().map_or(0.0, |p| p.phase_step);
-    let (lo, hi) = if strong {
-        (source_steps, source_steps + t_len)
-    } else {
-        (0.0, t_len)
-    };
+    let (lo, hi) = if strong { (source_steps, source_steps + t_len) } else { (0.0, t_len) };
     let k = cfg.asymptote_k.max(1);
     // A baseline has one phase, so its phase and global steps agree.
     let tail: Vec<f64> = target
@@ -141,14 +130,10 @@ pub fn multi_task(
         .filter_map(|p| baseline.value_at(x_of(p), false))
         .collect();
     let baseline_final = (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64);
-    let threshold = cfg
-        .threshold
-        .or_else(|| baseline.last_mean(k).map(|b| cfg.threshold_fraction * b));
+    let threshold =
+        cfg.threshold.or_else(|| baseline.last_mean(k).map(|b| cfg.threshold_fraction * b));
     RunMetrics {
-        jumpstart: target
-            .first()
-            .zip(baseline.value_at(lo, false))
-            .map(|(t, b)| t - b),
+        jumpstart: target.first().zip(baseline.value_at(lo, false)).map(|(t, b)| t - b),
         asymptotic: target.last_mean(k).zip(baseline_final).map(|(t, b)| t - b),
         time_to_threshold: threshold
             .and_then(|th| time_to_threshold(target, th, cfg.smoothing, global)),
@@ -174,11 +159,7 @@ pub fn dynamics_change(
 ) -> RunMetrics {
     let global = strong;
     let t_len = post.points.last().map_or(0.0, |p| p.phase_step);
-    let (lo, hi) = if strong {
-        (pre_steps, pre_steps + t_len)
-    } else {
-        (0.0, t_len)
-    };
+    let (lo, hi) = if strong { (pre_steps, pre_steps + t_len) } else { (0.0, t_len) };
     RunMetrics {
         jumpstart: post.first().map(|f| f - threshold),
         asymptotic: post.last_mean(cfg.asymptote_k).map(|a| a - threshold),
@@ -200,11 +181,7 @@ fn shift(c: &Curve, lo: f64, global: bool) -> Curve {
             .points
             .iter()
             .map(|p| Point {
-                phase_step: if global {
-                    p.global_step - lo
-                } else {
-                    p.phase_step
-                },
+                phase_step: if global { p.global_step - lo } else { p.phase_step },
                 ..*p
             })
             .collect(),
@@ -220,11 +197,7 @@ mod tests {
             points: xs
                 .iter()
                 .zip(ys)
-                .map(|(x, y)| Point {
-                    phase_step: *x,
-                    global_step: x + offset,
-                    value: *y,
-                })
+                .map(|(x, y)| Point { phase_step: *x, global_step: x + offset, value: *y })
                 .collect(),
         }
     }
@@ -252,41 +225,25 @@ mod tests {
     #[test]
     fn transfer_ratio_uses_a_common_floor() {
         let xs = [0.0, 10.0, 20.0];
-        let (t, b) = (
-            curve(&xs, &[2.0, 4.0, 6.0], 0.0),
-            curve(&xs, &[1.0, 2.0, 3.0], 0.0),
-        );
+        let (t, b) = (curve(&xs, &[2.0, 4.0, 6.0], 0.0), curve(&xs, &[1.0, 2.0, 3.0], 0.0));
         // Floor 1: transfer area 20 + 40 = 60, baseline 5 + 15 = 20; (60 - 20) / 20.
         assert_eq!(transfer_ratio(&t, &b, 0.0, 20.0, false), Some(2.0));
-        let (t, b) = (
-            curve(&[0.0, 10.0], &[-10.0, -5.0], 0.0),
-            curve(&[0.0, 10.0], &[-20.0, -10.0], 0.0),
-        );
+        let (t, b) =
+            (curve(&[0.0, 10.0], &[-10.0, -5.0], 0.0), curve(&[0.0, 10.0], &[-20.0, -10.0], 0.0));
         // Floor -20: 125 and 50.
         assert_eq!(transfer_ratio(&t, &b, 0.0, 10.0, false), Some(1.5));
         let flat = curve(&[0.0, 10.0], &[3.0, 3.0], 0.0);
-        assert_eq!(
-            transfer_ratio(&flat, &flat, 0.0, 10.0, false),
-            None,
-            "zero baseline area"
-        );
+        assert_eq!(transfer_ratio(&flat, &flat, 0.0, 10.0, false), None, "zero baseline area");
     }
 
     #[test]
     fn multi_task_weak_and_strong() {
-        let cfg = MetricsConfig {
-            asymptote_k: 1,
-            threshold: Some(50.0),
-            ..Default::default()
-        };
+        let cfg = MetricsConfig { asymptote_k: 1, threshold: Some(50.0), ..Default::default() };
         // Target phase after 100 source steps: 40, 60, 80 at phase steps 0, 10, 20.
         let target = curve(&[0.0, 10.0, 20.0], &[40.0, 60.0, 80.0], 100.0);
         // Baseline from scratch: 0 at 0, 100 at 100, 120 at 120.
-        let baseline = curve(
-            &[0.0, 10.0, 20.0, 100.0, 120.0],
-            &[0.0, 10.0, 20.0, 100.0, 120.0],
-            0.0,
-        );
+        let baseline =
+            curve(&[0.0, 10.0, 20.0, 100.0, 120.0], &[0.0, 10.0, 20.0, 100.0, 120.0], 0.0);
         let weak = multi_task(&target, &baseline, 100.0, false, &cfg);
         assert_eq!(weak.jumpstart, Some(40.0));
         assert_eq!(weak.asymptotic, Some(80.0 - 20.0));
@@ -299,10 +256,7 @@ mod tests {
         // Window [100, 120]: target 50*10 + 70*10 = 1200; baseline 100..120 linear: 2200.
         assert_eq!(strong.area, Some(1200.0));
         assert_eq!(strong.reference_area, Some(2200.0));
-        let fraction = MetricsConfig {
-            asymptote_k: 1,
-            ..Default::default()
-        };
+        let fraction = MetricsConfig { asymptote_k: 1, ..Default::default() };
         assert_eq!(
             multi_task(&target, &baseline, 100.0, false, &fraction).threshold,
             Some(0.9 * 120.0)
@@ -311,15 +265,8 @@ mod tests {
 
     #[test]
     fn dynamics_change_is_relative_to_the_pre_change_performance() {
-        let cfg = MetricsConfig {
-            asymptote_k: 2,
-            ..Default::default()
-        };
-        let post = curve(
-            &[0.0, 10.0, 20.0, 30.0],
-            &[500.0, 800.0, 1000.0, 1000.0],
-            50.0,
-        );
+        let cfg = MetricsConfig { asymptote_k: 2, ..Default::default() };
+        let post = curve(&[0.0, 10.0, 20.0, 30.0], &[500.0, 800.0, 1000.0, 1000.0], 50.0);
         let m = dynamics_change(&post, 900.0, None, 50.0, false, &cfg);
         assert_eq!(m.jumpstart, Some(-400.0));
         assert_eq!(m.asymptotic, Some(100.0));
@@ -328,25 +275,13 @@ mod tests {
             dynamics_change(&post, 900.0, None, 50.0, true, &cfg).time_to_threshold,
             Some(70.0)
         );
-        assert_eq!(
-            dynamics_change(&post, 2000.0, None, 50.0, false, &cfg).time_to_threshold,
-            None
-        );
+        assert_eq!(dynamics_change(&post, 2000.0, None, 50.0, false, &cfg).time_to_threshold, None);
     }
 
     #[test]
     fn stuck_runs_never_rise_above_their_start() {
-        assert!(is_stuck(
-            &curve(&[0.0, 1.0, 2.0], &[2.0, 2.5, 1.0], 0.0),
-            0.05
-        ));
-        assert!(!is_stuck(
-            &curve(&[0.0, 1.0, 2.0], &[2.0, 50.0, 1.0], 0.0),
-            0.05
-        ));
-        assert!(
-            !is_stuck(&curve(&[0.0], &[2.0], 0.0), 0.05),
-            "one point says nothing"
-        );
+        assert!(is_stuck(&curve(&[0.0, 1.0, 2.0], &[2.0, 2.5, 1.0], 0.0), 0.05));
+        assert!(!is_stuck(&curve(&[0.0, 1.0, 2.0], &[2.0, 50.0, 1.0], 0.0), 0.05));
+        assert!(!is_stuck(&curve(&[0.0], &[2.0], 0.0), 0.05), "one point says nothing");
     }
 }

@@ -73,9 +73,8 @@ pub struct Figure {
 
 /// A colour per index, readable on white and for common colour blindness (Okabe-Ito).
 pub fn color(i: usize) -> String {
-    const C: [&str; 8] = [
-        "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442",
-    ];
+    const C: [&str; 8] =
+        ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"];
     C[i % C.len()].to_string()
 }
 
@@ -111,11 +110,8 @@ impl Figure {
     /// The figure as SVG text (with `<text>` elements in DejaVu Sans).
     pub fn to_svg(&self) -> String {
         let n = self.panels.len().max(1) as f64;
-        let ml = if self.panels.iter().any(|p| !p.y_categories.is_empty()) {
-            ML_CATEGORIES
-        } else {
-            ML
-        };
+        let ml =
+            if self.panels.iter().any(|p| !p.y_categories.is_empty()) { ML_CATEGORIES } else { ML };
         let (w, h) = (n * (ml + PW + MR) + LEGEND_W, MT + PH + MB);
         let mut s = String::new();
         let _ = write!(
@@ -168,23 +164,14 @@ impl Figure {
         let mut db = usvg::fontdb::Database::new();
         db.load_font_data(FONT.to_vec());
         db.set_sans_serif_family("DejaVu Sans");
-        let opt = usvg::Options {
-            fontdb: Arc::new(db),
-            ..Default::default()
-        };
+        let opt = usvg::Options { fontdb: Arc::new(db), ..Default::default() };
         let tree = usvg::Tree::from_str(&svg, &opt)
             .map_err(|e| ResultsError::invalid(format!("plot SVG: {e}")))?;
         let size = tree.size().to_int_size();
         let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
             .ok_or_else(|| ResultsError::invalid("plot has zero size"))?;
-        resvg::render(
-            &tree,
-            resvg::tiny_skia::Transform::default(),
-            &mut pixmap.as_mut(),
-        );
-        let png = pixmap
-            .encode_png()
-            .map_err(|e| ResultsError::invalid(format!("PNG: {e}")))?;
+        resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
+        let png = pixmap.encode_png().map_err(|e| ResultsError::invalid(format!("PNG: {e}")))?;
         let outlined = tree.to_string(&usvg::WriteOptions::default());
         Ok((png, outlined))
     }
@@ -200,12 +187,7 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
     }
     xs.extend(p.vlines.iter().map(|r| r.at));
     ys.extend(p.hlines.iter().map(|r| r.at));
-    let finite = |v: &Vec<f64>| {
-        v.iter()
-            .copied()
-            .filter(|x| x.is_finite())
-            .collect::<Vec<_>>()
-    };
+    let finite = |v: &Vec<f64>| v.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>();
     let (xs, ys) = (finite(&xs), finite(&ys));
     let (mut xlo, mut xhi) = (
         xs.iter().copied().fold(f64::INFINITY, f64::min),
@@ -269,10 +251,7 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
             esc(label)
         );
     }
-    for t in ticks(ylo, yhi)
-        .into_iter()
-        .filter(|_| p.y_categories.is_empty())
-    {
+    for t in ticks(ylo, yhi).into_iter().filter(|_| p.y_categories.is_empty()) {
         let y = sy(t);
         let _ = write!(
             s,
@@ -305,13 +284,8 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
         if se.band.len() > 1 {
             let mut d = String::new();
             for (i, b) in se.band.iter().enumerate() {
-                let _ = write!(
-                    d,
-                    "{}{:.2},{:.2}",
-                    if i == 0 { "M" } else { " L" },
-                    sx(b.0),
-                    sy(b.2)
-                );
+                let _ =
+                    write!(d, "{}{:.2},{:.2}", if i == 0 { "M" } else { " L" }, sx(b.0), sy(b.2));
             }
             for b in se.band.iter().rev() {
                 let _ = write!(d, " L{:.2},{:.2}", sx(b.0), sy(b.1));
@@ -367,11 +341,7 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
             );
         }
         if se.dots {
-            for q in se
-                .points
-                .iter()
-                .filter(|q| q.1.is_finite() && q.0.is_finite())
-            {
+            for q in se.points.iter().filter(|q| q.1.is_finite() && q.0.is_finite()) {
                 let _ = write!(
                     s,
                     r#"<circle cx="{:.2}" cy="{:.2}" r="4" fill="{}"/>"#,
@@ -381,10 +351,9 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
                 );
             }
         }
-        if let (Some('x'), Some(last)) = (
-            se.end_marker,
-            se.points.iter().rev().find(|q| q.1.is_finite()),
-        ) {
+        if let (Some('x'), Some(last)) =
+            (se.end_marker, se.points.iter().rev().find(|q| q.1.is_finite()))
+        {
             let (x, y) = (sx(last.0), sy(last.1));
             let _ = write!(
                 s,
@@ -431,16 +400,8 @@ mod tests {
                     end_marker: Some('x'),
                     ..Default::default()
                 }],
-                vlines: vec![Rule {
-                    at: 0.5,
-                    label: "transfer".into(),
-                    color: "#555".into(),
-                }],
-                hlines: vec![Rule {
-                    at: 1.8,
-                    label: "threshold".into(),
-                    color: "#555".into(),
-                }],
+                vlines: vec![Rule { at: 0.5, label: "transfer".into(), color: "#555".into() }],
+                hlines: vec![Rule { at: 1.8, label: "threshold".into(), color: "#555".into() }],
                 y_categories: Vec::new(),
             }],
         };

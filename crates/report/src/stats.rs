@@ -126,18 +126,12 @@ pub fn percentile_interval(replicates: &[f64], confidence: f64) -> (f64, f64) {
     );
     let alpha = (1.0 - confidence) / 2.0;
     let s = sorted(replicates);
-    (
-        quantile_sorted(&s, 100.0 * alpha / 100.0),
-        quantile_sorted(&s, 100.0 * (1.0 - alpha) / 100.0),
-    )
+    (quantile_sorted(&s, 100.0 * alpha / 100.0), quantile_sorted(&s, 100.0 * (1.0 - alpha) / 100.0))
 }
 
 fn check_scores(scores: &[Vec<f64>]) {
     assert!(!scores.is_empty(), "score matrix without tasks");
-    assert!(
-        scores.iter().all(|t| !t.is_empty()),
-        "score matrix with a task without runs"
-    );
+    assert!(scores.iter().all(|t| !t.is_empty()), "score matrix with a task without runs");
 }
 
 fn task_means(scores: &[Vec<f64>]) -> Vec<f64> {
@@ -239,10 +233,7 @@ pub fn aggregate(
 /// `probability_of_improvement` computes it with `scipy.stats.mannwhitneyu` (which also
 /// returns 0.5 at once for identical samples). Exact: U is a count of half pairs.
 pub fn probability_of_improvement(x: &[f64], y: &[f64]) -> f64 {
-    assert!(
-        !x.is_empty() && !y.is_empty(),
-        "probability of improvement of an empty sample"
-    );
+    assert!(!x.is_empty() && !y.is_empty(), "probability of improvement of an empty sample");
     if x == y {
         return 0.5;
     }
@@ -266,11 +257,8 @@ pub fn probability_of_improvement_tasks(x: &[Vec<f64>], y: &[Vec<f64>]) -> f64 {
     check_scores(x);
     check_scores(y);
     assert_eq!(x.len(), y.len(), "X and Y have different numbers of tasks");
-    let per_task: Vec<f64> = x
-        .iter()
-        .zip(y)
-        .map(|(a, b)| probability_of_improvement(a, b))
-        .collect();
+    let per_task: Vec<f64> =
+        x.iter().zip(y).map(|(a, b)| probability_of_improvement(a, b)).collect();
     mean(&per_task)
 }
 
@@ -380,10 +368,7 @@ mod tests {
         assert_eq!(probability_of_improvement(&[3.0, 4.0], &[1.0, 2.0]), 1.0);
         assert_eq!(probability_of_improvement(&[1.0, 2.0], &[3.0, 4.0]), 0.0);
         // pairs (x, y): (2,1) win, (2,2) tie, (2,3) loss, (3,1) win, (3,2) win, (3,3) tie
-        assert_eq!(
-            probability_of_improvement(&[2.0, 3.0], &[1.0, 2.0, 3.0]),
-            4.0 / 6.0
-        );
+        assert_eq!(probability_of_improvement(&[2.0, 3.0], &[1.0, 2.0, 3.0]), 4.0 / 6.0);
         let x = vec![vec![3.0, 4.0], vec![1.0, 2.0]];
         let y = vec![vec![1.0, 2.0], vec![1.0, 2.0]];
         assert_eq!(probability_of_improvement_tasks(&x, &y), 0.75);

@@ -9,31 +9,20 @@ use tb_results::plan::{EnvRef, Kind, Node, PhasePlan, Plan, Role, RunPlan};
 use tb_results::{Eval, MetricsConfig, NodeStatus, Status, Store};
 
 fn env(id: &str) -> EnvRef {
-    EnvRef {
-        id: id.into(),
-        changes: vec![],
-    }
+    EnvRef { id: id.into(), changes: vec![] }
 }
 
 /// A node with its evaluations `(phase step, return)` (one episode each), done.
 fn node(store: &Store, id: &str, steps: u64, evals: &[(u64, f64)]) -> Node {
     let e: Vec<Eval> = evals
         .iter()
-        .map(|&(s, r)| Eval {
-            phase_step: s,
-            returns: vec![r],
-            lengths: vec![1],
-        })
+        .map(|&(s, r)| Eval { phase_step: s, returns: vec![r], lengths: vec![1] })
         .collect();
     store.set_node_evals(id, &e).unwrap();
     store
         .set_node_status(
             id,
-            &NodeStatus {
-                status: Status::Done,
-                phase_step: steps,
-                ..Default::default()
-            },
+            &NodeStatus { status: Status::Done, phase_step: steps, ..Default::default() },
         )
         .unwrap();
     Node {
@@ -87,12 +76,8 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
     // Multi-task: source 100 steps, target 100 steps after it; baseline 200 steps.
     let src = node(&store, "src", 100, &[(0, 0.0), (100, 10.0)]);
     let tgt = node(&store, "tgt", 100, &[(0, 20.0), (50, 30.0), (100, 40.0)]);
-    let base = node(
-        &store,
-        "base",
-        200,
-        &[(0, 0.0), (50, 5.0), (100, 10.0), (150, 15.0), (200, 20.0)],
-    );
+    let base =
+        node(&store, "base", 200, &[(0, 0.0), (50, 5.0), (100, 10.0), (150, 15.0), (200, 20.0)]);
     // Dynamics change: threshold = mean of the last 2 pre evaluations = (10 + 20) / 2 = 15.
     let pre = node(&store, "pre", 100, &[(0, 0.0), (50, 10.0), (100, 20.0)]);
     let post = node(&store, "post", 100, &[(0, 5.0), (50, 15.0), (100, 25.0)]);
@@ -107,11 +92,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
             "mt",
             Kind::MultiTask,
             "transfer",
-            Role::Transfer {
-                phase: 1,
-                reference: Some("mt.b".into()),
-                strong_offset: 100,
-            },
+            Role::Transfer { phase: 1, reference: Some("mt.b".into()), strong_offset: 100 },
             vec![phase("source", &src, 0), phase("target", &tgt, 100)],
         ),
         run(
@@ -145,14 +126,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
             Role::Reference,
             vec![phase("scratch", &scratch, 0)],
         ),
-        run(
-            "bl.r",
-            "bl",
-            Kind::Baseline,
-            "baseline",
-            Role::Solo,
-            vec![phase("train", &solo, 0)],
-        ),
+        run("bl.r", "bl", Kind::Baseline, "baseline", Role::Solo, vec![phase("train", &solo, 0)]),
         run(
             "ch.r",
             "ch",
@@ -184,15 +158,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
     for rec in rd.records() {
         let r = rec.unwrap();
         let value = (!r[6].is_empty()).then(|| r[6].parse::<f64>().unwrap());
-        out.insert(
-            (
-                r[0].to_string(),
-                r[1].to_string(),
-                r[4].to_string(),
-                r[5].to_string(),
-            ),
-            value,
-        );
+        out.insert((r[0].to_string(), r[1].to_string(), r[4].to_string(), r[5].to_string()), value);
     }
     out
 }
@@ -211,37 +177,22 @@ fn every_kind_gets_its_metrics_from_the_folder_alone() {
     assert_eq!(get("mt", "transfer", "weak", "jumpstart"), Some(20.0));
     assert_eq!(get("mt", "transfer", "weak", "asymptotic"), Some(30.0));
     assert_eq!(get("mt", "transfer", "weak", "threshold"), Some(10.0));
-    assert_eq!(
-        get("mt", "transfer", "weak", "time_to_threshold"),
-        Some(0.0)
-    );
+    assert_eq!(get("mt", "transfer", "weak", "time_to_threshold"), Some(0.0));
     assert_eq!(get("mt", "transfer", "weak", "area"), Some(3000.0));
     // Strong (source steps counted, [100, 200]): jumpstart 20 - baseline(100) 10 = 10;
     // asymptotic 40 - baseline(200) 20 = 20; the threshold is reached at global step 100.
     assert_eq!(get("mt", "transfer", "strong", "jumpstart"), Some(10.0));
     assert_eq!(get("mt", "transfer", "strong", "asymptotic"), Some(20.0));
-    assert_eq!(
-        get("mt", "transfer", "strong", "time_to_threshold"),
-        Some(100.0)
-    );
+    assert_eq!(get("mt", "transfer", "strong", "time_to_threshold"), Some(100.0));
     // Dynamics change against the threshold 15: jumpstart 5 - 15 = -10, asymptotic 25 - 15 =
     // 10, back at 15 after 50 steps (150 counting the pre-change steps); the scratch run
     // (paired by role) never reaches 15.
     assert_eq!(get("dc", "heavier", "weak", "threshold"), Some(15.0));
     assert_eq!(get("dc", "heavier", "weak", "jumpstart"), Some(-10.0));
     assert_eq!(get("dc", "heavier", "weak", "asymptotic"), Some(10.0));
-    assert_eq!(
-        get("dc", "heavier", "weak", "time_to_threshold"),
-        Some(50.0)
-    );
-    assert_eq!(
-        get("dc", "heavier", "strong", "time_to_threshold"),
-        Some(150.0)
-    );
-    assert_eq!(
-        get("dc", "heavier", "weak", "reference_time_to_threshold"),
-        None
-    );
+    assert_eq!(get("dc", "heavier", "weak", "time_to_threshold"), Some(50.0));
+    assert_eq!(get("dc", "heavier", "strong", "time_to_threshold"), Some(150.0));
+    assert_eq!(get("dc", "heavier", "weak", "reference_time_to_threshold"), None);
     // Area above the threshold: (5-15 + 15-15) / 2 * 50 + (0 + 10) / 2 * 50 = -250 + 250 = 0.
     assert_eq!(get("dc", "heavier", "weak", "area"), Some(0.0));
     // Baseline and chain: their own last phase. Baseline: first 1, last 3, area (1 + 3) / 2 * 10.
@@ -260,10 +211,7 @@ fn every_kind_gets_its_metrics_from_the_folder_alone() {
             html.contains(&format!("Experiment <code>{exp}</code>")) || html.contains(exp),
             "{exp}"
         );
-        assert!(
-            dir.path().join(format!("plots/{exp}_curves.png")).exists(),
-            "{exp} curves"
-        );
+        assert!(dir.path().join(format!("plots/{exp}_curves.png")).exists(), "{exp} curves");
     }
     assert!(
         dir.path().join("plots/mt_metrics.svg").exists()

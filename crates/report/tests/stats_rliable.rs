@@ -103,24 +103,9 @@ struct StatCase {
 }
 
 const STATS: [StatCase; 3] = [
-    StatCase {
-        name: "iqm",
-        stat: aggregate_iqm,
-        point: |a| a.iqm,
-        ci: |c| c.iqm,
-    },
-    StatCase {
-        name: "mean",
-        stat: aggregate_mean,
-        point: |a| a.mean,
-        ci: |c| c.mean,
-    },
-    StatCase {
-        name: "median",
-        stat: aggregate_median,
-        point: |a| a.median,
-        ci: |c| c.median,
-    },
+    StatCase { name: "iqm", stat: aggregate_iqm, point: |a| a.iqm, ci: |c| c.iqm },
+    StatCase { name: "mean", stat: aggregate_mean, point: |a| a.mean, ci: |c| c.mean },
+    StatCase { name: "median", stat: aggregate_median, point: |a| a.median, ci: |c| c.median },
 ];
 
 /// One algorithm of a dataset with its reference values.
@@ -149,20 +134,8 @@ fn reference() -> Reference {
 
 fn algos(d: &Dataset) -> [Algo<'_>; 2] {
     [
-        Algo {
-            name: "x",
-            scores: &d.x,
-            point: &d.point.x,
-            ci: &d.ci.x,
-            replay: &d.replay.x,
-        },
-        Algo {
-            name: "y",
-            scores: &d.y,
-            point: &d.point.y,
-            ci: &d.ci.y,
-            replay: &d.replay.y,
-        },
+        Algo { name: "x", scores: &d.x, point: &d.point.x, ci: &d.ci.x, replay: &d.replay.x },
+        Algo { name: "y", scores: &d.y, point: &d.point.y, ci: &d.ci.y, replay: &d.replay.y },
     ]
 }
 
@@ -194,12 +167,7 @@ fn point_estimates_match_rliable() {
                 d.name
             );
         }
-        assert_eq!(
-            probability_of_improvement_tasks(&d.x, &d.y),
-            d.point.poi,
-            "{}",
-            d.name
-        );
+        assert_eq!(probability_of_improvement_tasks(&d.x, &d.y), d.point.poi, "{}", d.name);
     }
     eprintln!("IQM/mean/median: {bitwise} of {checked} bit for bit, all within {REL:e}");
 }
@@ -288,10 +256,7 @@ fn interval(r: &Reference, scores: &[Vec<f64>], stat: Stat, method: Method) -> (
         Method::Level90 => stratified_bootstrap_ci(scores, stat, r.reps, r.seed, 0.90),
         Method::Unstratified => {
             let mut g = rng::seeded(r.seed);
-            percentile_interval(
-                &pooled_replicates(scores, r.reps, &mut g, stat),
-                r.confidence,
-            )
+            percentile_interval(&pooled_replicates(scores, r.reps, &mut g, stat), r.confidence)
         }
     }
 }
@@ -304,14 +269,11 @@ fn poi_interval(r: &Reference, d: &Dataset, method: Method) -> (f64, f64) {
             let (mut g, mut gy) = (rng::seeded(r.seed), rng::seeded(r.seed ^ 1));
             let pool_y = d.y.concat();
             let replicates = pooled_replicates(&d.x, r.reps, &mut g, |sx| {
-                let sy: Vec<Vec<f64>> =
-                    d.y.iter()
-                        .map(|t| {
-                            t.iter()
-                                .map(|_| pool_y[rng::below(&mut gy, pool_y.len())])
-                                .collect()
-                        })
-                        .collect();
+                let sy: Vec<Vec<f64>> = d
+                    .y
+                    .iter()
+                    .map(|t| t.iter().map(|_| pool_y[rng::below(&mut gy, pool_y.len())]).collect())
+                    .collect();
                 probability_of_improvement_tasks(sx, &sy)
             });
             percentile_interval(&replicates, r.confidence)
@@ -337,11 +299,7 @@ fn deviations(r: &Reference, method: Method) -> Vec<(String, f64)> {
                 );
             }
         }
-        push(
-            format!("{} poi", d.name),
-            poi_interval(r, d, method),
-            d.ci.poi,
-        );
+        push(format!("{} poi", d.name), poi_interval(r, d, method), d.ci.poi);
     }
     out
 }
@@ -371,9 +329,6 @@ fn bootstrap_intervals_within_noise_of_rliable() {
         let devs = deviations(&r, method);
         let verdict = within_noise(&devs);
         eprintln!("{method:?}: {verdict:?}");
-        assert!(
-            verdict.is_err(),
-            "{method:?} passed the tolerance: {devs:?}"
-        );
+        assert!(verdict.is_err(), "{method:?} passed the tolerance: {devs:?}");
     }
 }

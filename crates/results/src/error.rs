@@ -26,9 +26,6 @@ impl ResultsError {
 
     /// An I/O or format error on `path`.
     pub fn io(path: impl Into<PathBuf>, e: impl std::fmt::Display) -> Self {
-        Self::Io {
-            path: path.into(),
-            message: e.to_string(),
-        }
+        Self::Io { path: path.into(), message: e.to_string() }
     }
 }

@@ -107,8 +107,7 @@ impl RowContext {
 pub fn write(path: &Path, rows: &[EvalRow]) -> Result<(), ResultsError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     if rows.is_empty() {
-        w.write_record(HEADER)
-            .map_err(|e| ResultsError::io(path, e))?;
+        w.write_record(HEADER).map_err(|e| ResultsError::io(path, e))?;
     }
     for r in rows {
         w.serialize(r).map_err(|e| ResultsError::io(path, e))?;
@@ -133,11 +132,3 @@ pub const HEADER: [&str; 13] = [
     "return",
     "length",
 ];
-
-/// Reads an `evals.csv` (or an export of several).
-pub fn read(path: &Path) -> Result<Vec<EvalRow>, ResultsError> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| ResultsError::io(path, e))?;
-    r.deserialize()
-        .collect::<Result<_, _>>()
-        .map_err(|e| ResultsError::io(path, e))
-}

@@ -246,12 +246,7 @@ impl Plan {
     /// Training steps with sharing (each node once) and without (each run's phases).
     pub fn total_steps(&self) -> (u64, u64) {
         let shared = self.nodes.iter().map(|n| n.steps).sum();
-        let unshared = self
-            .runs
-            .iter()
-            .flat_map(|r| &r.phases)
-            .map(|p| p.steps)
-            .sum();
+        let unshared = self.runs.iter().flat_map(|r| &r.phases).map(|p| p.steps).sum();
         (shared, unshared)
     }
 }

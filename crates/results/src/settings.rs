@@ -113,16 +113,9 @@ mod tests {
     #[test]
     fn diagnostics_settings_leave_the_training_key_alone() {
         let a = LoopConfig::default();
-        let b = LoopConfig {
-            log_every: 7,
-            tensorboard: false,
-            ..a.clone()
-        };
+        let b = LoopConfig { log_every: 7, tensorboard: false, ..a.clone() };
         assert_eq!(a.training_key(), b.training_key());
-        let c = LoopConfig {
-            eval_every: 7,
-            ..a.clone()
-        };
+        let c = LoopConfig { eval_every: 7, ..a.clone() };
         assert_ne!(a.training_key(), c.training_key());
     }
 }

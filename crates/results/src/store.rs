@@ -61,12 +61,7 @@ pub struct NodeStatus {
 
 impl Default for NodeStatus {
     fn default() -> Self {
-        Self {
-            status: Status::Pending,
-            phase_step: 0,
-            error: None,
-            wall_s: 0.0,
-        }
+        Self { status: Status::Pending, phase_step: 0, error: None, wall_s: 0.0 }
     }
 }
 
@@ -234,10 +229,7 @@ impl Store {
         });
         write_json(&dir.join("manifest.json"), &manifest)?;
         for p in &run.phases {
-            link(
-                &self.checkpoint_dir(&p.node),
-                &dir.join("checkpoints").join(&p.name),
-            );
+            link(&self.checkpoint_dir(&p.node), &dir.join("checkpoints").join(&p.name));
         }
         Ok(())
     }
@@ -273,9 +265,7 @@ fn link(target: &Path, at: &Path) {
     }
     // A relative link keeps the folder movable: runs/<run>/checkpoints/<phase> -> ../../../nodes/..
     let rel = Path::new("../../..").join(
-        target
-            .strip_prefix(at.ancestors().nth(4).unwrap_or(Path::new("")))
-            .unwrap_or(target),
+        target.strip_prefix(at.ancestors().nth(4).unwrap_or(Path::new(""))).unwrap_or(target),
     );
     let _ = std::os::unix::fs::symlink(rel, at);
 }
@@ -290,15 +280,8 @@ mod tests {
         let store = Store::new(d.path());
         assert_eq!(store.node_status("n").unwrap(), NodeStatus::default());
         std::fs::create_dir_all(store.node_dir("n")).unwrap();
-        std::fs::write(
-            store.node_dir("n").join("status.json"),
-            b"{\"status\": \"don",
-        )
-        .unwrap();
+        std::fs::write(store.node_dir("n").join("status.json"), b"{\"status\": \"don").unwrap();
         let e = store.node_status("n").unwrap_err().to_string();
-        assert!(
-            e.contains("nodes/n/status.json") && e.contains("unreadable"),
-            "{e}"
-        );
+        assert!(e.contains("nodes/n/status.json") && e.contains("unreadable"), "{e}");
     }
 }

@@ -16,10 +16,7 @@ const HOST: &str = "transfer-bench";
 
 /// Rewrites the run's events file in `dir` from its evaluation and training rows.
 pub fn write(dir: &Path, evals: &[EvalRow], train: &[RunTrainRow]) -> Result<(), ResultsError> {
-    let start = train
-        .first()
-        .map_or(0.0, |r| r.row.wall_time - 1.0)
-        .max(0.0);
+    let start = train.first().map_or(0.0, |r| r.row.wall_time - 1.0).max(0.0);
     let mut events = EventsFile::new(start);
     // Evaluation mean return per (phase, step), in order: a phase's last evaluation and the
     // next phase's first share a step, and both are shown.

@@ -73,8 +73,7 @@ pub struct RunTrainRow {
 fn write_csv<T: Serialize>(path: &Path, rows: &[T], header: &[&str]) -> Result<(), ResultsError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     if rows.is_empty() {
-        w.write_record(header)
-            .map_err(|e| ResultsError::io(path, e))?;
+        w.write_record(header).map_err(|e| ResultsError::io(path, e))?;
     }
     for r in rows {
         w.serialize(r).map_err(|e| ResultsError::io(path, e))?;
@@ -111,8 +110,7 @@ pub fn write_run(path: &Path, rows: &[RunTrainRow]) -> Result<(), ResultsError> 
     header.extend(HEADER);
     // csv cannot serialise a flattened struct: write the columns by hand.
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&header)
-        .map_err(|e| ResultsError::io(path, e))?;
+    w.write_record(&header).map_err(|e| ResultsError::io(path, e))?;
     let cell = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for r in rows {
         let t = &r.row;
@@ -138,8 +136,7 @@ pub fn write_run(path: &Path, rows: &[RunTrainRow]) -> Result<(), ResultsError> 
             .map(cell),
         );
         rec.push(t.steps_per_s.to_string());
-        w.write_record(&rec)
-            .map_err(|e| ResultsError::io(path, e))?;
+        w.write_record(&rec).map_err(|e| ResultsError::io(path, e))?;
     }
     let bytes = w.into_inner().map_err(|e| ResultsError::io(path, e))?;
     write_atomic(path, &bytes)
@@ -151,9 +148,7 @@ pub fn read(path: &Path) -> Result<Vec<TrainRow>, ResultsError> {
         return Ok(Vec::new());
     }
     let mut r = csv::Reader::from_path(path).map_err(|e| ResultsError::io(path, e))?;
-    r.deserialize()
-        .collect::<Result<_, _>>()
-        .map_err(|e| ResultsError::io(path, e))
+    r.deserialize().collect::<Result<_, _>>().map_err(|e| ResultsError::io(path, e))
 }
 
 #[cfg(test)]

@@ -152,30 +152,16 @@ mod tests {
     fn push_appends_one_record() {
         let mut f = EventsFile::new(1.0);
         let before = f.bytes().len();
-        let s = Scalar {
-            tag: "x",
-            step: -5,
-            value: f32::INFINITY,
-            wall_time: 2.0,
-        };
+        let s = Scalar { tag: "x", step: -5, value: f32::INFINITY, wall_time: 2.0 };
         f.push(&s);
         let event = proto::scalar_event(&s);
         assert_eq!(f.bytes().len(), before + 16 + event.len());
-        assert_eq!(
-            &f.bytes()[before + 12..before + 12 + event.len()],
-            &event[..]
-        );
+        assert_eq!(&f.bytes()[before + 12..before + 12 + event.len()], &event[..]);
     }
 
     #[test]
     fn file_names() {
-        assert_eq!(
-            file_name(0, "transfer-bench"),
-            "events.out.tfevents.0000000000.transfer-bench"
-        );
-        assert_eq!(
-            file_name(1_700_000_000, "h"),
-            "events.out.tfevents.1700000000.h"
-        );
+        assert_eq!(file_name(0, "transfer-bench"), "events.out.tfevents.0000000000.transfer-bench");
+        assert_eq!(file_name(1_700_000_000, "h"), "events.out.tfevents.1700000000.h");
     }
 }

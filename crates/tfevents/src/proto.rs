@@ -129,10 +129,7 @@ mod tests {
     fn negative_int64_is_ten_bytes() {
         let mut out = Vec::new();
         put_int64(&mut out, EVENT_STEP, -1);
-        assert_eq!(
-            out,
-            [0x10, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0x01]
-        );
+        assert_eq!(out, [0x10, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0x01]);
     }
 
     #[test]
@@ -146,12 +143,7 @@ mod tests {
 
     #[test]
     fn scalar_event_by_hand() {
-        let s = Scalar {
-            tag: "a/b",
-            step: 300,
-            value: 1.0,
-            wall_time: 2.0,
-        };
+        let s = Scalar { tag: "a/b", step: 300, value: 1.0, wall_time: 2.0 };
         let mut want = vec![0x09];
         want.extend_from_slice(&2.0f64.to_le_bytes());
         want.extend_from_slice(&[0x10, 0xac, 0x02]); // step = 300
@@ -164,39 +156,18 @@ mod tests {
 
     #[test]
     fn defaults_omitted_but_zero_value_kept() {
-        let s = Scalar {
-            tag: "t",
-            step: 0,
-            value: 0.0,
-            wall_time: 0.0,
-        };
+        let s = Scalar { tag: "t", step: 0, value: 0.0, wall_time: 0.0 };
         // No wall_time, no step; simple_value 0.0 still present (oneof member).
-        assert_eq!(
-            scalar_event(&s),
-            [0x2a, 10, 0x0a, 8, 0x0a, 1, b't', 0x15, 0, 0, 0, 0]
-        );
+        assert_eq!(scalar_event(&s), [0x2a, 10, 0x0a, 8, 0x0a, 1, b't', 0x15, 0, 0, 0, 0]);
         // -0.0 has nonzero bits, so it is written.
-        let s = Scalar {
-            wall_time: -0.0,
-            ..s
-        };
+        let s = Scalar { wall_time: -0.0, ..s };
         assert_eq!(scalar_event(&s)[0], 0x09);
     }
 
     #[test]
     fn non_finite_values_keep_their_bits() {
-        for v in [
-            f32::NAN,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::from_bits(0x7fc0_1234),
-        ] {
-            let s = Scalar {
-                tag: "t",
-                step: 1,
-                value: v,
-                wall_time: 1.0,
-            };
+        for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::from_bits(0x7fc0_1234)] {
+            let s = Scalar { tag: "t", step: 1, value: v, wall_time: 1.0 };
             let bytes = scalar_event(&s);
             assert_eq!(bytes[bytes.len() - 4..], v.to_bits().to_le_bytes());
         }

@@ -13,9 +13,7 @@ use serde_json::Value;
 use tb_tfevents::{EventsFile, Scalar};
 
 fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
 }
 
 fn read_json(name: &str) -> Value {
@@ -63,21 +61,13 @@ fn input() -> Input {
             wall_time: number(&p["wall_time"]),
         })
         .collect();
-    Input {
-        file_wall_time: number(&json["file_wall_time"]),
-        points,
-    }
+    Input { file_wall_time: number(&json["file_wall_time"]), points }
 }
 
 fn build(input: &Input) -> Vec<u8> {
     let mut events = EventsFile::new(input.file_wall_time);
     for p in &input.points {
-        events.push(&Scalar {
-            tag: &p.tag,
-            step: p.step,
-            value: p.value,
-            wall_time: p.wall_time,
-        });
+        events.push(&Scalar { tag: &p.tag, step: p.step, value: p.value, wall_time: p.wall_time });
     }
     events.into_bytes()
 }
@@ -88,10 +78,7 @@ fn bytes_match_golden() {
     let path = data("scalars.tfevents");
     if std::env::var_os("UPDATE_GOLDEN").is_some_and(|v| v == "1") {
         std::fs::write(&path, &bytes).unwrap();
-        eprintln!(
-            "wrote {}; now run tools/tensorboard_check.py golden",
-            path.display()
-        );
+        eprintln!("wrote {}; now run tools/tensorboard_check.py golden", path.display());
         return;
     }
     let golden = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -153,11 +140,7 @@ fn tensorboard_read_back_the_input() {
                 "{tag} step {step}: read {value}, wrote {}",
                 p.value
             );
-            assert_eq!(
-                wall_time.to_bits(),
-                p.wall_time.to_bits(),
-                "{tag} step {step}: wall_time"
-            );
+            assert_eq!(wall_time.to_bits(), p.wall_time.to_bits(), "{tag} step {step}: wall_time");
         }
     }
 }

@@ -18,19 +18,14 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// `dir/.NAME.tmp-PID-N` for `path = dir/NAME`.
 fn temp_path(path: &Path, marker: &str) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     path.with_file_name(format!(".{name}{marker}{}-{n}", std::process::id()))
 }
 
 /// The folder of `path` (`.` for a bare file name).
 fn parent(path: &Path) -> &Path {
-    path.parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."))
+    path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
 /// Best effort: makes a rename durable on file systems that can fsync a directory.
@@ -141,10 +136,7 @@ mod tests {
         fs::write(nested.join(".status.json.tmp-123-0"), b"half").unwrap();
         fs::create_dir_all(d.path().join("nodes/.checkpoint.tmp-9-1/agent")).unwrap();
         assert_eq!(remove_stale_temps(d.path()).unwrap(), 2);
-        let left: Vec<_> = fs::read_dir(&nested)
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
+        let left: Vec<_> = fs::read_dir(&nested).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(left, ["status.json"]);
         assert!(!d.path().join("nodes/.checkpoint.tmp-9-1").exists());
     }

@@ -57,9 +57,6 @@ mod tests {
         for _ in 0..50_000 {
             counts[below(&mut rng, 5)] += 1;
         }
-        assert!(
-            counts.iter().all(|&c| (9_500..10_500).contains(&c)),
-            "{counts:?}"
-        );
+        assert!(counts.iter().all(|&c| (9_500..10_500).contains(&c)), "{counts:?}");
     }
 }

@@ -38,13 +38,7 @@ impl Adam {
     /// Fresh state for parameters split into the given tensor ranges.
     pub fn new(lr: f64, ranges: Vec<Range<usize>>) -> Self {
         let n = ranges.iter().map(|r| r.end).max().unwrap_or(0);
-        Adam {
-            lr,
-            m: vec![0.0; n],
-            v: vec![0.0; n],
-            steps: vec![0; ranges.len()],
-            ranges,
-        }
+        Adam { lr, m: vec![0.0; n], v: vec![0.0; n], steps: vec![0; ranges.len()], ranges }
     }
 
     /// Zero the moments and step counts (as creating a new torch optimizer).
@@ -133,10 +127,7 @@ mod tests {
         let mut adam = Adam::new(0.1, std::iter::once(0..2).collect());
         let mut p = vec![1.0f32, -1.0];
         adam.step(&mut p, &[0.5, -2.0]);
-        assert!(
-            (p[0] - 0.9).abs() < 1e-6 && (p[1] + 0.9).abs() < 1e-6,
-            "{p:?}"
-        );
+        assert!((p[0] - 0.9).abs() < 1e-6 && (p[1] + 0.9).abs() < 1e-6, "{p:?}");
         assert_eq!(adam.steps, vec![1]);
     }
 }

@@ -24,19 +24,11 @@ pub(crate) struct View<'a> {
 impl<'a> View<'a> {
     /// Row-major `rows x cols` matrix.
     pub fn rows(data: &'a [f32], cols: usize) -> Self {
-        View {
-            data,
-            rs: cols,
-            cs: 1,
-        }
+        View { data, rs: cols, cs: 1 }
     }
     /// The transpose of a row-major matrix with `cols` columns.
     pub fn t(data: &'a [f32], cols: usize) -> Self {
-        View {
-            data,
-            rs: 1,
-            cs: cols,
-        }
+        View { data, rs: 1, cs: cols }
     }
     fn check(&self, r: usize, c: usize, what: &str) {
         if r > 0 && c > 0 {
@@ -61,10 +53,7 @@ pub(crate) fn matmul(
     a.check(m, k, "lhs");
     b.check(k, n, "rhs");
     if m > 0 && n > 0 {
-        assert!(
-            (m - 1) * dst_rs + (n - 1) * dst_cs < dst.len(),
-            "gemm: dst too short"
-        );
+        assert!((m - 1) * dst_rs + (n - 1) * dst_cs < dst.len(), "gemm: dst too short");
     }
     if k == 0 {
         for i in 0..m {

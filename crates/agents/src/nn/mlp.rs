@@ -71,13 +71,7 @@ impl Mlp {
         for l in 0..sizes.len() - 1 {
             let (inp, out) = (sizes[l], sizes[l + 1]);
             let act = if l + 2 == sizes.len() { output } else { hidden };
-            layers.push(Layer {
-                inp,
-                out,
-                w: off,
-                b: off + inp * out,
-                act,
-            });
+            layers.push(Layer { inp, out, w: off, b: off + inp * out, act });
             off += inp * out + out;
         }
         let mut mlp = Mlp {
@@ -161,10 +155,7 @@ impl Mlp {
         let (rows, inp, cap) = (batch, self.input_dim(), self.cap);
         let mut col = 0;
         for part in parts {
-            assert!(
-                batch > 0 && part.len() % batch == 0,
-                "forward: input length"
-            );
+            assert!(batch > 0 && part.len() % batch == 0, "forward: input length");
             let w = part.len() / batch;
             assert!(col + w <= inp, "forward: inputs wider than the first layer");
             transpose_into(part, batch, w, &mut self.input[col * rows..], rows);
@@ -174,19 +165,9 @@ impl Mlp {
         debug_assert!(rows <= cap);
         self.batch = batch;
         for l in 0..self.layers.len() {
-            let Layer {
-                inp,
-                out,
-                w,
-                b,
-                act,
-            } = self.layers[l];
+            let Layer { inp, out, w, b, act } = self.layers[l];
             let (below, here) = self.outs.split_at_mut(l);
-            let x = if l == 0 {
-                &self.input[..inp * rows]
-            } else {
-                &below[l - 1][..inp * rows]
-            };
+            let x = if l == 0 { &self.input[..inp * rows] } else { &below[l - 1][..inp * rows] };
             let y = &mut here[0][..out * rows];
             // y[b, j] = sum_k x[b, k] W[j, k], stored y[j * rows + b]; then y = act(y + bias), one pass.
             let weight = &self.params[w..w + inp * out];
@@ -196,11 +177,7 @@ impl Mlp {
                 inp,
                 y,
                 (1, rows),
-                View {
-                    data: x,
-                    rs: 1,
-                    cs: rows,
-                },
+                View { data: x, rs: 1, cs: rows },
                 View::t(weight, inp),
             );
             let bias = &self.params[b..b + out];
@@ -209,13 +186,7 @@ impl Mlp {
             }
         }
         let (last, out) = (self.layers.len() - 1, self.output_dim());
-        transpose_from(
-            &self.outs[last],
-            rows,
-            out,
-            &mut self.out_rows[..batch * out],
-            batch,
-        );
+        transpose_from(&self.outs[last], rows, out, &mut self.out_rows[..batch * out], batch);
         &self.out_rows[..batch * out]
     }
 
@@ -261,33 +232,22 @@ impl Mlp {
         let top = &mut self.deltas[last][..nout * rows];
         transpose_into(&self.dout_rows[..batch * nout], batch, nout, top, rows);
         for l in (0..self.layers.len()).rev() {
-            let Layer {
-                inp,
-                out,
-                w,
-                b,
-                act,
-            } = self.layers[l];
+            let Layer { inp, out, w, b, act } = self.layers[l];
             // dZ = dY * act'(y), and db = sums of dZ over the batch, in one pass.
             let y = &self.outs[l][..out * rows];
             let (dbelow, dhere) = self.deltas.split_at_mut(l);
             let dz = &mut dhere[0][..out * rows];
             let (gw, gb) = self.grads[w..b + out].split_at_mut(inp * out);
-            for ((drow, yrow), g) in dz
-                .chunks_exact_mut(rows)
-                .zip(y.chunks_exact(rows))
-                .zip(gb.iter_mut())
+            for ((drow, yrow), g) in
+                dz.chunks_exact_mut(rows).zip(y.chunks_exact(rows)).zip(gb.iter_mut())
             {
                 let s = act_grad(drow, yrow, act);
                 if param_grads {
                     *g = s;
                 }
             }
-            let x = if l == 0 {
-                &self.input[..inp * rows]
-            } else {
-                &self.outs[l - 1][..inp * rows]
-            };
+            let x =
+                if l == 0 { &self.input[..inp * rows] } else { &self.outs[l - 1][..inp * rows] };
             if param_grads {
                 // dW[j, k] = sum_b dZ[b, j] x[b, k], computed as dW^T (column-major output).
                 matmul(
@@ -296,16 +256,8 @@ impl Mlp {
                     rows,
                     gw,
                     (1, inp),
-                    View {
-                        data: x,
-                        rs: rows,
-                        cs: 1,
-                    },
-                    View {
-                        data: dz,
-                        rs: 1,
-                        cs: rows,
-                    },
+                    View { data: x, rs: rows, cs: 1 },
+                    View { data: dz, rs: 1, cs: rows },
                 );
             }
             let weight = &self.params[w..w + inp * out];
@@ -318,40 +270,22 @@ impl Mlp {
                     out,
                     dx,
                     (1, rows),
-                    View {
-                        data: dz,
-                        rs: 1,
-                        cs: rows,
-                    },
+                    View { data: dz, rs: 1, cs: rows },
                     View::rows(weight, inp),
                 );
             } else if let Some(cols) = input_cols.clone() {
                 let n = cols.len();
-                let wcols = View {
-                    data: &weight[cols.start..],
-                    rs: inp,
-                    cs: 1,
-                };
+                let wcols = View { data: &weight[cols.start..], rs: inp, cs: 1 };
                 matmul(
                     rows,
                     n,
                     out,
                     &mut self.dinput[..n * rows],
                     (1, rows),
-                    View {
-                        data: dz,
-                        rs: 1,
-                        cs: rows,
-                    },
+                    View { data: dz, rs: 1, cs: rows },
                     wcols,
                 );
-                transpose_from(
-                    &self.dinput,
-                    rows,
-                    n,
-                    &mut self.din_rows[..batch * n],
-                    batch,
-                );
+                transpose_from(&self.dinput, rows, n, &mut self.din_rows[..batch * n], batch);
             }
             if let Some(adam) = adam.as_deref_mut() {
                 adam.step_tensor(2 * l, &mut self.params, &self.grads);
@@ -417,12 +351,7 @@ impl Mlp {
     /// Polyak update `self = tau * src + (1 - tau) * self` (sfujim's soft target update).
     pub fn soft_update_from(&mut self, src: &Mlp, tau: f64) {
         assert_eq!(self.params.len(), src.params.len());
-        polyak(
-            &mut self.params,
-            &src.params,
-            tau as f32,
-            (1.0 - tau) as f32,
-        );
+        polyak(&mut self.params, &src.params, tau as f32, (1.0 - tau) as f32);
     }
 
     /// Copy all parameters from a network of the same shape.

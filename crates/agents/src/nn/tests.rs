@@ -33,41 +33,29 @@ fn loss_f64(
         }
         h = y;
     }
-    h.iter()
-        .zip(target)
-        .map(|(p, t)| (p - t) * (p - t))
-        .sum::<f64>()
-        / h.len() as f64
+    h.iter().zip(target).map(|(p, t)| (p - t) * (p - t)).sum::<f64>() / h.len() as f64
 }
 
 fn check(sizes: &[usize], hidden: Activation, output: Activation, batch: usize) {
     let mut rng = seeded(7);
     let mut mlp = Mlp::new(sizes, hidden, output, batch, &mut rng);
     let (din, dout) = (sizes[0], *sizes.last().unwrap());
-    let x: Vec<f32> = (0..batch * din)
-        .map(|_| uniform(&mut rng, -1.0, 1.0) as f32)
-        .collect();
-    let t: Vec<f32> = (0..batch * dout)
-        .map(|_| uniform(&mut rng, -1.0, 1.0) as f32)
-        .collect();
+    let x: Vec<f32> = (0..batch * din).map(|_| uniform(&mut rng, -1.0, 1.0) as f32).collect();
+    let t: Vec<f32> = (0..batch * dout).map(|_| uniform(&mut rng, -1.0, 1.0) as f32).collect();
     let y = mlp.forward(&x, batch).to_vec();
     let mut g = vec![0.0; y.len()];
     mse_loss(&y, &t, &mut g);
     mlp.output_grad_mut().copy_from_slice(&g);
     mlp.backward(true, Some(0..din));
 
-    let acts: Vec<Activation> = (0..sizes.len() - 1)
-        .map(|l| if l + 2 == sizes.len() { output } else { hidden })
-        .collect();
+    let acts: Vec<Activation> =
+        (0..sizes.len() - 1).map(|l| if l + 2 == sizes.len() { output } else { hidden }).collect();
     let p64: Vec<f64> = mlp.params().iter().map(|&p| p as f64).collect();
     let x64: Vec<f64> = x.iter().map(|&v| v as f64).collect();
     let t64: Vec<f64> = t.iter().map(|&v| v as f64).collect();
     let h = 1e-6;
     let close = |a: f64, b: f64, what: &str| {
-        assert!(
-            (a - b).abs() <= 1e-4 + 1e-3 * b.abs(),
-            "{what}: analytic {a} vs numeric {b}"
-        );
+        assert!((a - b).abs() <= 1e-4 + 1e-3 * b.abs(), "{what}: analytic {a} vs numeric {b}");
     };
     for i in 0..p64.len() {
         let (mut pp, mut pm) = (p64.clone(), p64.clone());
@@ -108,18 +96,10 @@ fn gradients_match_finite_differences_larger_batch() {
 #[test]
 fn batched_forward_matches_row_by_row_after_other_batches() {
     let mut rng = seeded(5);
-    let mut mlp = Mlp::new(
-        &[3, 17, 2],
-        Activation::Relu,
-        Activation::Identity,
-        40,
-        &mut rng,
-    );
+    let mut mlp = Mlp::new(&[3, 17, 2], Activation::Relu, Activation::Identity, 40, &mut rng);
     // Fill the buffers with huge values first.
     mlp.forward(&vec![1e30; 40 * 3], 40);
-    let x: Vec<f32> = (0..37 * 3)
-        .map(|_| uniform(&mut rng, -1.0, 1.0) as f32)
-        .collect();
+    let x: Vec<f32> = (0..37 * 3).map(|_| uniform(&mut rng, -1.0, 1.0) as f32).collect();
     let y = mlp.forward(&x, 37).to_vec();
     assert!(y.iter().all(|v| v.is_finite()));
     mlp.output_grad_mut().fill(1.0);
@@ -136,13 +116,7 @@ fn batched_forward_matches_row_by_row_after_other_batches() {
 #[test]
 fn input_grad_column_range() {
     let mut rng = seeded(3);
-    let mut mlp = Mlp::new(
-        &[5, 6, 1],
-        Activation::Relu,
-        Activation::Identity,
-        2,
-        &mut rng,
-    );
+    let mut mlp = Mlp::new(&[5, 6, 1], Activation::Relu, Activation::Identity, 2, &mut rng);
     let x: Vec<f32> = (0..10).map(|i| i as f32 * 0.1 - 0.4).collect();
     mlp.forward(&x, 2);
     mlp.output_grad_mut().fill(1.0);
@@ -158,20 +132,8 @@ fn input_grad_column_range() {
 #[test]
 fn soft_update_formula() {
     let mut rng = seeded(1);
-    let src = Mlp::new(
-        &[2, 3, 1],
-        Activation::Relu,
-        Activation::Identity,
-        1,
-        &mut rng,
-    );
-    let mut dst = Mlp::new(
-        &[2, 3, 1],
-        Activation::Relu,
-        Activation::Identity,
-        1,
-        &mut rng,
-    );
+    let src = Mlp::new(&[2, 3, 1], Activation::Relu, Activation::Identity, 1, &mut rng);
+    let mut dst = Mlp::new(&[2, 3, 1], Activation::Relu, Activation::Identity, 1, &mut rng);
     let before = dst.params().to_vec();
     dst.soft_update_from(&src, 0.005);
     for ((t, p), b) in dst.params().iter().zip(src.params()).zip(before) {
@@ -182,13 +144,7 @@ fn soft_update_formula() {
 #[test]
 fn torch_default_init_bounds() {
     let mut rng = seeded(2);
-    let mlp = Mlp::new(
-        &[16, 400, 1],
-        Activation::Relu,
-        Activation::Identity,
-        1,
-        &mut rng,
-    );
+    let mlp = Mlp::new(&[16, 400, 1], Activation::Relu, Activation::Identity, 1, &mut rng);
     let t = mlp.tensors();
     let w1 = &mlp.params()[t[0].2.clone()];
     assert!(w1.iter().all(|w| w.abs() <= 0.25));

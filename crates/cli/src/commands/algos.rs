@@ -50,11 +50,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         if i > 0 {
             println!();
         }
-        println!(
-            "{}: {}",
-            e["name"].as_str().unwrap_or(""),
-            e["about"].as_str().unwrap_or("")
-        );
+        println!("{}: {}", e["name"].as_str().unwrap_or(""), e["about"].as_str().unwrap_or(""));
         println!("  config fields (default: doc):");
         for f in e["fields"].as_array().into_iter().flatten() {
             println!(
@@ -64,12 +60,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 f["doc"].as_str().unwrap_or("")
             );
         }
-        let layers: Vec<&str> = e["layers"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(|l| l.as_str())
-            .collect();
+        let layers: Vec<&str> =
+            e["layers"].as_array().into_iter().flatten().filter_map(|l| l.as_str()).collect();
         println!("  layers: {}", layers.join(", "));
     }
     Ok(())

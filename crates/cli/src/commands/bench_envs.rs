@@ -28,10 +28,7 @@ pub struct Args {
 fn rust_steps_per_s(id: &str, steps: u64) -> anyhow::Result<f64> {
     let mut env = make(id, &[])?;
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let (low, high) = (
-        env.action_space().low.clone(),
-        env.action_space().high.clone(),
-    );
+    let (low, high) = (env.action_space().low.clone(), env.action_space().high.clone());
     let mut action = vec![0.0; low.len()];
     env.reset(Some(0));
     let start = Instant::now();
@@ -71,16 +68,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(|id| Ok((id.to_string(), rust_steps_per_s(id, args.steps)?)))
         .collect::<anyhow::Result<_>>()?;
     let python = python_steps_per_s(&args.python, args.steps)?;
-    println!(
-        "env steps/s, random policy, {} steps per env, one thread",
-        args.steps
-    );
+    println!("env steps/s, random policy, {} steps per env, one thread", args.steps);
     println!("| env | transfer-bench (Rust) | Gymnasium 1.2.2 (Python) | ratio |");
     println!("|---|---|---|---|");
     for (id, r) in &rust {
-        let p = python
-            .as_ref()
-            .and_then(|p| p.iter().find(|(i, _)| i == id).map(|(_, v)| *v));
+        let p = python.as_ref().and_then(|p| p.iter().find(|(i, _)| i == id).map(|(_, v)| *v));
         match p {
             Some(p) => println!("| {id} | {r:.0} | {p:.0} | {:.2}x |", r / p),
             None => println!("| {id} | {r:.0} | (no venv: tools/make_venv.sh) | |"),

@@ -90,11 +90,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             Some(t) => (format!("{t:.0}"), format!("{:.2}x", one / t)),
             None => ("(no torch+gymnasium venv)".into(), String::new()),
         };
-        println!(
-            "| {} | {one:.0} | {total:.0} | {:.2}x | {torch} | {ratio} |",
-            algo,
-            total / one
-        );
+        println!("| {} | {one:.0} | {total:.0} | {:.2}x | {torch} | {ratio} |", algo, total / one);
     }
     Ok(())
 }

@@ -32,13 +32,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let attrs: Vec<String> = ATTRIBUTES
             .iter()
             .filter(|a| a.kind.map_or("option", |k| k.as_str()) == k)
-            .map(|a| {
-                if a.len > 1 {
-                    format!("{}[{}]", a.name, a.len)
-                } else {
-                    a.name.to_string()
-                }
-            })
+            .map(|a| if a.len > 1 { format!("{}[{}]", a.name, a.len) } else { a.name.to_string() })
             .collect();
         println!("  {k}: {}", attrs.join(", "));
     }
@@ -57,17 +51,8 @@ fn print_env(env: &dyn Env) {
         env.max_episode_steps()
     );
     for p in params_for(id).expect("known env") {
-        let unit = if p.unit().is_empty() {
-            String::new()
-        } else {
-            format!(" {}", p.unit())
-        };
-        println!(
-            "  {:<20} {:>10}{unit:<10}  {}",
-            p.name,
-            fmt_value(p.current(env.model())),
-            p.doc
-        );
+        let unit = if p.unit().is_empty() { String::new() } else { format!(" {}", p.unit()) };
+        println!("  {:<20} {:>10}{unit:<10}  {}", p.name, fmt_value(p.current(env.model())), p.doc);
     }
     println!();
 }

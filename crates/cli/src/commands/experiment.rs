@@ -71,12 +71,7 @@ pub struct ReportArgs {
 
 pub fn report(a: ReportArgs) -> anyhow::Result<()> {
     let r = tb_report::write_report(&a.dir)?;
-    eprintln!(
-        "report of {} runs ({} not done): {}",
-        r.runs,
-        r.unfinished,
-        r.html.display()
-    );
+    eprintln!("report of {} runs ({} not done): {}", r.runs, r.unfinished, r.html.display());
     Ok(())
 }
 
@@ -135,11 +130,7 @@ pub fn execute(
     let store = Store::new(out);
     let _lock = runner::lock(out)?;
     runner::prepare(&store, plan, spec_text, force)?;
-    let opts = RunOptions {
-        jobs,
-        progress,
-        stop: stop_flag(),
-    };
+    let opts = RunOptions { jobs, progress, stop: stop_flag() };
     let s = runner::run(compiled, &store, &opts)?;
     eprintln!(
         "{}: {} of {} phases done, {} diverged, {} blocked, {} failed, {} unfinished, in {}; results in {}",
@@ -172,14 +163,7 @@ pub fn execute(
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let (compiled, text) = load_plan(&a.spec, a.scale)?;
     let out = a.out.unwrap_or_else(|| default_out(&compiled.plan));
-    execute(
-        &compiled,
-        &text,
-        &out,
-        a.jobs.unwrap_or_else(default_jobs),
-        a.force,
-        !a.quiet,
-    )
+    execute(&compiled, &text, &out, a.jobs.unwrap_or_else(default_jobs), a.force, !a.quiet)
 }
 
 pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
@@ -239,11 +223,6 @@ pub fn export(a: ExportArgs) -> anyhow::Result<()> {
     }
     let out = a.output.unwrap_or_else(|| a.dir.join("all_evals.csv"));
     tb_results::evals::write(&out, &rows)?;
-    eprintln!(
-        "{} rows from {} runs -> {}",
-        rows.len(),
-        plan.runs.len(),
-        out.display()
-    );
+    eprintln!("{} rows from {} runs -> {}", rows.len(), plan.runs.len(), out.display());
     Ok(())
 }

@@ -43,10 +43,8 @@ pub struct Args {
 fn parse_floats(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
     text.split(',')
         .map(|s| {
-            let v: f64 = s
-                .trim()
-                .parse()
-                .with_context(|| format!("--{flag}: `{s}` is not a number"))?;
+            let v: f64 =
+                s.trim().parse().with_context(|| format!("--{flag}: `{s}` is not a number"))?;
             if !v.is_finite() {
                 bail!("--{flag}: `{s}` is not finite");
             }
@@ -57,15 +55,11 @@ fn parse_floats(flag: &str, text: &str) -> anyhow::Result<Vec<f64>> {
 
 /// Parses change strings, reporting every bad one.
 pub fn parse_changes(texts: &[String]) -> anyhow::Result<Vec<Change>> {
-    let (ok, bad): (Vec<_>, Vec<_>) = texts
-        .iter()
-        .map(|t| t.parse::<Change>())
-        .partition(Result::is_ok);
+    let (ok, bad): (Vec<_>, Vec<_>) =
+        texts.iter().map(|t| t.parse::<Change>()).partition(Result::is_ok);
     if !bad.is_empty() {
-        let lines: Vec<String> = bad
-            .into_iter()
-            .map(|e| format!("  - {}", e.unwrap_err()))
-            .collect();
+        let lines: Vec<String> =
+            bad.into_iter().map(|e| format!("  - {}", e.unwrap_err())).collect();
         bail!("invalid --change:\n{}", lines.join("\n"));
     }
     Ok(ok.into_iter().map(Result::unwrap).collect())
@@ -75,10 +69,7 @@ fn read_actions(path: &PathBuf, dim: usize) -> anyhow::Result<Vec<Vec<f64>>> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read --actions {}", path.display()))?;
     let actions: Vec<Vec<f64>> = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{}: expected a JSON array of arrays of numbers",
-            path.display()
-        )
+        format!("{}: expected a JSON array of arrays of numbers", path.display())
     })?;
     for (i, a) in actions.iter().enumerate() {
         if a.len() != dim {
@@ -95,16 +86,8 @@ fn read_actions(path: &PathBuf, dim: usize) -> anyhow::Result<Vec<Vec<f64>>> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let changes = parse_changes(&args.changes)?;
     validate(&args.env, &changes)?;
-    let qpos = args
-        .qpos
-        .as_deref()
-        .map(|t| parse_floats("qpos", t))
-        .transpose()?;
-    let qvel = args
-        .qvel
-        .as_deref()
-        .map(|t| parse_floats("qvel", t))
-        .transpose()?;
+    let qpos = args.qpos.as_deref().map(|t| parse_floats("qpos", t)).transpose()?;
+    let qvel = args.qvel.as_deref().map(|t| parse_floats("qvel", t)).transpose()?;
     let mut env = make(&args.env, &changes)?;
     let actions = read_actions(&args.actions, env.action_space().dim())?;
     let mut obs = env.reset(Some(args.seed));
@@ -129,11 +112,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
         if s.terminated || s.truncated {
-            end = if s.terminated {
-                "terminated"
-            } else {
-                "truncated"
-            };
+            end = if s.terminated { "terminated" } else { "truncated" };
             break;
         }
     }
@@ -161,9 +140,8 @@ fn print_changed_quantities(id: &str, changes: &[Change], env: &dyn Env) -> anyh
     }
     for (i, (a, b)) in m0.body_mass().iter().zip(m1.body_mass()).enumerate() {
         let name = body_name(m0, i);
-        let shown = params
-            .iter()
-            .any(|p| matches!(&p.kind, ParamKind::Mass { body, .. } if *body == name));
+        let shown =
+            params.iter().any(|p| matches!(&p.kind, ParamKind::Mass { body, .. } if *body == name));
         if a != b && !shown {
             println!(
                 "  {:<22} {:>12} {:>12}",
@@ -175,18 +153,11 @@ fn print_changed_quantities(id: &str, changes: &[Change], env: &dyn Env) -> anyh
     }
     let (t0, t1) = (m0.opt().timestep, m1.opt().timestep);
     if t0 != t1 {
-        println!(
-            "  {:<22} {:>12} {:>12}",
-            "timestep",
-            fmt_value(t0),
-            fmt_value(t1)
-        );
+        println!("  {:<22} {:>12} {:>12}", "timestep", fmt_value(t0), fmt_value(t1));
     }
     Ok(())
 }
 
 fn body_name(m: &mujoco_rs::prelude::MjModel, i: usize) -> String {
-    m.id_to_name(mujoco_rs::prelude::MjtObjBase::mjOBJ_BODY, i)
-        .unwrap_or("?")
-        .to_string()
+    m.id_to_name(mujoco_rs::prelude::MjtObjBase::mjOBJ_BODY, i).unwrap_or("?").to_string()
 }

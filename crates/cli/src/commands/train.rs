@@ -56,14 +56,8 @@ pub struct Args {
 fn spec_text(a: &Args, settings: &Settings) -> String {
     let mut t = toml::Table::new();
     t.insert("name".into(), "train".into());
-    t.insert(
-        "algorithms".into(),
-        toml::Value::Array(vec![a.algo.clone().into()]),
-    );
-    t.insert(
-        "seeds".into(),
-        toml::Value::Array(vec![(a.seed as i64).into()]),
-    );
+    t.insert("algorithms".into(), toml::Value::Array(vec![a.algo.clone().into()]));
+    t.insert("seeds".into(), toml::Value::Array(vec![(a.seed as i64).into()]));
     let agent: toml::Table =
         serde_json::from_value(serde_json::Value::Object(settings.agent.clone()))
             .unwrap_or_default();
@@ -81,10 +75,7 @@ fn spec_text(a: &Args, settings: &Settings) -> String {
         toml::Value::Array(a.changes.iter().map(|c| c.clone().into()).collect()),
     );
     e.insert("steps".into(), (a.steps as i64).into());
-    t.insert(
-        "experiment".into(),
-        toml::Value::Array(vec![toml::Value::Table(e)]),
-    );
+    t.insert("experiment".into(), toml::Value::Array(vec![toml::Value::Table(e)]));
     format!(
         "# written by `transfer-bench train`; `transfer-bench run` reads it too\n{}",
         toml::to_string(&t).expect("TOML")
@@ -120,28 +111,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         report: Default::default(),
     };
     let compiled = plan::compile(&spec, 1.0)?;
-    execute(
-        &compiled,
-        &spec_text(&a, &settings),
-        &a.out,
-        1,
-        a.force,
-        !a.quiet,
-    )?;
+    execute(&compiled, &spec_text(&a, &settings), &a.out, 1, a.force, !a.quiet)?;
     let store = Store::new(&a.out);
     let run = &compiled.plan.runs[0];
     let rows = store.run_rows(run)?;
     tb_results::evals::write(&a.out.join("evals.csv"), &rows)?;
-    let last = rows
-        .iter()
-        .map(|r| r.phase_step)
-        .max()
-        .context("no evaluation was recorded")?;
-    let rets: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.phase_step == last)
-        .map(|r| r.ret)
-        .collect();
+    let last = rows.iter().map(|r| r.phase_step).max().context("no evaluation was recorded")?;
+    let rets: Vec<f64> = rows.iter().filter(|r| r.phase_step == last).map(|r| r.ret).collect();
     let mean = rets.iter().sum::<f64>() / rets.len() as f64;
     let sd = (rets.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rets.len() as f64).sqrt();
     let (status, error) = store.run_status(run)?;

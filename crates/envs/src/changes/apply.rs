@@ -11,11 +11,7 @@ use super::{Change, ElementKind, Op, Target};
 use crate::EnvError;
 
 fn valid_params(params: &[Param]) -> String {
-    params
-        .iter()
-        .map(|p| p.name.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
+    params.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(", ")
 }
 
 /// Static problems of one change: names, indices, and signs that are wrong whatever the model.
@@ -28,17 +24,9 @@ fn check(change: &Change, params: &[Param], names: &ElementNames) -> Option<Stri
             (Bound::NonNegative, Op::Mul) => c.value < 0.0,
             _ => false,
         };
-        let need = if bound == Bound::Positive {
-            "positive"
-        } else {
-            "zero or more"
-        };
+        let need = if bound == Bound::Positive { "positive" } else { "zero or more" };
         bad.then(|| {
-            format!(
-                "`{c}`: {what} must stay {need}; {} {} is not allowed",
-                c.op.symbol(),
-                c.value
-            )
+            format!("`{c}`: {what} must stay {need}; {} {} is not allowed", c.op.symbol(), c.value)
         })
     };
     match &c.target {
@@ -48,18 +36,10 @@ fn check(change: &Change, params: &[Param], names: &ElementNames) -> Option<Stri
             Some(p) if p.non_negative() => sign_problem(Bound::NonNegative, name),
             Some(_) => None,
         },
-        Target::Element {
-            kind,
-            name,
-            attr,
-            index,
-        } => {
+        Target::Element { kind, name, attr, index } => {
             if !names.contains(*kind, name) {
                 let list = names.of(*kind).join(", ");
-                return Some(format!(
-                    "`{c}`: no {} named `{name}`; valid: {list}",
-                    kind.as_str()
-                ));
+                return Some(format!("`{c}`: no {} named `{name}`; valid: {list}", kind.as_str()));
             }
             check_attr(c, Some(*kind), attr, *index).or_else(|| {
                 let a = generic::find(Some(*kind), attr)?;
@@ -108,10 +88,7 @@ pub fn validate_changes(id: &str, xml: &str, changes: &[Change]) -> Result<(), E
         what: format!("the model of {id}"),
         message,
     })?;
-    let problems: Vec<String> = changes
-        .iter()
-        .filter_map(|c| check(c, &params, &names))
-        .collect();
+    let problems: Vec<String> = changes.iter().filter_map(|c| check(c, &params, &names)).collect();
     if problems.is_empty() {
         Ok(())
     } else {
@@ -143,12 +120,7 @@ pub fn apply_changes(spec: &mut MjSpec, id: &str, changes: &[Change]) -> Result<
                 let param = params.iter().find(|p| &p.name == name).expect("validated");
                 apply_param(spec, id, param, change)?;
             }
-            Target::Element {
-                kind,
-                name,
-                attr,
-                index,
-            } => {
+            Target::Element { kind, name, attr, index } => {
                 edit(spec, *kind, name, attr, |v| {
                     write_slot(v, index.unwrap_or(0), id, change, Some(*kind), attr)
                 })
@@ -190,11 +162,7 @@ fn write_slot(
             Bound::NonNegative => new >= 0.0,
         };
     if !ok {
-        return Err(invalid(
-            id,
-            c,
-            format!("would make `{attr}` {new} (from {current})"),
-        ));
+        return Err(invalid(id, c, format!("would make `{attr}` {new} (from {current})")));
     }
     slot[i] = new;
     Ok(())
@@ -296,8 +264,7 @@ fn actuator_mut<'a>(spec: &'a mut MjSpec, name: &str) -> Option<&'a mut MjsActua
     if spec.actuator(name).is_some() {
         return spec.actuator_mut(name);
     }
-    spec.actuator_iter_mut()
-        .find(|a| a.name().is_empty() && a.target() == name)
+    spec.actuator_iter_mut().find(|a| a.name().is_empty() && a.target() == name)
 }
 
 /// Turns an op on a positive quantity into a factor `new / current`.
@@ -340,12 +307,9 @@ fn apply_param(spec: &mut MjSpec, id: &str, param: &Param, c: &Change) -> Result
                 }
             }
         }
-        ParamKind::Length {
-            geom,
-            segment,
-            bodies,
-            sites,
-        } => scale_length(spec, id, c, geom, segment, bodies, sites)?,
+        ParamKind::Length { geom, segment, bodies, sites } => {
+            scale_length(spec, id, c, geom, segment, bodies, sites)?
+        }
         ParamKind::Damping { joint } => {
             edit(spec, ElementKind::Joint, joint, "damping", |v| {
                 write_slot(v, 0, id, c, Some(ElementKind::Joint), "damping")
@@ -359,10 +323,8 @@ fn apply_param(spec: &mut MjSpec, id: &str, param: &Param, c: &Change) -> Result
             .expect("actuator of param")?;
         }
         ParamKind::Gravity => {
-            edit_option(spec, "gravity", |v| {
-                write_slot(v, 2, id, c, None, "gravity")
-            })
-            .expect("gravity")?;
+            edit_option(spec, "gravity", |v| write_slot(v, 2, id, c, None, "gravity"))
+                .expect("gravity")?;
         }
         ParamKind::Friction => {
             let mut values: Vec<f64> = Vec::new();

@@ -82,13 +82,7 @@ const fn attr(
     bound: Bound,
     doc: &'static str,
 ) -> Attribute {
-    Attribute {
-        kind,
-        name,
-        len,
-        bound,
-        doc,
-    }
+    Attribute { kind, name, len, bound, doc }
 }
 
 use Bound::*;
@@ -97,57 +91,15 @@ use ElementKind::*;
 /// Every attribute the generic form supports.
 pub const ATTRIBUTES: &[Attribute] = &[
     attr(Some(Body), "pos", 3, Any, "position in the parent frame"),
-    attr(
-        Some(Body),
-        "quat",
-        4,
-        Any,
-        "orientation (normalised by the compiler)",
-    ),
-    attr(
-        Some(Body),
-        "gravcomp",
-        1,
-        NonNegative,
-        "gravity compensation",
-    ),
-    attr(
-        Some(Geom),
-        "size",
-        3,
-        Positive,
-        "type-specific size (capsule: radius, half-length)",
-    ),
+    attr(Some(Body), "quat", 4, Any, "orientation (normalised by the compiler)"),
+    attr(Some(Body), "gravcomp", 1, NonNegative, "gravity compensation"),
+    attr(Some(Geom), "size", 3, Positive, "type-specific size (capsule: radius, half-length)"),
     attr(Some(Geom), "pos", 3, Any, "position in the body frame"),
     attr(Some(Geom), "quat", 4, Any, "orientation"),
-    attr(
-        Some(Geom),
-        "fromto",
-        6,
-        Any,
-        "segment end points (capsules given by fromto)",
-    ),
-    attr(
-        Some(Geom),
-        "friction",
-        3,
-        NonNegative,
-        "slide, spin, roll friction",
-    ),
-    attr(
-        Some(Geom),
-        "density",
-        1,
-        Positive,
-        "density (mass and inertia follow)",
-    ),
-    attr(
-        Some(Geom),
-        "mass",
-        1,
-        Positive,
-        "explicit mass (overrides density)",
-    ),
+    attr(Some(Geom), "fromto", 6, Any, "segment end points (capsules given by fromto)"),
+    attr(Some(Geom), "friction", 3, NonNegative, "slide, spin, roll friction"),
+    attr(Some(Geom), "density", 1, Positive, "density (mass and inertia follow)"),
+    attr(Some(Geom), "mass", 1, Positive, "explicit mass (overrides density)"),
     attr(Some(Geom), "margin", 1, NonNegative, "contact margin"),
     attr(Some(Geom), "solref", 2, Any, "contact solver reference"),
     attr(Some(Geom), "solimp", 5, Any, "contact solver impedance"),
@@ -155,13 +107,7 @@ pub const ATTRIBUTES: &[Attribute] = &[
     attr(Some(Joint), "stiffness", 1, NonNegative, "spring stiffness"),
     attr(Some(Joint), "armature", 1, NonNegative, "armature inertia"),
     attr(Some(Joint), "frictionloss", 1, NonNegative, "dry friction"),
-    attr(
-        Some(Joint),
-        "range",
-        2,
-        Any,
-        "limits (degrees where the model says angle=\"degree\")",
-    ),
+    attr(Some(Joint), "range", 2, Any, "limits (degrees where the model says angle=\"degree\")"),
     attr(Some(Joint), "pos", 3, Any, "anchor position"),
     attr(Some(Joint), "axis", 3, Any, "axis"),
     attr(Some(Joint), "springref", 1, Any, "spring reference"),
@@ -175,13 +121,7 @@ pub const ATTRIBUTES: &[Attribute] = &[
     attr(None, "wind", 3, Any, "wind velocity"),
     attr(None, "density", 1, NonNegative, "medium density"),
     attr(None, "viscosity", 1, NonNegative, "medium viscosity"),
-    attr(
-        None,
-        "impratio",
-        1,
-        Positive,
-        "friction-to-normal impedance ratio",
-    ),
+    attr(None, "impratio", 1, Positive, "friction-to-normal impedance ratio"),
 ];
 
 /// The attribute of `kind` (`None`: option) called `name`.
@@ -194,13 +134,7 @@ pub fn names_of(kind: Option<ElementKind>) -> String {
     ATTRIBUTES
         .iter()
         .filter(|a| a.kind == kind)
-        .map(|a| {
-            if a.len > 1 {
-                format!("{}[0..{}]", a.name, a.len)
-            } else {
-                a.name.to_string()
-            }
-        })
+        .map(|a| if a.len > 1 { format!("{}[0..{}]", a.name, a.len) } else { a.name.to_string() })
         .collect::<Vec<_>>()
         .join(", ")
 }

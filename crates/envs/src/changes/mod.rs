@@ -115,12 +115,7 @@ impl fmt::Display for Target {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Target::Param(p) => write!(f, "{p}"),
-            Target::Element {
-                kind,
-                name,
-                attr,
-                index,
-            } => {
+            Target::Element { kind, name, attr, index } => {
                 write!(f, "{}:{name}.{attr}", kind.as_str())?;
                 fmt_index(f, *index)
             }
@@ -134,13 +129,7 @@ impl fmt::Display for Target {
 
 impl fmt::Display for Change {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}{}{}",
-            self.target,
-            self.op.symbol(),
-            fmt_number(self.value)
-        )
+        write!(f, "{}{}{}", self.target, self.op.symbol(), fmt_number(self.value))
     }
 }
 

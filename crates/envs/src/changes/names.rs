@@ -30,9 +30,8 @@ impl ElementNames {
         let mut names = Self::default();
         for node in doc.descendants().filter(|n| n.is_element()) {
             let tag = node.tag_name().name();
-            let in_actuator = node
-                .parent_element()
-                .is_some_and(|p| p.tag_name().name() == "actuator");
+            let in_actuator =
+                node.parent_element().is_some_and(|p| p.tag_name().name() == "actuator");
             let kind = match tag {
                 "body" => ElementKind::Body,
                 "geom" => ElementKind::Geom,
@@ -51,11 +50,7 @@ impl ElementNames {
                 None
             });
             if let Some(name) = name {
-                names
-                    .by_kind
-                    .entry(kind.as_str())
-                    .or_default()
-                    .push(name.to_string());
+                names.by_kind.entry(kind.as_str()).or_default().push(name.to_string());
             }
         }
         Ok(names)

@@ -100,9 +100,7 @@ impl Param {
     /// The value in a compiled model.
     pub fn current(&self, model: &MjModel) -> f64 {
         let id = |obj, name: &str| {
-            model
-                .name_to_id(obj, name)
-                .unwrap_or_else(|| panic!("{name} missing from the model"))
+            model.name_to_id(obj, name).unwrap_or_else(|| panic!("{name} missing from the model"))
         };
         match &self.kind {
             ParamKind::Mass { body, .. } => model.body_mass()[id(MjtObjBase::mjOBJ_BODY, body)],
@@ -128,21 +126,14 @@ impl Param {
 }
 
 fn p(name: &str, doc: &str, kind: ParamKind) -> Param {
-    Param {
-        name: name.to_string(),
-        doc: doc.to_string(),
-        kind,
-    }
+    Param { name: name.to_string(), doc: doc.to_string(), kind }
 }
 
 fn mass(name: &str, body: &str, geom: &str) -> Param {
     p(
         &format!("{name}.mass"),
         &format!("mass of the {name} (density of `{geom}` scaled; inertia follows)"),
-        ParamKind::Mass {
-            body: body.into(),
-            geoms: vec![geom.into()],
-        },
+        ParamKind::Mass { body: body.into(), geoms: vec![geom.into()] },
     )
 }
 
@@ -169,9 +160,7 @@ fn damping(name: &str, joint: &str) -> Param {
     p(
         &format!("{name}.damping"),
         &format!("damping of joint `{joint}`"),
-        ParamKind::Damping {
-            joint: joint.into(),
-        },
+        ParamKind::Damping { joint: joint.into() },
     )
 }
 
@@ -179,18 +168,12 @@ fn gear(name: &str, joint: &str) -> Param {
     p(
         &format!("{name}.gear"),
         &format!("gear of the motor on `{joint}` (torque per unit action)"),
-        ParamKind::Gear {
-            joint: joint.into(),
-        },
+        ParamKind::Gear { joint: joint.into() },
     )
 }
 
 fn gravity() -> Param {
-    p(
-        "gravity",
-        "z component of gravity (x and y stay)",
-        ParamKind::Gravity,
-    )
+    p("gravity", "z component of gravity (x and y stay)", ParamKind::Gravity)
 }
 
 fn pendulum(double: bool) -> Vec<Param> {
@@ -209,14 +192,7 @@ fn pendulum(double: bool) -> Vec<Param> {
     ];
     if double {
         v.push(mass("pole2", "pole2", "cpole2"));
-        v.push(length(
-            "pole2",
-            "cpole2",
-            Segment::FromTo,
-            &[],
-            &["tip"],
-            "the hinge end",
-        ));
+        v.push(length("pole2", "cpole2", Segment::FromTo, &[], &["tip"], "the hinge end"));
         v.push(damping("hinge2", "hinge2"));
     }
     v.push(gravity());
@@ -224,24 +200,14 @@ fn pendulum(double: bool) -> Vec<Param> {
 }
 
 fn walker(left: bool) -> Vec<Param> {
-    let top = Segment::FixedEnd {
-        axis: 2,
-        sign: -1.0,
-    };
+    let top = Segment::FixedEnd { axis: 2, sign: -1.0 };
     let mut v = vec![
         mass("torso", "torso", "torso_geom"),
         length(
             "torso",
             "torso_geom",
-            Segment::Centred {
-                axis: 2,
-                sign: -1.0,
-            },
-            if left {
-                &["thigh", "thigh_left"]
-            } else {
-                &["thigh"]
-            },
+            Segment::Centred { axis: 2, sign: -1.0 },
+            if left { &["thigh", "thigh_left"] } else { &["thigh"] },
             &[],
             "the centre",
         ),
@@ -251,23 +217,9 @@ fn walker(left: bool) -> Vec<Param> {
         let (thigh, leg, foot) = (format!("thigh{s}"), format!("leg{s}"), format!("foot{s}"));
         let geom = |l: &str| format!("{l}_geom");
         v.push(mass(&thigh, &thigh, &geom(&thigh)));
-        v.push(length(
-            &thigh,
-            &geom(&thigh),
-            top.clone(),
-            &[&leg],
-            &[],
-            "the hip end",
-        ));
+        v.push(length(&thigh, &geom(&thigh), top.clone(), &[&leg], &[], "the hip end"));
         v.push(mass(&leg, &leg, &geom(&leg)));
-        v.push(length(
-            &leg,
-            &geom(&leg),
-            top.clone(),
-            &[&foot],
-            &[],
-            "the knee end",
-        ));
+        v.push(length(&leg, &geom(&leg), top.clone(), &[&foot], &[], "the knee end"));
         v.push(mass(&foot, &foot, &geom(&foot)));
         v.push(length(
             &foot,

@@ -19,10 +19,7 @@ const FORMS: &str = "write PARAM OP VALUE (e.g. `pole.mass*=3`), KIND:NAME.ATTR[
 with OP one of `=`, `*=`, `+=`";
 
 fn err(text: &str, reason: impl Into<String>) -> ParseChangeError {
-    ParseChangeError {
-        text: text.to_string(),
-        reason: reason.into(),
-    }
+    ParseChangeError { text: text.to_string(), reason: reason.into() }
 }
 
 /// Splits `name[3]` into `("name", Some(3))`.
@@ -33,19 +30,14 @@ fn split_index<'a>(text: &str, s: &'a str) -> Result<(&'a str, Option<usize>), P
     let inner = s[open + 1..]
         .strip_suffix(']')
         .ok_or_else(|| err(text, format!("`{s}`: an index is written `[N]` at the end")))?;
-    let index = inner.parse::<usize>().map_err(|_| {
-        err(
-            text,
-            format!("`{s}`: index `{inner}` is not a non-negative integer"),
-        )
-    })?;
+    let index = inner
+        .parse::<usize>()
+        .map_err(|_| err(text, format!("`{s}`: index `{inner}` is not a non-negative integer")))?;
     Ok((&s[..open], Some(index)))
 }
 
 fn is_ident(s: &str) -> bool {
-    !s.is_empty()
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 fn parse_target(text: &str, lhs: &str) -> Result<Target, ParseChangeError> {
@@ -53,17 +45,11 @@ fn parse_target(text: &str, lhs: &str) -> Result<Target, ParseChangeError> {
         let kind = ElementKind::parse(kind).ok_or_else(|| {
             err(
                 text,
-                format!(
-                    "unknown element kind `{kind}`; valid kinds: {}",
-                    ElementKind::names()
-                ),
+                format!("unknown element kind `{kind}`; valid kinds: {}", ElementKind::names()),
             )
         })?;
         let (name, attr) = rest.rsplit_once('.').ok_or_else(|| {
-            err(
-                text,
-                format!("`{rest}`: expected NAME.ATTR after `{}:`", kind.as_str()),
-            )
+            err(text, format!("`{rest}`: expected NAME.ATTR after `{}:`", kind.as_str()))
         })?;
         let (attr, index) = split_index(text, attr)?;
         if name.is_empty() || !is_ident(attr) {
@@ -72,30 +58,19 @@ fn parse_target(text: &str, lhs: &str) -> Result<Target, ParseChangeError> {
                 format!("`{rest}`: expected NAME.ATTR after `{}:`", kind.as_str()),
             ));
         }
-        return Ok(Target::Element {
-            kind,
-            name: name.to_string(),
-            attr: attr.to_string(),
-            index,
-        });
+        return Ok(Target::Element { kind, name: name.to_string(), attr: attr.to_string(), index });
     }
     if let Some(rest) = lhs.strip_prefix("option.") {
         let (attr, index) = split_index(text, rest)?;
         if !is_ident(attr) {
             return Err(err(text, format!("`{rest}` is not an option attribute")));
         }
-        return Ok(Target::Option {
-            attr: attr.to_string(),
-            index,
-        });
+        return Ok(Target::Option { attr: attr.to_string(), index });
     }
     if lhs.split('.').all(is_ident) {
         return Ok(Target::Param(lhs.to_string()));
     }
-    Err(err(
-        text,
-        format!("`{lhs}` is not a parameter name; {FORMS}"),
-    ))
+    Err(err(text, format!("`{lhs}` is not a parameter name; {FORMS}")))
 }
 
 impl FromStr for Change {
@@ -103,17 +78,12 @@ impl FromStr for Change {
 
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let compact: String = text.chars().filter(|c| !c.is_whitespace()).collect();
-        let eq = compact
-            .find('=')
-            .ok_or_else(|| err(text, format!("no operator; {FORMS}")))?;
+        let eq = compact.find('=').ok_or_else(|| err(text, format!("no operator; {FORMS}")))?;
         let (lhs, op) = match compact[..eq].chars().last() {
             Some('*') => (&compact[..eq - 1], Op::Mul),
             Some('+') => (&compact[..eq - 1], Op::Add),
             Some(c) if c.is_ascii_punctuation() && c != ']' && c != '_' => {
-                return Err(err(
-                    text,
-                    format!("unknown operator `{c}=`; valid: `=`, `*=`, `+=`"),
-                ))
+                return Err(err(text, format!("unknown operator `{c}=`; valid: `=`, `*=`, `+=`")))
             }
             _ => (&compact[..eq], Op::Set),
         };
@@ -124,17 +94,12 @@ impl FromStr for Change {
         if rhs.starts_with('=') {
             return Err(err(text, "unknown operator `==`; valid: `=`, `*=`, `+=`"));
         }
-        let value: f64 = rhs
-            .parse()
-            .map_err(|_| err(text, format!("value `{rhs}` is not a number")))?;
+        let value: f64 =
+            rhs.parse().map_err(|_| err(text, format!("value `{rhs}` is not a number")))?;
         if !value.is_finite() {
             return Err(err(text, format!("value `{rhs}` is not finite")));
         }
-        Ok(Change {
-            target: parse_target(text, lhs)?,
-            op,
-            value,
-        })
+        Ok(Change { target: parse_target(text, lhs)?, op, value })
     }
 }
 
@@ -154,10 +119,7 @@ mod tests {
             ("geom:floor.size[0]=1e300", "geom:floor.size[0]=1e300"),
             ("option.timestep=0.0000001", "option.timestep=1e-7"),
             ("gravity=-0", "gravity=-0"),
-            (
-                "actuator:thigh_joint.gear[0]*=2",
-                "actuator:thigh_joint.gear[0]*=2",
-            ),
+            ("actuator:thigh_joint.gear[0]*=2", "actuator:thigh_joint.gear[0]*=2"),
         ] {
             let c: Change = given.parse().unwrap();
             assert_eq!(c.to_string(), canonical);

@@ -82,11 +82,8 @@ impl Locomotion for HopperConfig {
 
     fn is_healthy(&self, sim: &Sim) -> bool {
         let (qpos, qvel) = (sim.data().qpos(), sim.data().qvel());
-        let state_ok = qpos
-            .iter()
-            .chain(qvel)
-            .skip(2)
-            .all(|&s| within(s, self.healthy_state_range));
+        let state_ok =
+            qpos.iter().chain(qvel).skip(2).all(|&s| within(s, self.healthy_state_range));
         state_ok
             && within(qpos[1], self.healthy_z_range)
             && within(qpos[2], self.healthy_angle_range)

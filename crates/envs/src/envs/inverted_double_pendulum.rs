@@ -33,11 +33,7 @@ pub struct InvertedDoublePendulumConfig {
 
 impl Default for InvertedDoublePendulumConfig {
     fn default() -> Self {
-        Self {
-            healthy_reward: 10.0,
-            reset_noise_scale: 0.1,
-            frame_skip: 5,
-        }
+        Self { healthy_reward: 10.0, reset_noise_scale: 0.1, frame_skip: 5 }
     }
 }
 

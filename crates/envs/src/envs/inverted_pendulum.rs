@@ -28,10 +28,7 @@ pub struct InvertedPendulumConfig {
 
 impl Default for InvertedPendulumConfig {
     fn default() -> Self {
-        Self {
-            reset_noise_scale: 0.01,
-            frame_skip: 2,
-        }
+        Self { reset_noise_scale: 0.01, frame_skip: 2 }
     }
 }
 
