@@ -82,3 +82,67 @@ fn strong_transfer_offsets_count_source_steps() {
     assert_eq!(run.phases[1].step_offset, 50_000);
     assert_eq!(run.phases[1].transfer_in.as_ref().unwrap().layers, "l2");
 }
+
+#[test]
+fn every_pattern_plan_accepts_transfers_and_every_rejection_names_what_exists() {
+    let patterns = [
+        "l1",
+        "l2",
+        "l3",
+        "l9",
+        "actor.l1",
+        "actor.l3",
+        "critic.l2",
+        "critic1.l1",
+        "critic2.l1",
+        "critic_target.l2",
+        "critic1_target.l2",
+        "actor_target.l3",
+        "policy.l1",
+        "l2, actor.l3",
+    ];
+    let (mut accepted, mut rejected) = (0, 0);
+    for algo in ["td3", "ddpg"] {
+        for (src, dst) in [("Hopper-v5", "Walker2d-v5"), ("Hopper-v5", "Hopper-v5")] {
+            for pat in patterns {
+                let text = format!(
+                    "name = \"p\"\nalgorithms = [\"{algo}\"]\nseeds = [0]\n[agent]\nhidden = [8, 8]\n\
+                     [[experiment]]\nname = \"m\"\nkind = \"multi_task\"\nsource = \"{src}\"\n\
+                     target = \"{dst}\"\nsource_steps = 10\ntarget_steps = 10\ntransfer = \"{pat}\"\n"
+                );
+                let compiled = Spec::parse(&text)
+                    .map_err(|e| e.join("\n"))
+                    .and_then(|s| compile(&s, 1.0).map_err(|e| e.to_string()));
+                match compiled {
+                    Ok(c) => {
+                        // What plan accepted transfers between agents of the real sizes.
+                        let agent = |env: &str| {
+                            let e = tb_envs::make(env, &[]).unwrap();
+                            let max = tb_bench::train::max_action(e.as_ref()).unwrap();
+                            c.agent(algo)
+                                .unwrap()
+                                .build(e.observation_space().dim(), &max, 0)
+                                .unwrap()
+                        };
+                        let (s, mut d) = (agent(src), agent(dst));
+                        let opts = tb_agents::TransferOptions::parse(pat);
+                        tb_agents::transfer_layers(s.as_ref(), d.as_mut(), &opts).unwrap_or_else(
+                            |e| panic!("{algo} {src}->{dst} `{pat}` planned but: {e}"),
+                        );
+                        accepted += 1;
+                    }
+                    Err(e) => {
+                        assert!(
+                            e.contains("valid layers are: actor.l1")
+                                || e.contains("does not match destination shape"),
+                            "{algo} {src}->{dst} `{pat}` rejected without the valid names or shapes: {e}"
+                        );
+                        rejected += 1;
+                    }
+                }
+            }
+        }
+    }
+    // l1 between Hopper (11) and Walker2d (17) is a shape problem; critic2 is not DDPG's.
+    assert!(accepted >= 20 && rejected >= 12, "accepted {accepted}, rejected {rejected}");
+}

@@ -1,4 +1,8 @@
 //! Reset noise as Gymnasium's envs draw it (same distributions; the bits differ from NumPy's).
+//!
+//! The envs crate keeps `rand`'s samplers rather than `tb_util::rng`'s (the agents' and the
+//! statistics'): it stands alone as a MuJoCo gym, and switching would change every reset, and
+//! so every result recorded so far.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;

@@ -1,7 +1,9 @@
 //! Seeded random numbers: the serialisable generator and the few distributions the agents use.
 //!
 //! The samplers are written here (not taken from `rand`) so that numbers depend only on this
-//! crate and the ChaCha stream, never on another crate's version.
+//! crate and the ChaCha stream, never on another crate's version. The agents (replay sampling,
+//! exploration and target noise) and the report's bootstrap use these; the envs crate keeps its
+//! own reset-noise sampler (see `tb_envs`'s `noise.rs` for why).
 
 use rand_core::{RngCore, SeedableRng};
 

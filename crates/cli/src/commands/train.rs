@@ -119,7 +119,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let last = rows.iter().map(|r| r.phase_step).max().context("no evaluation was recorded")?;
     let rets: Vec<f64> = rows.iter().filter(|r| r.phase_step == last).map(|r| r.ret).collect();
     let mean = rets.iter().sum::<f64>() / rets.len() as f64;
-    let sd = (rets.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rets.len() as f64).sqrt();
+    // The sample standard deviation, as everywhere in the report.
+    let sd = if rets.len() > 1 { tb_report::stats::std_dev(&rets) } else { 0.0 };
     let (status, error) = store.run_status(run)?;
     println!("{} {} seed {}: final evaluation at step {last}: mean return {mean:.2} ± {sd:.2} over {} episodes ({status:?})", a.algo, a.env, a.seed, rets.len());
     if let Some(e) = error {
