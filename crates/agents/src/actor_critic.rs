@@ -44,6 +44,10 @@ pub struct ActorCritic {
     pub target_q: Vec<f32>,
     batch: Batch,
     obs_dim: usize,
+    /// The bounds as given (the evaluation action is clamped to them).
+    bounds: Vec<f64>,
+    /// The bounds as the actor computes with them, f32 rounded, as f64: exploration, random
+    /// actions and checkpoints use these, as they always have.
     max_action: Vec<f64>,
 }
 
@@ -80,7 +84,8 @@ impl ActorCritic {
             target_q: vec![0.0; b],
             batch: Batch::new(b, obs_dim, na),
             obs_dim,
-            max_action: max_action.to_vec(),
+            bounds: max_action.to_vec(),
+            max_action: max_action.iter().map(|&m| m as f32 as f64).collect(),
             common: common.clone(),
         })
     }
@@ -91,7 +96,7 @@ impl ActorCritic {
         let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
         let a = self.actor.forward(&x, 1);
         // Clamp to the f64 bounds: `max_action` rounded to f32 may lie just outside them.
-        a.iter().zip(&self.max_action).map(|(&a, m)| (a as f64).clamp(-m, *m)).collect()
+        a.iter().zip(&self.bounds).map(|(&a, m)| (a as f64).clamp(-m, *m)).collect()
     }
 
     /// `pi(obs) + N(0, expl_noise * max_action)`, clipped to the bounds (sfujim's main.py).

@@ -55,8 +55,10 @@ struct AgentMeta {
 fn net_tensors<'a>(params: &'a [Param<'a>], net: &str) -> Vec<(String, Vec<usize>, &'a [f32])> {
     params
         .iter()
-        .filter(|p| net_of(&p.name) == net)
-        .map(|p| (p.name[net.len() + 1..].to_string(), p.shape.clone(), p.data))
+        .filter_map(|p| {
+            let rest = p.name.strip_prefix(net)?.strip_prefix('.')?;
+            Some((rest.to_string(), p.shape.clone(), p.data))
+        })
         .collect()
 }
 

@@ -74,6 +74,22 @@ impl<A: Algorithm> Entry for Registered<A> {
         AgentConfig(Arc::new(Typed::<A>(A::Config::default())))
     }
     fn config_from_json(&self, value: &Value) -> Result<AgentConfig> {
+        // serde cannot deny unknown fields with `flatten`: check the names here.
+        let defaults = serde_json::to_value(A::Config::default()).expect("configs serialise");
+        let unknown: Vec<&String> = value
+            .as_object()
+            .into_iter()
+            .flat_map(|o| o.keys())
+            .filter(|k| defaults.get(k.as_str()).is_none())
+            .collect();
+        if !unknown.is_empty() {
+            return Err(AgentError::Config(format!(
+                "{} config: unknown field(s) {}; valid: {}",
+                A::NAME,
+                unknown.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "),
+                A::fields().iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
+            )));
+        }
         let config: A::Config = serde_json::from_value(value.clone())
             .map_err(|e| AgentError::Config(format!("{} config: {e}", A::NAME)))?;
         AgentConfig::new::<A>(config)

@@ -198,3 +198,22 @@ fn config_serde_defaults_presets_and_validation() {
     );
     assert!(Td3::new(3, &[-1.0], Td3Config::default(), 0).is_err());
 }
+
+#[test]
+fn bounds_not_exact_in_f32_act_as_before_the_refactor() {
+    // 0.3 is not an f32: exploration, random actions and checkpoints use the f32-rounded
+    // bound, as the actor computes with it; the evaluation action is clamped to 0.3 itself.
+    let mut a = Td3::new(3, &[0.3], small_td3(), 0).unwrap();
+    let rounded = 0.3f32 as f64;
+    assert_ne!(rounded, 0.3);
+    assert_eq!(a.max_action(), [rounded]);
+    let mut rng = seeded(5);
+    for step in [0, 10_000] {
+        for _ in 0..200 {
+            let x = a.act(&[100.0, -100.0, 100.0], step, &mut rng)[0];
+            assert!(x.abs() <= rounded, "{x}");
+        }
+    }
+    let e = a.select_action(&[100.0, -100.0, 100.0])[0];
+    assert!(e.abs() <= 0.3, "{e}");
+}

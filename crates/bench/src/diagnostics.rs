@@ -8,26 +8,27 @@ use tb_agents::TrainStats;
 use tb_results::train_log::TrainRow;
 
 /// Sums since the last row. Serialised in checkpoints (so a resumed phase writes the same
-/// rows), with non-finite values as null (JSON has no NaN) read back as NaN.
+/// rows), non-finite values included ([`tb_results::num`]).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Window {
     episodes: u64,
-    #[serde(with = "nan_as_null")]
+    #[serde(with = "tb_results::num::float")]
     return_sum: f64,
     iterations: u64,
-    #[serde(with = "nan_as_null")]
+    #[serde(with = "tb_results::num::float")]
     critic_loss_sum: f64,
-    #[serde(with = "nan_as_null")]
+    #[serde(with = "tb_results::num::float")]
     q_mean_sum: f64,
+    #[serde(with = "tb_results::num::option", default)]
     q_max: Option<f64>,
-    #[serde(with = "nan_as_null")]
+    #[serde(with = "tb_results::num::float")]
     target_abs_sum: f64,
-    #[serde(with = "nan_as_null")]
+    #[serde(with = "tb_results::num::float")]
     critic_grad_sum: f64,
     actor_updates: u64,
-    #[serde(with = "nan_as_null")]
+    #[serde(with = "tb_results::num::float")]
     actor_loss_sum: f64,
-    #[serde(with = "nan_as_null")]
+    #[serde(with = "tb_results::num::float")]
     actor_grad_sum: f64,
     /// When and at which phase step the window opened (not saved: speed after a resume
     /// counts from the resume).
@@ -96,23 +97,6 @@ impl Window {
     }
 }
 
-/// Serde for an `f64` that may be NaN or infinite: null in JSON, NaN when read back.
-mod nan_as_null {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            s.serialize_some(v)
-        } else {
-            s.serialize_none()
-        }
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,11 +131,18 @@ mod tests {
     }
 
     #[test]
-    fn non_finite_sums_survive_a_checkpoint_as_nan() {
+    fn non_finite_sums_survive_a_checkpoint() {
         let mut w = Window::default();
         w.add_iteration(&stats(f64::INFINITY, true));
         let json = serde_json::to_string(&w).unwrap();
         let back: Window = serde_json::from_str(&json).unwrap();
-        assert!(back.critic_loss_sum.is_nan() && back.iterations == 1);
+        assert_eq!(
+            (back.critic_loss_sum, back.q_max, back.iterations),
+            (f64::INFINITY, Some(f64::INFINITY), 1)
+        );
+        let row = back.clone().row(10);
+        let json = serde_json::to_string(&row).unwrap();
+        let back: TrainRow = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.critic_loss, Some(f64::INFINITY), "{json}");
     }
 }

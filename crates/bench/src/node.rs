@@ -65,7 +65,18 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
         };
         transfer_layers(source.as_ref(), agent.as_mut(), &opts)?;
         if t.buffer == BufferMode::Keep {
-            kept_buffer = Some(load_replay(&ckpt.join(REPLAY_FILE))?);
+            let b = load_replay(&ckpt.join(REPLAY_FILE))?;
+            if (b.obs_dim(), b.act_dim()) != (agent.obs_dim(), agent.act_dim()) {
+                return Err(BenchError::invalid(format!(
+                    "buffer = \"keep\": the kept transitions are {}/{} wide (obs/action), {} needs {}/{}; use \"clear\"",
+                    b.obs_dim(),
+                    b.act_dim(),
+                    node.env.id,
+                    agent.obs_dim(),
+                    agent.act_dim()
+                )));
+            }
+            kept_buffer = Some(b);
         }
     }
     let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone());

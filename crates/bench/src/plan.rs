@@ -305,10 +305,26 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
         scale,
         loop_config: b.loop_config,
         report: spec.report.clone(),
+        agent_defaults: spec
+            .agents
+            .iter()
+            .filter_map(|a| {
+                let entry = tb_agents::registry::find(a.algorithm()).ok()?;
+                Some((a.algorithm().to_string(), entry.default_config().to_json()))
+            })
+            .collect(),
         runs: b.runs,
         nodes,
     };
-    plan.hash = hash(&serde_json::to_value(&plan).expect("serialises"))[..16].to_string();
+    // The hash identifies what is trained: the report's settings, the agents' defaults and the
+    // loop's diagnostics settings can change without refusing the folder.
+    let mut identity = serde_json::to_value(&plan).expect("serialises");
+    if let Some(o) = identity.as_object_mut() {
+        o.remove("report");
+        o.remove("agent_defaults");
+        o.insert("loop_config".into(), plan.loop_config.training_key());
+    }
+    plan.hash = hash(&identity)[..16].to_string();
     let compiled = Compiled { plan, agents: b.agents };
     check_transfers(&compiled)?;
     Ok(compiled)
@@ -324,7 +340,7 @@ fn env_sizes(id: &str) -> Result<(usize, Vec<f64>), BenchError> {
 /// layer the source lacks or a shape mismatch is an error now, not after the source trained.
 fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
     let mut sizes: BTreeMap<String, (usize, Vec<f64>)> = BTreeMap::new();
-    let mut checked: Vec<(String, String, String, String)> = Vec::new();
+    let mut checked: Vec<(String, String, String, TransferSpec)> = Vec::new();
     let mut problems = Vec::new();
     for node in &c.plan.nodes {
         let (Some(parent), Some(t)) = (&node.parent, &node.transfer_in) else {
@@ -333,7 +349,7 @@ fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
         let Some(src) = c.plan.node(parent) else {
             continue;
         };
-        let key = (node.algo.clone(), src.env.id.clone(), node.env.id.clone(), t.layers.clone());
+        let key = (node.algo.clone(), src.env.id.clone(), node.env.id.clone(), t.clone());
         if checked.contains(&key) {
             continue;
         }

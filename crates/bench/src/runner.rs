@@ -236,7 +236,20 @@ pub fn run(
                 };
                 let status = store.node_status(&node.id).map_or(0, |s| s.phase_step);
                 let job = progress.job(job_label(plan, node), node.steps, status);
-                let state = match run_node(compiled, store, node, opts.stop.clone(), Some(job)) {
+                // A panic in a job must not leave its node running forever (the other jobs
+                // would wait for it): it ends the node as failed, like an error.
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run_node(compiled, store, node, opts.stop.clone(), Some(job))
+                }))
+                .unwrap_or_else(|p| {
+                    let what = p
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| p.downcast_ref::<String>().cloned())
+                        .unwrap_or_else(|| "unknown".into());
+                    Err(BenchError::invalid(format!("internal error (panic): {what}")))
+                });
+                let state = match result {
                     Ok(Outcome::Done) => {
                         let n = phases_done.fetch_add(1, Ordering::Relaxed) + 1;
                         progress.set_message(message(n));
@@ -320,6 +333,7 @@ mod tests {
             scale: 1.0,
             loop_config: Default::default(),
             report: Default::default(),
+            agent_defaults: Default::default(),
             runs: vec![],
             nodes,
         }

@@ -90,8 +90,13 @@ impl Settings {
         Ok(())
     }
 
-    /// The config of `algorithm` with these overrides (names, types and ranges checked).
+    /// The config of `algorithm` with these overrides (names, types and ranges checked, the
+    /// loop options' too).
     pub fn agent_config(&self, algorithm: &str) -> Result<AgentConfig, BenchError> {
+        let problems = self.loop_config.problems();
+        if !problems.is_empty() {
+            return Err(BenchError::invalid(format!("loop options: {}", problems.join("; "))));
+        }
         Ok(AgentConfig::parse(algorithm, &self.agent)?)
     }
 }

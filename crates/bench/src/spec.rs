@@ -10,7 +10,7 @@ use tb_agents::registry;
 use tb_agents::transfer::{select_layers, split_patterns};
 use tb_agents::AgentConfig;
 use tb_envs::Change;
-use tb_results::settings::METRICS_FIELDS;
+use tb_results::settings::{LOOP_FIELDS, METRICS_FIELDS};
 
 use crate::spec_lines::Lines;
 use crate::BenchError;
@@ -364,7 +364,12 @@ impl Spec {
         let loop_config = parse_loop(&mut c, doc.get("loop"));
         let report = match doc.get("report").cloned().map(toml::Value::try_into::<MetricsConfig>) {
             None => Default::default(),
-            Some(Ok(r)) => r,
+            Some(Ok(r)) => {
+                for p in r.problems() {
+                    c.problem("report", p);
+                }
+                r
+            }
             Some(Err(e)) => {
                 c.problem("report", format!("{}; fields: {METRICS_FIELDS}", e.message()));
                 Default::default()
@@ -530,9 +535,14 @@ fn parse_loop(c: &mut Check, v: Option<&toml::Value>) -> LoopConfig {
         return LoopConfig::default();
     };
     match v.clone().try_into::<LoopConfig>() {
-        Ok(l) => l,
+        Ok(l) => {
+            for p in l.problems() {
+                c.problem("loop", p);
+            }
+            l
+        }
         Err(e) => {
-            c.problem("loop", format!("{}; fields: eval_every, eval_episodes, updates (per_step | episode_end), checkpoint_every, eval_seed_offset", e.message()));
+            c.problem("loop", format!("{}; fields: {LOOP_FIELDS}", e.message()));
             LoopConfig::default()
         }
     }

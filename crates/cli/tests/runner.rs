@@ -292,7 +292,11 @@ fn train_writes_evals_and_checkpoints_and_report_redraws() {
     let rep = bin().arg("report").arg(&out_dir).output().unwrap();
     assert!(rep.status.success(), "{}", String::from_utf8_lossy(&rep.stderr));
     let html = std::fs::read_to_string(out_dir.join("report.html")).unwrap();
-    assert!(html.contains("data:image/png;base64,") && html.contains("Hyperparameters"));
+    assert!(
+        html.contains("<svg")
+            && html.contains("<h2>Settings</h2>")
+            && html.contains("<h2>Runs</h2>")
+    );
     assert!(
         out_dir.join("metrics.csv").exists() && out_dir.join("plots/train_curves.svg").exists()
     );

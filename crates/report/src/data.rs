@@ -143,6 +143,19 @@ impl ReportData {
             let last = run.curve(run.last_phase());
             let stuck = is_stuck(&last, cfg.stuck_tolerance);
             let diverged = run.status == Status::Diverged;
+            let mut row = |convention: &str, metric: String, value: Option<f64>| {
+                out.push(MetricRow {
+                    experiment: p.experiment.clone(),
+                    condition: p.condition.clone(),
+                    algorithm: p.algo.clone(),
+                    seed: p.seed,
+                    convention: convention.into(),
+                    metric,
+                    value,
+                    stuck,
+                    diverged,
+                });
+            };
             let mut push = |convention: &str, m: &RunMetrics| {
                 for (metric, value) in [
                     ("jumpstart", m.jumpstart),
@@ -154,17 +167,7 @@ impl ReportData {
                     ("reference_area", m.reference_area),
                     ("transfer_ratio", m.transfer_ratio),
                 ] {
-                    out.push(MetricRow {
-                        experiment: p.experiment.clone(),
-                        condition: p.condition.clone(),
-                        algorithm: p.algo.clone(),
-                        seed: p.seed,
-                        convention: convention.into(),
-                        metric: metric.into(),
-                        value,
-                        stuck,
-                        diverged,
-                    });
+                    row(convention, metric.into(), value);
                 }
             };
             match &p.role {
@@ -187,6 +190,20 @@ impl ReportData {
                         let s = *strong_offset as f64;
                         push("weak", &dynamics_change(&post, th, scratch.as_ref(), s, false, cfg));
                         push("strong", &dynamics_change(&post, th, scratch.as_ref(), s, true, cfg));
+                        // The paper's threshold: the last evaluation before the change.
+                        if let Some(paper) = pre.last_mean(1) {
+                            for (conv, strong) in [("weak", false), ("strong", true)] {
+                                let m = dynamics_change(&post, paper, None, s, strong, cfg);
+                                for (metric, value) in [
+                                    ("threshold_paper", m.threshold),
+                                    ("jumpstart_paper", m.jumpstart),
+                                    ("asymptotic_paper", m.asymptotic),
+                                    ("time_to_threshold_paper", m.time_to_threshold),
+                                ] {
+                                    row(conv, metric.into(), value);
+                                }
+                            }
+                        }
                     }
                 }
                 _ => {

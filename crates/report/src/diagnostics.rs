@@ -42,15 +42,17 @@ pub fn figure(data: &ReportData, exp: &str) -> Option<Figure> {
         }
     }
     type Pick = fn(&tb_results::train_log::TrainRow) -> Option<f64>;
-    let columns: [(&str, Pick); 2] =
-        [("mean Q(s, a) of the batch", |r| r.q_mean), ("critic loss", |r| r.critic_loss)];
+    let columns: [(&str, &str, Pick); 2] = [
+        ("mean Q(s, a) of the batch", "sign·log10(1 + |Q|)", |r| r.q_mean),
+        ("critic loss", "log10(1 + loss)", |r| r.critic_loss),
+    ];
     let mut panels = Vec::new();
     for algo in algos {
-        for (what, pick) in columns {
+        for (what, axis, pick) in columns {
             let mut p = Panel {
                 title: format!("{exp}: {} {what}", algo.to_uppercase()),
                 x_label: "env steps of the run".into(),
-                y_label: format!("sign · log10(1 + |{what}|)"),
+                y_label: axis.to_string(),
                 ..Default::default()
             };
             let mut by_condition: BTreeMap<&str, Vec<&RunData>> = BTreeMap::new();

@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 
 use crate::data::{ReportData, RunData, Summary};
+use crate::format::number as num;
 use crate::metrics::is_stuck;
 use crate::plot::{color, Figure, Panel, Rule, Series};
 use crate::stats;
@@ -19,6 +20,8 @@ pub struct RenderedFigure {
     pub png: Vec<u8>,
     /// SVG with outlined text.
     pub svg: String,
+    /// The SVG as drawn (text as text, values in `<title>`s), for the HTML page.
+    pub svg_raw: String,
 }
 
 /// Mean curve across runs at each x, with a 95% interval of the mean (normal approximation
@@ -44,6 +47,41 @@ pub(crate) fn mean_band(curves: &[Vec<(f64, f64)>]) -> LineBand {
         }
     }
     (line, band)
+}
+
+/// The mean of `runs` on the phase `phase(run)` as `style` (with its band, and each point's
+/// value as hover text), then each run's own line, thin, in the CSS class `seed` (hidden until
+/// the page shows each seed), with its run id, step and return on hover.
+fn mean_and_seeds(
+    runs: &[&RunData],
+    phase: impl Fn(&RunData) -> String,
+    style: Series,
+) -> Vec<Series> {
+    let curves: Vec<Vec<(f64, f64)>> = runs.iter().map(|r| points(r, &phase(r), true)).collect();
+    let (line, band) = mean_band(&curves);
+    let name = style.label.clone();
+    let titles = line
+        .iter()
+        .map(|(x, y)| {
+            format!("{name}: mean of {} run(s) at step {}: {}", runs.len(), *x as u64, num(*y))
+        })
+        .collect();
+    let mut out = vec![Series { points: line, band, titles, ..style.clone() }];
+    for (r, pts) in runs.iter().zip(curves) {
+        out.push(Series {
+            label: String::new(),
+            color: style.color.clone(),
+            width: 1.0,
+            titles: pts
+                .iter()
+                .map(|(x, y)| format!("{}, step {}: return {}", r.plan.id, *x as u64, num(*y)))
+                .collect(),
+            points: pts,
+            class: "seed".into(),
+            ..Default::default()
+        });
+    }
+    out
 }
 
 fn points(run: &RunData, phase: &str, global: bool) -> Vec<(f64, f64)> {
@@ -151,41 +189,38 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         color: "#555".into(),
                     });
                 }
-                let (line, band) = mean_band(
-                    &tr.iter().map(|r| points(r, &r.plan.phases[0].name, true)).collect::<Vec<_>>(),
-                );
-                p.series.push(Series {
-                    label: "source task (with transfer)".into(),
-                    color: "#999999".into(),
-                    width: 1.2,
-                    dash: "4 3".into(),
-                    points: line,
-                    band,
-                    ..Default::default()
-                });
-                let (line, band) = mean_band(
-                    &tr.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
-                );
-                p.series.push(Series {
-                    label: format!("{algo} transfer (n={})", tr.len()),
-                    color: col.clone(),
-                    width: 2.2,
-                    points: line,
-                    band,
-                    ..Default::default()
-                });
-                let (line, band) = mean_band(
-                    &bl.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
-                );
-                p.series.push(Series {
-                    label: format!("{algo} baseline, from scratch (n={})", bl.len()),
-                    color: "#444444".into(),
-                    width: 1.8,
-                    dash: "7 4".into(),
-                    points: line,
-                    band,
-                    ..Default::default()
-                });
+                p.series.extend(mean_and_seeds(
+                    &tr,
+                    |r| r.plan.phases[0].name.clone(),
+                    Series {
+                        label: "source task (with transfer)".into(),
+                        color: "#999999".into(),
+                        width: 1.2,
+                        dash: "4 3".into(),
+                        ..Default::default()
+                    },
+                ));
+                p.series.extend(mean_and_seeds(
+                    &tr,
+                    |r| r.last_phase().to_string(),
+                    Series {
+                        label: format!("{algo} transfer (n={})", tr.len()),
+                        color: col.clone(),
+                        width: 2.2,
+                        ..Default::default()
+                    },
+                ));
+                p.series.extend(mean_and_seeds(
+                    &bl,
+                    |r| r.last_phase().to_string(),
+                    Series {
+                        label: format!("{algo} baseline, from scratch (n={})", bl.len()),
+                        color: "#444444".into(),
+                        width: 1.8,
+                        dash: "7 4".into(),
+                        ..Default::default()
+                    },
+                ));
                 flagged(&mut p.series, &tr, &col, data);
                 flagged(&mut p.series, &bl, "#444444", data);
             }
@@ -212,25 +247,34 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         _ => unreachable!("conditions of Change runs"),
                     };
                     let pre_runs = group(&runs, first.plan.condition.as_str(), algo);
-                    let pre: Vec<_> =
-                        pre_runs.iter().map(|r| points(r, &pre_phase, true)).collect();
-                    let (line, band) = mean_band(&pre);
-                    p.series.push(Series {
-                        label: "before the change".into(),
-                        color: "#444444".into(),
-                        width: 2.0,
-                        points: line,
-                        band,
-                        ..Default::default()
-                    });
+                    p.series.extend(mean_and_seeds(
+                        &pre_runs,
+                        |_| pre_phase.clone(),
+                        Series {
+                            label: "before the change".into(),
+                            color: "#444444".into(),
+                            width: 2.0,
+                            ..Default::default()
+                        },
+                    ));
                     flagged_phase(&mut p.series, &pre_runs, &pre_phase, "#444444", data);
                     let th: Vec<f64> =
                         pre_runs.iter().filter_map(|r| r.curve(&pre_phase).last_mean(k)).collect();
                     if !th.is_empty() {
                         p.hlines.push(Rule {
                             at: stats::mean(&th),
-                            label: format!("threshold: pre-change performance (last {k} evals)"),
+                            label: format!("threshold (last {k} evals)"),
                             color: "#444444".into(),
+                        });
+                    }
+                    // The paper's definition, when it differs: the last pre-change evaluation.
+                    let paper: Vec<f64> =
+                        pre_runs.iter().filter_map(|r| r.curve(&pre_phase).last_mean(1)).collect();
+                    if k != 1 && !paper.is_empty() {
+                        p.hlines.push(Rule {
+                            at: stats::mean(&paper),
+                            label: "paper's threshold (last eval)".into(),
+                            color: "#8a5a00".into(),
                         });
                     }
                     p.vlines.push(Rule {
@@ -256,18 +300,17 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                     flagged(&mut p.series, &g, &col, data);
                     let sc = references(data, &g);
                     if !sc.is_empty() {
-                        let (line, band) = mean_band(
-                            &sc.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
-                        );
-                        p.series.push(Series {
-                            label: format!("{c} from scratch"),
-                            color: col,
-                            width: 1.2,
-                            dash: "7 4".into(),
-                            points: line,
-                            band,
-                            ..Default::default()
-                        });
+                        p.series.extend(mean_and_seeds(
+                            &sc,
+                            |r| r.last_phase().to_string(),
+                            Series {
+                                label: format!("{c} from scratch"),
+                                color: col,
+                                width: 1.2,
+                                dash: "7 4".into(),
+                                ..Default::default()
+                            },
+                        ));
                     }
                 }
             }
@@ -281,17 +324,16 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                 for (ci, c) in conds.iter().enumerate() {
                     let g = group(&runs, c, algo);
                     for (pi, ph) in g[0].plan.phases.iter().enumerate() {
-                        let (line, band) = mean_band(
-                            &g.iter().map(|r| points(r, &ph.name, true)).collect::<Vec<_>>(),
-                        );
-                        p.series.push(Series {
-                            label: format!("{} {} (n={})", ph.name, ph.env.label(), g.len()),
-                            color: color(ci + pi),
-                            width: 2.0,
-                            points: line,
-                            band,
-                            ..Default::default()
-                        });
+                        p.series.extend(mean_and_seeds(
+                            &g,
+                            |_| ph.name.clone(),
+                            Series {
+                                label: format!("{} {} (n={})", ph.name, ph.env.label(), g.len()),
+                                color: color(ci + pi),
+                                width: 2.0,
+                                ..Default::default()
+                            },
+                        ));
                         if pi > 0 {
                             p.vlines.push(Rule {
                                 at: ph.step_offset as f64,
@@ -398,15 +440,18 @@ pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
     for exp in data.experiments() {
         let fig = curves_figure(data, &exp);
         let (png, svg) = fig.render()?;
-        out.push(RenderedFigure { name: format!("{exp}_curves"), caption: format!("Learning curves of `{exp}`: mean evaluation return across seeds with a 95% interval of the mean; thin dotted lines are stuck or diverged runs."), png, svg });
+        let svg_raw = fig.to_svg();
+        out.push(RenderedFigure { name: format!("{exp}_curves"), caption: format!("Learning curves of `{exp}`: mean evaluation return across seeds with a 95% interval of the mean; thin dotted lines are stuck or diverged runs."), png, svg, svg_raw });
         if let Some(fig) = crate::diagnostics::figure(data, &exp) {
             let (png, svg) = fig.render()?;
-            out.push(RenderedFigure { name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row."), png, svg });
+            let svg_raw = fig.to_svg();
+            out.push(RenderedFigure { name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row."), png, svg, svg_raw });
         }
         let kind = data.experiment_runs(&exp).next().map(|r| r.plan.kind);
         if let Some(fig) = aggregate_figure(data, &summaries, &exp, kind) {
             let (png, svg) = fig.render()?;
-            out.push(RenderedFigure { name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% bootstrap interval of the mean (with two or more seeds)."), png, svg });
+            let svg_raw = fig.to_svg();
+            out.push(RenderedFigure { name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% bootstrap interval of the mean (with two or more seeds)."), png, svg, svg_raw });
         }
     }
     Ok(out)

@@ -2,12 +2,11 @@
 
 use std::fmt::Write;
 
-use base64::Engine;
-
 use super::data::{ReportData, Summary};
 use super::figures::RenderedFigure;
 use crate::escape::escape as esc;
 use crate::format::{duration as fmt_duration, number as num};
+use crate::sections;
 use crate::stats;
 use tb_results::store::versions;
 use tb_results::{Kind, Status};
@@ -26,10 +25,13 @@ fn columns(kind: Option<Kind>) -> Vec<(&'static str, &'static str, &'static str)
             ("weak", "transfer_ratio", "transfer ratio (weak)"),
         ],
         Some(Kind::DynamicsChange) => vec![
-            ("weak", "threshold", "threshold (pre-change)"),
+            ("weak", "threshold", "threshold (spec: last k pre-change evals)"),
             ("weak", "jumpstart", "jumpstart"),
             ("weak", "asymptotic", "asymptotic"),
             ("weak", "time_to_threshold", "steps to threshold after the change"),
+            ("weak", "threshold_paper", "threshold (paper: last pre-change eval)"),
+            ("weak", "asymptotic_paper", "asymptotic vs the paper's threshold"),
+            ("weak", "time_to_threshold_paper", "steps to the paper's threshold"),
             ("weak", "area", "area above threshold"),
             ("weak", "transfer_ratio", "transfer ratio vs scratch"),
         ],
@@ -185,7 +187,7 @@ fn missing(data: &ReportData) -> Vec<String> {
         .collect()
 }
 
-const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal line is the threshold (the performance before the change). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% bootstrap intervals of the mean across seeds. Stuck runs (never above their first evaluation) and diverged runs are counted in the tables and drawn as thin dotted lines; they are never dropped.";
+const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal lines are the threshold (the performance before the change: the mean of the last k evaluations, and the paper's definition, the last evaluation, when k > 1). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% bootstrap intervals of the mean across seeds. Stuck runs (never above their first evaluation) and diverged runs are counted in the tables and drawn as thin dotted lines; they are never dropped. Hovering over a point shows its values (run, step, return); \"show each seed\" adds every run's own line beside the mean.";
 
 fn header_lines(data: &ReportData) -> Vec<String> {
     let done = data.runs.iter().filter(|r| r.status == Status::Done).count();
@@ -197,26 +199,23 @@ fn header_lines(data: &ReportData) -> Vec<String> {
     ]
 }
 
-fn hyperparameters(data: &ReportData) -> String {
-    let mut seen = Vec::new();
-    let mut s = String::new();
-    for r in &data.runs {
-        if !seen.contains(&r.plan.algo) {
-            seen.push(r.plan.algo.clone());
-            let _ = writeln!(s, "{}: {}", r.plan.algo, r.plan.agent);
-        }
-    }
-    let _ =
-        writeln!(s, "loop: {}", serde_json::to_string(&data.plan.loop_config).unwrap_or_default());
-    let _ =
-        writeln!(s, "report: {}", serde_json::to_string(&data.metrics_config).unwrap_or_default());
-    s
-}
+/// The page's style: figures are drawn no wider than the page's content (1200 px), so their
+/// text (12 px and up) is never smaller than the page's small text (captions, 12 px).
+const CSS: &str = "body{font-family:sans-serif;font-size:15px;max-width:1400px;margin:2em auto;padding:0 1em;color:#222}\
+table{border-collapse:collapse;margin:1em 0;font-size:14px;display:block;max-width:100%;overflow-x:auto}\
+td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}td:first-child,td:nth-child(2){text-align:left}\
+th{background:#f3f3f3}caption{text-align:left;font-weight:bold;padding:4px 0}\
+.settings{display:flex;flex-wrap:wrap;gap:0 2em;align-items:flex-start}.settings td{text-align:left}\
+tr.changed td{background:#fff3c4;font-weight:bold}tr.changed td:last-child{font-weight:normal}\
+figure{margin:1em 0}figure svg{max-width:100%;height:auto}figcaption{font-size:12px;color:#444}\
+pre{background:#f6f6f6;padding:1em;overflow-x:auto;white-space:pre}.warn{color:#b00}\
+svg .seed{display:none}input.seeds:checked+label+figure svg .seed{display:inline}label{font-size:13px}";
 
 /// The HTML report.
 pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> String {
+    let metric_rows = data.metric_rows();
     let mut h = String::new();
-    let _ = write!(h, "<!doctype html><html><head><meta charset=\"utf-8\"><title>transfer-bench: {}</title><style>body{{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em;color:#222}}table{{border-collapse:collapse;margin:1em 0;font-size:14px}}td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}td:first-child,td:nth-child(2){{text-align:left}}th{{background:#f3f3f3}}img{{max-width:100%}}pre{{background:#f6f6f6;padding:1em;overflow-x:auto}}.warn{{color:#b00}}</style></head><body>", esc(&data.plan.name));
+    let _ = write!(h, "<!doctype html><html><head><meta charset=\"utf-8\"><title>transfer-bench: {}</title><style>body{{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em;color:#222}}{CSS}</style></head><body>", esc(&data.plan.name));
     let _ = write!(h, "<h1>transfer-bench report: {}</h1>", esc(&data.plan.name));
     for l in header_lines(data) {
         let _ = write!(h, "<p>{}</p>", esc(&l));
@@ -233,8 +232,15 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
     for (exp, kind, header, rows) in tables(data, sums) {
         let _ = write!(h, "<h2>Experiment <code>{}</code> ({})</h2>", esc(&exp), esc(&kind));
         for f in figs.iter().filter(|f| f.name.starts_with(&format!("{exp}_"))) {
-            let b64 = base64::engine::general_purpose::STANDARD.encode(&f.png);
-            let _ = write!(h, "<figure><img alt=\"{}\" src=\"data:image/png;base64,{b64}\"><figcaption>{}</figcaption></figure>", esc(&f.name), esc(&f.caption));
+            // Inline SVG: every point carries its values as a <title> (shown on hover), and
+            // the per-seed lines can be shown with a checkbox (CSS, no script).
+            let id = esc(&f.name);
+            let seeds = if f.svg_raw.contains("class=\"seed\"") {
+                format!("<input type=\"checkbox\" id=\"seeds-{id}\" class=\"seeds\"><label for=\"seeds-{id}\">show each seed</label>")
+            } else {
+                String::new()
+            };
+            let _ = write!(h, "<div class=\"fig\">{seeds}<figure>{}<figcaption>{} <a href=\"plots/{id}.png\">PNG</a> <a href=\"plots/{id}.svg\">SVG</a></figcaption></figure></div>", f.svg_raw, esc(&f.caption));
         }
         h.push_str("<table><tr>");
         for c in &header {
@@ -252,8 +258,16 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
         for p in improvement(data, &exp) {
             let _ = write!(h, "<p>{}</p>", esc(&p));
         }
+        let sensitivity = sections::threshold_sensitivity(data, &metric_rows, &exp);
+        if !sensitivity.is_empty() {
+            h.push_str("<h3>Threshold definitions</h3>");
+            for p in sensitivity {
+                let _ = write!(h, "<p>{}</p>", esc(&p));
+            }
+        }
     }
-    let _ = write!(h, "<h2>Hyperparameters</h2><pre>{}</pre>", esc(&hyperparameters(data)));
+    let _ = write!(h, "<h2>Runs</h2>{}", sections::runs_html(data));
+    let _ = write!(h, "<h2>Settings</h2><p>Values that differ from the defaults are highlighted, with the default beside them.</p>{}", sections::settings_html(data));
     let _ = write!(h, "<h2>Spec</h2><pre>{}</pre>", esc(&data.spec_text));
     h.push_str("<p>Per-run data: <code>runs/&lt;run&gt;/evals.csv</code>, per-run metrics: <code>metrics.csv</code>, plots: <code>plots/</code>.</p></body></html>");
     h
@@ -261,6 +275,7 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
 
 /// The Markdown report (plots linked from `plots/`).
 pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> String {
+    let metric_rows = data.metric_rows();
     let mut m = format!("# transfer-bench report: {}\n\n", data.plan.name);
     for l in header_lines(data) {
         let _ = writeln!(m, "{l}  ");
@@ -286,12 +301,16 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
         for p in improvement(data, &exp) {
             let _ = writeln!(m, "\n{p}");
         }
+        for p in sections::threshold_sensitivity(data, &metric_rows, &exp) {
+            let _ = writeln!(m, "\n{p}");
+        }
         m.push('\n');
     }
     let _ = writeln!(
         m,
-        "## Hyperparameters\n\n```\n{}```\n\n## Spec\n\n```toml\n{}\n```",
-        hyperparameters(data),
+        "## Runs\n\n{}\n## Settings\n\n{}## Spec\n\n```toml\n{}\n```",
+        sections::runs_markdown(data),
+        sections::settings_markdown(data),
         data.spec_text.trim_end()
     );
     m

@@ -22,6 +22,7 @@ pub mod format;
 mod html;
 pub mod metrics;
 pub mod plot;
+mod sections;
 pub mod stats;
 
 use std::path::Path;

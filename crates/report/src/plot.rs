@@ -30,6 +30,10 @@ pub struct Series {
     pub end_marker: Option<char>,
     /// Draw a dot at every point.
     pub dots: bool,
+    /// One hover text per point (an SVG `<title>` on a dot); empty: none.
+    pub titles: Vec<String>,
+    /// CSS class of the series' group (`seed`: hidden until the page shows each seed).
+    pub class: String,
 }
 
 /// A vertical or horizontal reference line.
@@ -97,60 +101,104 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
-const PW: f64 = 520.0;
-const PH: f64 = 340.0;
-const ML: f64 = 70.0;
-const ML_CATEGORIES: f64 = 190.0;
+// Panels two to a row: a figure is at most 1200 px wide, the report page's content width, so
+// it is shown unscaled and its text (12 px and up) is as large as the page's small text.
+const PW: f64 = 500.0;
+const PW_CATEGORIES: f64 = 400.0;
+const PH: f64 = 320.0;
+const ML: f64 = 72.0;
+const ML_CATEGORIES: f64 = 180.0;
 const MR: f64 = 20.0;
 const MT: f64 = 60.0;
-const MB: f64 = 55.0;
-const LEGEND_W: f64 = 230.0;
+const MB: f64 = 60.0;
+const COLUMNS: usize = 2;
+/// Font sizes: ticks, rule labels and legend are never below `SMALL`.
+const SMALL: f64 = 12.0;
+
+/// Approximate width of `text` at `size` px in DejaVu Sans (for layout and label collisions).
+fn text_width(text: &str, size: f64) -> f64 {
+    text.chars().count() as f64 * size * 0.6
+}
+
+/// A label's box (x, y of the baseline, width, height), for collision checks.
+#[derive(Clone, Copy)]
+struct LabelBox {
+    x: f64,
+    y: f64,
+    w: f64,
+    h: f64,
+}
+
+impl LabelBox {
+    fn overlaps(&self, o: &LabelBox) -> bool {
+        self.x < o.x + o.w && o.x < self.x + self.w && self.y - self.h < o.y && o.y - o.h < self.y
+    }
+}
 
 impl Figure {
     /// The figure as SVG text (with `<text>` elements in DejaVu Sans).
     pub fn to_svg(&self) -> String {
-        let n = self.panels.len().max(1) as f64;
-        let ml =
-            if self.panels.iter().any(|p| !p.y_categories.is_empty()) { ML_CATEGORIES } else { ML };
-        let (w, h) = (n * (ml + PW + MR) + LEGEND_W, MT + PH + MB);
-        let mut s = String::new();
-        let _ = write!(
-            s,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans" font-size="13">"#
-        );
-        let _ = write!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="24" font-size="17" text-anchor="middle" font-weight="bold">{}</text>"#,
-            (w - LEGEND_W) / 2.0,
-            esc(&self.title)
-        );
+        let n = self.panels.len().max(1);
+        let categories = self.panels.iter().any(|p| !p.y_categories.is_empty());
+        let (ml, pw) = if categories { (ML_CATEGORIES, PW_CATEGORIES) } else { (ML, PW) };
+        let cols = n.min(COLUMNS);
+        let rows = n.div_ceil(COLUMNS);
+        let w = cols as f64 * (ml + pw + MR);
         let mut legend: Vec<&Series> = Vec::new();
-        for (i, p) in self.panels.iter().enumerate() {
-            let x0 = i as f64 * (ml + PW + MR) + ml;
-            draw_panel(&mut s, p, x0, MT);
+        for p in &self.panels {
             for se in &p.series {
                 if !se.label.is_empty() && !legend.iter().any(|l| l.label == se.label) {
                     legend.push(se);
                 }
             }
         }
-        let lx = n * (ml + PW + MR) + 5.0;
-        for (i, se) in legend.iter().enumerate() {
-            let y = MT + 10.0 + i as f64 * 20.0;
+        // The legend under the panels, in rows that fit the width.
+        let mut places = Vec::new();
+        let (mut lx, mut ly) = (10.0, 0.0);
+        for se in &legend {
+            let item = 40.0 + text_width(&se.label, 13.0) + 24.0;
+            if lx + item > w && lx > 10.0 {
+                (lx, ly) = (10.0, ly + 22.0);
+            }
+            places.push((lx, ly));
+            lx += item;
+        }
+        let legend_h = if legend.is_empty() { 0.0 } else { ly + 34.0 };
+        let panels_h = rows as f64 * (MT + PH + MB);
+        let h = panels_h + legend_h + 10.0;
+        let mut s = String::new();
+        let _ = write!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans" font-size="14">"#
+        );
+        let _ = write!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="24" font-size="17" text-anchor="middle" font-weight="bold">{}</text>"#,
+            w / 2.0,
+            esc(&self.title)
+        );
+        for (i, p) in self.panels.iter().enumerate() {
+            let (c, r) = (i % COLUMNS, i / COLUMNS);
+            let x0 = c as f64 * (ml + pw + MR) + ml;
+            let y0 = r as f64 * (MT + PH + MB) + MT;
+            draw_panel(&mut s, p, x0, y0, pw);
+        }
+        for (se, (lx, ly)) in legend.iter().zip(places) {
+            let y = panels_h + 14.0 + ly;
             let _ = write!(
                 s,
                 r#"<line x1="{lx}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="{}" stroke-dasharray="{}"/>"#,
-                lx + 28.0,
+                lx + 30.0,
                 se.color,
                 se.width.max(1.5),
                 se.dash
             );
             let _ = write!(
                 s,
-                r#"<text x="{}" y="{}" font-size="12">{}</text>"#,
-                lx + 34.0,
-                y + 4.0,
+                r#"<text class="legend" x="{}" y="{}" font-size="13">{}</text>"#,
+                lx + 36.0,
+                y + 4.5,
                 esc(&se.label)
             );
         }
@@ -177,7 +225,7 @@ impl Figure {
     }
 }
 
-fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
+fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64, pw: f64) {
     let mut xs: Vec<f64> = Vec::new();
     let mut ys: Vec<f64> = Vec::new();
     for se in &p.series {
@@ -217,24 +265,24 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
         let xpad = 0.06 * (xhi - xlo).max(1e-9);
         (xlo, xhi) = (xlo - xpad, xhi + xpad);
     }
-    let sx = |x: f64| x0 + (x - xlo) / (xhi - xlo) * PW;
+    let sx = |x: f64| x0 + (x - xlo) / (xhi - xlo) * pw;
     let sy = |y: f64| y0 + PH - (y.clamp(ylo, yhi) - ylo) / (yhi - ylo) * PH;
     let _ = write!(
         s,
         r#"<text x="{}" y="{}" font-size="14" text-anchor="middle">{}</text>"#,
-        x0 + PW / 2.0,
+        x0 + pw / 2.0,
         y0 - 12.0,
         esc(&p.title)
     );
     let _ = write!(
         s,
-        r##"<rect x="{x0}" y="{y0}" width="{PW}" height="{PH}" fill="none" stroke="#444"/>"##
+        r##"<rect x="{x0}" y="{y0}" width="{pw}" height="{PH}" fill="none" stroke="#444"/>"##
     );
     for t in ticks(xlo, xhi) {
         let x = sx(t);
         let _ = write!(
             s,
-            r##"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="#e6e6e6"/><text x="{x}" y="{}" text-anchor="middle" font-size="11">{}</text>"##,
+            r##"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="#e6e6e6"/><text x="{x}" y="{}" text-anchor="middle" font-size="{SMALL}">{}</text>"##,
             y0 + PH,
             y0 + PH + 16.0,
             fmt_tick(t)
@@ -244,8 +292,8 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
         let y = sy(i as f64);
         let _ = write!(
             s,
-            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="11">{}</text>"##,
-            x0 + PW,
+            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="{SMALL}">{}</text>"##,
+            x0 + pw,
             x0 - 6.0,
             y + 4.0,
             esc(label)
@@ -255,8 +303,8 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
         let y = sy(t);
         let _ = write!(
             s,
-            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="11">{}</text>"##,
-            x0 + PW,
+            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="{SMALL}">{}</text>"##,
+            x0 + pw,
             x0 - 6.0,
             y + 4.0,
             fmt_tick(t)
@@ -265,7 +313,7 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
     let _ = write!(
         s,
         r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-        x0 + PW / 2.0,
+        x0 + pw / 2.0,
         y0 + PH + 40.0,
         esc(&p.x_label)
     );
@@ -297,33 +345,71 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
             );
         }
     }
-    for r in &p.hlines {
-        let y = sy(r.at);
+    // Rule labels never overlap each other, nor cross a rule: a vertical line's label goes at
+    // the top beside the line (at the bottom when a horizontal line passes there); a
+    // horizontal line's label goes at the first free place among: right end, beside a vertical
+    // line, left end, each above or below its line.
+    let hband = |y: f64| LabelBox { x: x0, y: y + 2.0, w: pw, h: 4.0 };
+    let vband = |x: f64| LabelBox { x: x - 2.0, y: y0 + PH, w: 4.0, h: PH };
+    let mut obstacles: Vec<LabelBox> = p.hlines.iter().map(|r| hband(sy(r.at))).collect();
+    obstacles.extend(p.vlines.iter().map(|r| vband(sx(r.at))));
+    for r in &p.vlines {
+        let x = sx(r.at);
+        let w = text_width(&r.label, SMALL);
+        let right = x + 4.0 + w <= x0 + pw;
+        let bx = if right { x + 4.0 } else { x - 4.0 - w };
+        let top = LabelBox { x: bx, y: y0 + 15.0, w, h: SMALL };
+        let bottom = LabelBox { x: bx, y: y0 + PH - 6.0, w, h: SMALL };
+        let b = [top, bottom]
+            .into_iter()
+            .find(|b| !obstacles.iter().any(|o| o.overlaps(b)))
+            .unwrap_or(top);
+        obstacles.push(b);
+        let (lx, anchor) = if right { (b.x, "start") } else { (b.x + w, "end") };
         let _ = write!(
             s,
-            r#"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-dasharray="2 3" stroke-width="1.5"/><text x="{}" y="{}" font-size="11" fill="{}">{}</text>"#,
-            x0 + PW,
+            r#"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="{}" stroke-dasharray="5 3"/><text class="label" x="{lx}" y="{}" font-size="{SMALL}" text-anchor="{anchor}" fill="{}">{}</text>"#,
+            y0 + PH,
             r.color,
-            x0 + 4.0,
-            y - 4.0,
+            b.y,
             r.color,
             esc(&r.label)
         );
     }
-    for r in &p.vlines {
-        let x = sx(r.at);
+    for (k, r) in p.hlines.iter().enumerate() {
+        let y = sy(r.at);
+        let w = text_width(&r.label, SMALL);
+        let mut xs = vec![x0 + pw - 4.0 - w];
+        xs.extend(p.vlines.iter().map(|v| sx(v.at) + 6.0));
+        xs.extend(p.vlines.iter().map(|v| sx(v.at) - 6.0 - w));
+        xs.push(x0 + 4.0);
+        let inside =
+            |b: &LabelBox| b.y - b.h >= y0 && b.y <= y0 + PH && b.x >= x0 && b.x + b.w <= x0 + pw;
+        // Its own line is not an obstacle.
+        let others: Vec<LabelBox> =
+            obstacles.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, o)| *o).collect();
+        let choice = xs
+            .iter()
+            .flat_map(|&x| [(x, y - 4.0), (x, y + 4.0 + SMALL)])
+            .map(|(x, ly)| LabelBox { x, y: ly, w, h: SMALL })
+            .find(|b| inside(b) && !others.iter().any(|o| o.overlaps(b)))
+            .unwrap_or(LabelBox { x: x0 + pw - 4.0 - w, y: y - 4.0, w, h: SMALL });
+        obstacles.push(choice);
         let _ = write!(
             s,
-            r#"<line x1="{x}" y1="{y0}" x2="{x}" y2="{}" stroke="{}" stroke-dasharray="5 3"/><text x="{}" y="{}" font-size="11" fill="{}">{}</text>"#,
-            y0 + PH,
+            r#"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-dasharray="2 3" stroke-width="1.5"/><text class="label" x="{}" y="{}" font-size="{SMALL}" fill="{}">{}</text>"#,
+            x0 + pw,
             r.color,
-            x + 4.0,
-            y0 + 14.0,
+            choice.x,
+            choice.y,
             r.color,
             esc(&r.label)
         );
     }
     for se in &p.series {
+        if !se.class.is_empty() {
+            let _ = write!(s, r#"<g class="{}">"#, esc(&se.class));
+        }
         let pts: Vec<String> = se
             .points
             .iter()
@@ -351,6 +437,22 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
                 );
             }
         }
+        // Hover values: a small dot per point with its `<title>`.
+        if se.titles.len() == se.points.len() {
+            for (q, t) in
+                se.points.iter().zip(&se.titles).filter(|(q, _)| q.0.is_finite() && q.1.is_finite())
+            {
+                let _ = write!(
+                    s,
+                    r#"<circle cx="{:.2}" cy="{:.2}" r="{}" fill="{}" fill-opacity="0.7"><title>{}</title></circle>"#,
+                    sx(q.0),
+                    sy(q.1),
+                    (se.width * 0.9).clamp(1.6, 3.0),
+                    se.color,
+                    esc(t)
+                );
+            }
+        }
         if let (Some('x'), Some(last)) =
             (se.end_marker, se.points.iter().rev().find(|q| q.1.is_finite()))
         {
@@ -368,6 +470,9 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64) {
                 y - 6.0,
                 se.color
             );
+        }
+        if !se.class.is_empty() {
+            s.push_str("</g>");
         }
     }
 }

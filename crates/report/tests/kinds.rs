@@ -147,6 +147,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
             bootstrap_reps: 10,
             ..Default::default()
         },
+        agent_defaults: Default::default(),
         runs,
         nodes: vec![src, tgt, base, pre, post, scratch, solo, ca, cb],
     };

@@ -20,6 +20,7 @@
 mod error;
 pub mod evals;
 pub mod json;
+pub mod num;
 pub mod plan;
 pub mod settings;
 pub mod store;

@@ -224,8 +224,13 @@ pub struct Plan {
     pub scale: f64,
     /// Loop options (scaled).
     pub loop_config: LoopConfig,
-    /// Metric options of the report (the spec's `[report]`).
+    /// Metric options of the report (the spec's `[report]`; defaults in folders from before
+    /// they were stored here).
+    #[serde(default)]
     pub report: MetricsConfig,
+    /// Each algorithm's default config (so the report can show what a spec changed).
+    #[serde(default)]
+    pub agent_defaults: std::collections::BTreeMap<String, serde_json::Value>,
     /// Runs.
     pub runs: Vec<RunPlan>,
     /// Nodes, parents before children.
@@ -233,6 +238,45 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// Every inconsistency a hand-made or foreign plan may have (a run without phases, a role
+    /// pointing at a phase or run that does not exist, a phase whose node is missing), so that
+    /// the report never indexes out of bounds.
+    pub fn problems(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        for r in &self.runs {
+            if r.phases.is_empty() {
+                p.push(format!("run `{}` has no phases", r.id));
+                continue;
+            }
+            let n = r.phases.len();
+            let phases: Vec<usize> = match &r.role {
+                Role::Transfer { phase, .. } => vec![*phase],
+                Role::Change { phase, threshold_phase, .. } => vec![*phase, *threshold_phase],
+                Role::Solo | Role::Reference => vec![],
+            };
+            for i in phases.into_iter().filter(|i| *i >= n) {
+                p.push(format!("run `{}`: its role names phase {i}, it has {n}", r.id));
+            }
+            if let Some(reference) = r.role.reference() {
+                if self.run(reference).is_none() {
+                    p.push(format!(
+                        "run `{}`: reference `{reference}` is not a run of the plan",
+                        r.id
+                    ));
+                }
+            }
+            for ph in &r.phases {
+                if self.node(&ph.node).is_none() {
+                    p.push(format!(
+                        "run `{}`: phase `{}` names node `{}`, not in the plan",
+                        r.id, ph.name, ph.node
+                    ));
+                }
+            }
+        }
+        p
+    }
+
     /// The node with id `id`.
     pub fn node(&self, id: &str) -> Option<&Node> {
         self.nodes.iter().find(|n| n.id == id)
@@ -248,5 +292,53 @@ impl Plan {
         let shared = self.nodes.iter().map(|n| n.steps).sum();
         let unshared = self.runs.iter().flat_map(|r| &r.phases).map(|p| p.steps).sum();
         (shared, unshared)
+    }
+}
+
+/// Fills in what a `plan.json` written before roles were stored lacks: each run's `role`,
+/// derived from its kind and condition as the report used to.
+pub fn migrate(plan: &mut serde_json::Value) {
+    let Some(runs) = plan.get_mut("runs").and_then(|r| r.as_array_mut()) else { return };
+    let ids: Vec<(String, String, String, u64, String)> = runs
+        .iter()
+        .map(|r| {
+            let s = |k: &str| r.get(k).and_then(|v| v.as_str()).unwrap_or("").to_string();
+            (
+                s("experiment"),
+                s("condition"),
+                s("algo"),
+                r.get("seed").and_then(|v| v.as_u64()).unwrap_or(0),
+                s("id"),
+            )
+        })
+        .collect();
+    let find = |e: &str, c: &str, a: &str, seed: u64| {
+        ids.iter().find(|i| i.0 == e && i.1 == c && i.2 == a && i.3 == seed).map(|i| i.4.clone())
+    };
+    for r in runs.iter_mut() {
+        if r.get("role").is_some() {
+            continue;
+        }
+        let s = |k: &str| r.get(k).and_then(|v| v.as_str()).unwrap_or("").to_string();
+        let (kind, cond, exp, algo) = (s("kind"), s("condition"), s("experiment"), s("algo"));
+        let seed = r.get("seed").and_then(|v| v.as_u64()).unwrap_or(0);
+        let offset = r.pointer("/phases/1/step_offset").and_then(|v| v.as_u64()).unwrap_or(0);
+        let role = match (kind.as_str(), cond.as_str()) {
+            ("multi_task", "transfer") => serde_json::json!({
+                "role": "transfer", "phase": 1, "strong_offset": offset,
+                "reference": find(&exp, "baseline", &algo, seed),
+            }),
+            ("multi_task", _) => serde_json::json!({"role": "reference"}),
+            ("dynamics_change", c) if c.starts_with("scratch:") => {
+                serde_json::json!({"role": "reference"})
+            }
+            ("dynamics_change", c) => serde_json::json!({
+                "role": "change", "phase": 1, "threshold_phase": 0, "strong_offset": offset,
+                "threshold_k": r.get("threshold_k").and_then(|v| v.as_u64()).unwrap_or(3),
+                "reference": find(&exp, &format!("scratch:{c}"), &algo, seed),
+            }),
+            _ => serde_json::json!({"role": "solo"}),
+        };
+        r["role"] = role;
     }
 }

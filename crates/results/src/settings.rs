@@ -54,6 +54,22 @@ impl Default for LoopConfig {
 const DIAGNOSTICS: [&str; 2] = ["log_every", "tensorboard"];
 
 impl LoopConfig {
+    /// Every out-of-range value (an interval of 0 steps, no evaluation episode).
+    pub fn problems(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        for (name, v) in [
+            ("eval_every", self.eval_every),
+            ("checkpoint_every", self.checkpoint_every),
+            ("log_every", self.log_every),
+            ("eval_episodes", self.eval_episodes as u64),
+        ] {
+            if v == 0 {
+                p.push(format!("{name} must be >= 1"));
+            }
+        }
+        p
+    }
+
     /// The settings that determine the training, as JSON (what a node's id hashes): changing a
     /// diagnostics setting keeps finished phases.
     pub fn training_key(&self) -> serde_json::Value {
@@ -102,6 +118,35 @@ impl Default for MetricsConfig {
         }
     }
 }
+
+impl MetricsConfig {
+    /// Every out-of-range value.
+    pub fn problems(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        for (name, v) in [
+            ("asymptote_k", self.asymptote_k),
+            ("smoothing", self.smoothing),
+            ("bootstrap_reps", self.bootstrap_reps),
+        ] {
+            if v == 0 {
+                p.push(format!("{name} must be >= 1"));
+            }
+        }
+        if !self.threshold_fraction.is_finite() {
+            p.push(format!("threshold_fraction must be a number, got {}", self.threshold_fraction));
+        }
+        if self.threshold.is_some_and(|t| !t.is_finite()) {
+            p.push("threshold must be a finite return".into());
+        }
+        if self.stuck_tolerance.is_nan() || self.stuck_tolerance < 0.0 {
+            p.push(format!("stuck_tolerance must be >= 0, got {}", self.stuck_tolerance));
+        }
+        p
+    }
+}
+
+/// The field names of [`LoopConfig`], for error messages.
+pub const LOOP_FIELDS: &str = "eval_every, eval_episodes, updates (per_step | episode_end), checkpoint_every, eval_seed_offset, log_every, tensorboard";
 
 /// The field names of [`MetricsConfig`], for error messages.
 pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_tolerance";

@@ -98,9 +98,21 @@ impl Store {
         self.dir.join("runs").join(id)
     }
 
-    /// The plan stored in the folder, if any.
+    /// The plan stored in the folder, if any (a folder from before roles were stored is
+    /// migrated; an inconsistent plan is an error naming what is wrong).
     pub fn read_plan(&self) -> Result<Option<Plan>, ResultsError> {
-        read_json_if_exists(&self.plan_path())
+        let path = self.plan_path();
+        let Some(mut value) = read_json_if_exists::<serde_json::Value>(&path)? else {
+            return Ok(None);
+        };
+        crate::plan::migrate(&mut value);
+        let plan: Plan = serde_json::from_value(value)
+            .map_err(|e| ResultsError::io(&path, format!("not a transfer-bench plan ({e})")))?;
+        let problems = plan.problems();
+        if !problems.is_empty() {
+            return Err(ResultsError::io(&path, problems.join("; ")));
+        }
+        Ok(Some(plan))
     }
 
     /// The plan stored in the folder; an error saying so when there is none.

@@ -20,22 +20,30 @@ pub struct TrainRow {
     /// Training episodes finished since the last row.
     pub episodes: u64,
     /// Mean return of those episodes.
+    #[serde(with = "crate::num::option", default)]
     pub episode_return: Option<f64>,
     /// Training iterations since the last row.
     pub iterations: u64,
     /// Mean critic loss.
+    #[serde(with = "crate::num::option", default)]
     pub critic_loss: Option<f64>,
     /// Mean actor loss (over the iterations that updated the actor).
+    #[serde(with = "crate::num::option", default)]
     pub actor_loss: Option<f64>,
     /// Mean of the batch means of `Q1(s, a)`.
+    #[serde(with = "crate::num::option", default)]
     pub q_mean: Option<f64>,
     /// Largest `Q1(s, a)` seen.
+    #[serde(with = "crate::num::option", default)]
     pub q_max: Option<f64>,
     /// Mean of `|y|`, the critic's target.
+    #[serde(with = "crate::num::option", default)]
     pub target_abs: Option<f64>,
     /// Mean L2 norm of the critics' gradients.
+    #[serde(with = "crate::num::option", default)]
     pub critic_grad_norm: Option<f64>,
     /// Mean L2 norm of the actor's gradient.
+    #[serde(with = "crate::num::option", default)]
     pub actor_grad_norm: Option<f64>,
     /// Env steps per second since the last row.
     pub steps_per_s: f64,

@@ -85,18 +85,40 @@ pub fn is_temp_name(name: &str) -> bool {
     name.starts_with('.') && (name.contains(TMP) || name.contains(OLD))
 }
 
-/// Deletes every temp file or directory under `dir` (recursively) that a killed writer left;
-/// returns how many. Call it only while no other process writes into `dir` (under its lock).
+/// The name a temp or moved-aside entry stands for: `.status.json.tmp-12-3` -> `status.json`.
+fn original_name(temp: &str) -> Option<&str> {
+    let body = temp.strip_prefix('.')?;
+    let cut = body.rfind(TMP).or_else(|| body.rfind(OLD))?;
+    Some(&body[..cut])
+}
+
+/// Deletes every temp file or directory under `dir` (recursively) that a killed writer left,
+/// and puts back a directory that [`write_dir_atomic`] had moved aside when it was killed
+/// before its replacement was renamed in (so the last complete checkpoint is never lost);
+/// returns how many entries it handled. Call it only while no other process writes into
+/// `dir` (under its lock).
 pub fn remove_stale_temps(dir: &Path) -> io::Result<usize> {
     let mut removed = 0;
     let Ok(entries) = fs::read_dir(dir) else {
         return Ok(0);
     };
+    let mut entries: Vec<fs::DirEntry> = entries.collect::<Result<_, _>>()?;
+    // Moved-aside directories first, so that one is restored before its sibling temps go.
+    entries.sort_by_key(|e| !e.file_name().to_string_lossy().contains(OLD));
     for entry in entries {
-        let entry = entry?;
         let path = entry.path();
         let kind = entry.file_type()?;
-        if is_temp_name(&entry.file_name().to_string_lossy()) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.contains(OLD) && is_temp_name(&name) {
+            if let Some(orig) = original_name(&name).map(|o| dir.join(o)) {
+                if !orig.exists() {
+                    fs::rename(&path, &orig)?;
+                    removed += 1;
+                    continue;
+                }
+            }
+        }
+        if is_temp_name(&name) {
             if kind.is_dir() {
                 fs::remove_dir_all(&path)?;
             } else {
@@ -139,6 +161,20 @@ mod tests {
         let left: Vec<_> = fs::read_dir(&nested).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(left, ["status.json"]);
         assert!(!d.path().join("nodes/.checkpoint.tmp-9-1").exists());
+    }
+
+    #[test]
+    fn a_directory_moved_aside_by_a_killed_writer_is_put_back() {
+        let d = tempfile::tempdir().unwrap();
+        // Killed between the two renames of write_dir_atomic: the old checkpoint is aside and
+        // the new one not yet in place.
+        fs::create_dir_all(d.path().join(".checkpoint.old-7-2")).unwrap();
+        fs::write(d.path().join(".checkpoint.old-7-2/loop.json"), b"old").unwrap();
+        fs::create_dir_all(d.path().join(".checkpoint.tmp-7-1")).unwrap();
+        assert_eq!(remove_stale_temps(d.path()).unwrap(), 2);
+        assert_eq!(fs::read(d.path().join("checkpoint/loop.json")).unwrap(), b"old");
+        assert_eq!(fs::read_dir(d.path()).unwrap().count(), 1);
+        assert_eq!(original_name(".status.json.tmp-12-3"), Some("status.json"));
     }
 
     #[test]

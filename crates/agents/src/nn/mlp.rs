@@ -319,18 +319,18 @@ impl Mlp {
         &self.grads
     }
 
-    /// Squared L2 norm of the gradients of the last backward pass (for diagnostics; 16 f32
-    /// lanes so that it vectorises, summed in f64).
+    /// Squared L2 norm of the gradients of the last backward pass (for diagnostics), summed in
+    /// 8 f64 lanes so that it vectorises and does not overflow where f32 squares would.
     pub fn grad_sq_norm(&self) -> f64 {
-        let mut acc = [0.0f32; 16];
-        let chunks = self.grads.chunks_exact(16);
-        let rest: f64 = chunks.remainder().iter().map(|&g| (g * g) as f64).sum();
+        let mut acc = [0.0f64; 8];
+        let chunks = self.grads.chunks_exact(8);
+        let rest: f64 = chunks.remainder().iter().map(|&g| (g as f64) * (g as f64)).sum();
         for c in chunks {
-            for (a, g) in acc.iter_mut().zip(c) {
-                *a += g * g;
+            for (a, &g) in acc.iter_mut().zip(c) {
+                *a += (g as f64) * (g as f64);
             }
         }
-        acc.iter().map(|&a| a as f64).sum::<f64>() + rest
+        acc.iter().sum::<f64>() + rest
     }
 
     /// Tensors as (name, shape, flat range): `l1.weight` `[out, in]`, `l1.bias` `[out]`, ...

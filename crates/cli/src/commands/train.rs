@@ -83,6 +83,9 @@ fn spec_text(a: &Args, settings: &Settings) -> String {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if a.steps == 0 {
+        anyhow::bail!("--steps 0: a phase needs at least one env step");
+    }
     let changes = parse_changes(&a.changes)?;
     tb_envs::validate(&a.env, &changes)?;
     let mut settings = match &a.config {

@@ -1,0 +1,225 @@
+//! Parts of the report besides the metric tables: the runs one by one, the settings as tables
+//! (with what differs from the defaults), and the threshold-sensitivity sentences.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use serde_json::Value;
+use tb_results::{LoopConfig, MetricsConfig, Role, Status};
+
+use crate::data::{MetricRow, ReportData, RunData};
+use crate::escape::escape as esc;
+use crate::format::number as num;
+use crate::metrics::is_stuck;
+
+/// A run's status in words: `done`, `stuck`, `diverged at step N`, `pending`, ...
+pub fn status_words(data: &ReportData, run: &RunData) -> String {
+    match run.status {
+        Status::Diverged => run
+            .error
+            .as_deref()
+            .and_then(|e| e.strip_prefix("diverged at step "))
+            .and_then(|e| e.split(':').next())
+            .map_or("diverged".into(), |s| format!("diverged at step {s}")),
+        Status::Done
+            if is_stuck(&run.curve(run.last_phase()), data.metrics_config.stuck_tolerance) =>
+        {
+            "done, stuck".into()
+        }
+        Status::Done => "done".into(),
+        Status::Running => "unfinished".into(),
+        other => format!("{other:?}").to_lowercase(),
+    }
+}
+
+/// The per-run table (HTML): id, condition, algorithm, seed, status, final return, files.
+pub fn runs_html(data: &ReportData) -> String {
+    let k = data.metrics_config.asymptote_k;
+    let mut h = format!(
+        "<table class=\"runs\"><tr><th>run</th><th>condition</th><th>algorithm</th><th>seed</th><th>status</th><th>final return (last {k} evals)</th><th>files</th></tr>"
+    );
+    for r in &data.runs {
+        let fin = r.curve(r.last_phase()).last_mean(k).map_or("–".into(), num);
+        let id = esc(&r.plan.id);
+        let _ = write!(
+            h,
+            "<tr><td><code>{id}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{fin}</td><td><a href=\"runs/{id}/evals.csv\">evals.csv</a> <a href=\"runs/{id}/train.csv\">train.csv</a></td></tr>",
+            esc(&r.plan.condition),
+            esc(&r.plan.algo),
+            r.plan.seed,
+            esc(&status_words(data, r)),
+        );
+    }
+    h.push_str("</table>");
+    h
+}
+
+/// The per-run table (Markdown).
+pub fn runs_markdown(data: &ReportData) -> String {
+    let k = data.metrics_config.asymptote_k;
+    let mut m = format!("| run | condition | algorithm | seed | status | final return (last {k} evals) | files |\n|---|---|---|---|---|---|---|\n");
+    for r in &data.runs {
+        let fin = r.curve(r.last_phase()).last_mean(k).map_or("–".into(), num);
+        let id = &r.plan.id;
+        let _ = writeln!(
+            m,
+            "| `{id}` | {} | {} | {} | {} | {fin} | [evals.csv](runs/{id}/evals.csv) [train.csv](runs/{id}/train.csv) |",
+            r.plan.condition,
+            r.plan.algo,
+            r.plan.seed,
+            status_words(data, r)
+        );
+    }
+    m
+}
+
+/// `value` as a table cell.
+fn show(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        Value::Null => "none".into(),
+        other => other.to_string(),
+    }
+}
+
+/// A settings table: title, rows of (field, value, the default if the value differs).
+pub type SettingsTable = (String, Vec<(String, String, Option<String>)>);
+
+/// Every settings table: each algorithm's config, the loop's, the report's.
+pub fn settings(data: &ReportData) -> Vec<SettingsTable> {
+    let table = |value: &Value, defaults: Option<&Value>| {
+        let mut rows = Vec::new();
+        for (k, v) in value.as_object().into_iter().flatten() {
+            let d = defaults.and_then(|d| d.get(k));
+            let differs = d.filter(|d| *d != v).map(show);
+            rows.push((k.clone(), show(v), differs));
+        }
+        rows
+    };
+    let mut out = Vec::new();
+    let mut seen: BTreeMap<&str, ()> = BTreeMap::new();
+    for r in &data.runs {
+        if seen.insert(&r.plan.algo, ()).is_none() {
+            let defaults = data.plan.agent_defaults.get(&r.plan.algo);
+            out.push((format!("agent: {}", r.plan.algo), table(&r.plan.agent, defaults)));
+        }
+    }
+    let lc = serde_json::to_value(&data.plan.loop_config).unwrap_or_default();
+    let ld = serde_json::to_value(LoopConfig::default()).unwrap_or_default();
+    out.push(("training loop (after --scale)".into(), table(&lc, Some(&ld))));
+    let rc = serde_json::to_value(&data.plan.report).unwrap_or_default();
+    let rd = serde_json::to_value(MetricsConfig::default()).unwrap_or_default();
+    out.push(("report".into(), table(&rc, Some(&rd))));
+    out
+}
+
+/// The settings tables (HTML); a value that differs from its default is highlighted.
+pub fn settings_html(data: &ReportData) -> String {
+    let mut h = String::from("<div class=\"settings\">");
+    for (title, rows) in settings(data) {
+        let _ = write!(
+            h,
+            "<table><caption>{}</caption><tr><th>field</th><th>value</th><th>default</th></tr>",
+            esc(&title)
+        );
+        for (k, v, d) in rows {
+            let (class, d) = match d {
+                Some(d) => (" class=\"changed\"", esc(&d)),
+                None => ("", String::new()),
+            };
+            let _ =
+                write!(h, "<tr{class}><td>{}</td><td>{}</td><td>{d}</td></tr>", esc(&k), esc(&v));
+        }
+        h.push_str("</table>");
+    }
+    h.push_str("</div>");
+    h
+}
+
+/// The settings tables (Markdown); a changed value is in bold with its default.
+pub fn settings_markdown(data: &ReportData) -> String {
+    let mut m = String::new();
+    for (title, rows) in settings(data) {
+        let _ = writeln!(m, "**{title}**\n\n| field | value | default |\n|---|---|---|");
+        for (k, v, d) in rows {
+            match d {
+                Some(d) => {
+                    let _ = writeln!(m, "| {k} | **{v}** | {d} |");
+                }
+                None => {
+                    let _ = writeln!(m, "| {k} | {v} | |");
+                }
+            }
+        }
+        m.push('\n');
+    }
+    m
+}
+
+/// Sentences on the two threshold definitions of a dynamics-change experiment: how many runs
+/// recover under each, and every run where they disagree on whether it recovered.
+pub fn threshold_sensitivity(data: &ReportData, rows: &[MetricRow], exp: &str) -> Vec<String> {
+    let value = |r: &RunData, metric: &str| {
+        rows.iter()
+            .find(|m| {
+                m.experiment == exp
+                    && m.condition == r.plan.condition
+                    && m.algorithm == r.plan.algo
+                    && m.seed == r.plan.seed
+                    && m.convention == "weak"
+                    && m.metric == metric
+            })
+            .and_then(|m| m.value)
+    };
+    let mut counts: BTreeMap<String, (usize, usize, usize)> = BTreeMap::new(); // algo: (runs, spec, paper)
+    let mut disagree = Vec::new();
+    let mut k = 0;
+    for r in data.experiment_runs(exp) {
+        let Role::Change { threshold_k, .. } = r.plan.role else { continue };
+        k = threshold_k;
+        let (Some(th), Some(thp)) = (value(r, "threshold"), value(r, "threshold_paper")) else {
+            continue;
+        };
+        let (t, tp) = (value(r, "time_to_threshold"), value(r, "time_to_threshold_paper"));
+        let c = counts.entry(r.plan.algo.clone()).or_default();
+        c.0 += 1;
+        c.1 += t.is_some() as usize;
+        c.2 += tp.is_some() as usize;
+        let reach = |t: Option<f64>, what: String| match t {
+            Some(t) => format!("reaches {what} after {} steps", num(t)),
+            None => format!("never reaches {what}"),
+        };
+        if t.is_some() != tp.is_some() {
+            disagree.push(format!(
+                "{} {} (seed {}) {} but {}.",
+                r.plan.algo.to_uppercase(),
+                r.plan.condition,
+                r.plan.seed,
+                reach(
+                    t,
+                    format!("the spec's threshold {} (mean of the last {threshold_k} pre-change evaluations)", num(th))
+                ),
+                reach(tp, format!("the paper's threshold {} (the last pre-change evaluation)", num(thp))),
+            ));
+        }
+    }
+    if counts.is_empty() {
+        return Vec::new();
+    }
+    let mut out: Vec<String> = counts
+        .iter()
+        .map(|(algo, (n, spec, paper))| {
+            format!(
+                "Recovery of {}: {spec} of {n} run(s) reach the spec's threshold (mean of the last {k} pre-change evaluations), {paper} of {n} reach the paper's (the last pre-change evaluation).",
+                algo.to_uppercase()
+            )
+        })
+        .collect();
+    if disagree.is_empty() {
+        out.push("The two threshold definitions agree on whether every run recovered.".into());
+    } else {
+        out.push(format!("The two definitions disagree on {} run(s):", disagree.len()));
+        out.extend(disagree);
+    }
+    out
+}
