@@ -10,7 +10,8 @@ import time
 import gymnasium as gym
 import numpy as np
 
-ENVS = ["InvertedPendulum-v5", "InvertedDoublePendulum-v5", "Hopper-v5", "Walker2d-v5"]
+ENVS = ["InvertedPendulum-v5", "InvertedDoublePendulum-v5", "Hopper-v5", "Walker2d-v5",
+        "HalfCheetah-v5", "Ant-v5", "Swimmer-v5", "Reacher-v5"]
 
 
 def steps_per_second(env_id: str, steps: int) -> float:

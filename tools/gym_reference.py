@@ -61,6 +61,10 @@ SLUG = {
     "InvertedDoublePendulum-v5": "inverted_double_pendulum_v5",
     "Hopper-v5": "hopper_v5",
     "Walker2d-v5": "walker2d_v5",
+    "HalfCheetah-v5": "half_cheetah_v5",
+    "Ant-v5": "ant_v5",
+    "Swimmer-v5": "swimmer_v5",
+    "Reacher-v5": "reacher_v5",
 }
 
 EXPECTED_VERSIONS = {"gymnasium": "1.2.2", "mujoco": "3.17.0"}
@@ -180,6 +184,41 @@ OPTION_RE = re.compile(r"^option\.([a-z_]+)(?:\[(\d+)\])?(\*=|\+=|=)" + NUM + "$
 SHORT_RE = re.compile(r"^([a-z_0-9]+)\.([a-z_]+)(\*=|=)" + NUM + "$")
 
 
+# Capsule lengths given by fromto (the `from` end stays): (env, name) -> (geom, child bodies
+# that move with the `to` end). The same table is crates/envs/src/changes/params.rs.
+FROMTO_LENGTHS = {
+    ("Ant-v5", "ankle_1"): ("left_ankle_geom", []),
+    ("Ant-v5", "ankle_2"): ("right_ankle_geom", []),
+    ("Ant-v5", "ankle_3"): ("third_ankle_geom", []),
+    ("Ant-v5", "ankle_4"): ("fourth_ankle_geom", []),
+    ("Reacher-v5", "link0"): ("link0", ["body1"]),
+    ("Reacher-v5", "link1"): ("link1", ["fingertip"]),
+}
+
+
+# Named masses whose body is named otherwise (the rest: `NAME.mass` is body NAME).
+MASS_BODIES = {("Reacher-v5", "link0"): "body0", ("Reacher-v5", "link1"): "body1"}
+
+
+def _fromto_length(spec, geom_name: str, children: list, k: float) -> None:
+    """to = from + (to - from) * k; the listed child bodies move with the `to` end."""
+    geom = spec.geom(geom_name)
+    ft = np.array(geom.fromto, dtype=np.float64).copy()
+    assert not math.isnan(ft[0]), f"{geom_name} must be given by fromto"
+    shift = np.zeros(3)
+    for i in range(3):
+        old = ft[3 + i]
+        ft[3 + i] = ft[i] + (ft[3 + i] - ft[i]) * k
+        shift[i] = ft[3 + i] - old
+    geom.fromto = ft
+    for name in children:
+        b = spec.body(name)
+        pos = np.array(b.pos, dtype=np.float64).copy()
+        for i in range(3):
+            pos[i] = pos[i] + shift[i]
+        b.pos = pos
+
+
 def apply_change(spec, env_id: str, change: str) -> None:
     m = GENERIC_RE.match(change)
     if m:
@@ -213,13 +252,17 @@ def apply_change(spec, env_id: str, change: str) -> None:
         name, attr, op, val = m.groups()
         val = float(val)
         if attr == "mass" and op == "*=":
-            _scale_body_mass(spec, name, val)
+            _scale_body_mass(spec, MASS_BODIES.get((env_id, name), name), val)
             return
         if env_id == "InvertedDoublePendulum-v5" and name == "pole" and attr == "length" and op == "*=":
             _idp_pole_length(spec, val)
             return
         if env_id == "Hopper-v5" and name == "foot" and attr == "length" and op == "*=":
             _hopper_foot_length(spec, val)
+            return
+        if attr == "length" and op == "*=" and (env_id, name) in FROMTO_LENGTHS:
+            geom, children = FROMTO_LENGTHS[(env_id, name)]
+            _fromto_length(spec, geom, children, val)
             return
         if attr == "damping" and op == "=":
             _joint_damping(spec, name, val)
@@ -299,6 +342,7 @@ def C(env, case, seed, noise, n, changes=(), oob=1.0, policy="uniform", amp=1.0,
 
 
 IP, IDP, HOP, WAL = "InvertedPendulum-v5", "InvertedDoublePendulum-v5", "Hopper-v5", "Walker2d-v5"
+HC, ANT, SWI, REA = "HalfCheetah-v5", "Ant-v5", "Swimmer-v5", "Reacher-v5"
 
 # policy: "uniform" = i.i.d. uniform in [oob*low, oob*high] (falls within a few dozen
 # steps); "lqr_noisy"/"pd_noisy" = a stabilising controller plus amp * uniform noise,
@@ -341,6 +385,26 @@ CASES = [
     C(WAL, "thigh_gear_2", 4006, 0.02, 400, ["actuator:thigh_joint.gear[0]*=2"], oob=1.5, policy="pd_noisy", amp=0.5),
     C(WAL, "foot_size_half", 4007, 0.02, 400, ["geom:foot_geom.size[1]*=0.5"], policy="pd_noisy", amp=0.5),
     C(WAL, "torso_up", 4008, 0.02, 400, ["body:torso.pos[2]+=0.1"], policy="pd_noisy", amp=0.5),
+    # HalfCheetah: never terminates; 300 random steps through many ground contacts
+    C(HC, "random_a", 5001, 0.1, 200),
+    C(HC, "random_oob", 5002, 0.1, 200, oob=1.5),
+    C(HC, "torso_mass_1_5", 5003, 0.1, 200, ["torso.mass*=1.5"]),
+    C(HC, "bthigh_damping_friction", 5004, 0.1, 200, ["bthigh.damping=2", "friction*=0.5"]),
+    # Ant: terminated when the torso leaves z in [0.2, 1]; contact forces in the observation
+    C(ANT, "random_a", 6001, 0.1, 300),
+    C(ANT, "random_oob", 6002, 0.1, 300, oob=1.5),
+    C(ANT, "torso_mass_2", 6003, 0.1, 300, ["torso.mass*=2"]),
+    C(ANT, "ankle_1_length_gravity", 6004, 0.1, 300, ["ankle_1.length*=0.75", "gravity=-4.9"]),
+    C(ANT, "gentle", 6005, 0.05, 150, oob=0.3),
+    C(ANT, "gentle_friction_half", 6006, 0.05, 150, ["friction*=0.5"], oob=0.3),
+    # Swimmer: never terminates
+    C(SWI, "random_a", 7001, 0.1, 300),
+    C(SWI, "viscosity_2", 7002, 0.1, 300, ["option.viscosity*=2"]),
+    C(SWI, "motor1_gear_2", 7003, 0.1, 300, ["actuator:motor1_rot.gear[0]*=2"], oob=1.5),
+    # Reacher: never terminates; the target is part of qpos
+    C(REA, "random_a", 8001, 0.05, 200),
+    C(REA, "link0_length_1_5", 8002, 0.05, 200, ["link0.length*=1.5"]),
+    C(REA, "link1_mass_2_damping", 8003, 0.05, 200, ["link1.mass*=2", "joint0.damping=0.5"]),
 ]
 
 

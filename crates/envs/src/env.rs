@@ -65,6 +65,11 @@ pub struct EnvState {
     pub obs: Vec<f64>,
     /// State of the reset-noise RNG.
     pub rng: RngState,
+    /// Body positions (MuJoCo's `xpos`, flattened) as the last step left them: they lag the
+    /// state by one substep, and Ant's reward reads them before stepping, as Gymnasium does.
+    /// Empty in states saved before this field existed.
+    #[serde(default)]
+    pub xpos: Vec<f64>,
 }
 
 /// Serialisable state of a ChaCha8 RNG.

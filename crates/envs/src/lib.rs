@@ -1,7 +1,8 @@
 //! # tb-envs
 //!
 //! Gymnasium's MuJoCo v5 environments (InvertedPendulum, InvertedDoublePendulum, Hopper,
-//! Walker2d) reproduced bit for bit on MuJoCo 3.17, with dynamics changes as data.
+//! Walker2d, HalfCheetah, Ant, Swimmer, Reacher) reproduced bit for bit on MuJoCo 3.17, with
+//! dynamics changes as data.
 //!
 //! ```no_run
 //! use tb_envs::{make, Change, Env};
@@ -27,6 +28,7 @@ mod error;
 pub mod model;
 mod mujoco_env;
 mod noise;
+mod numpy;
 mod rng;
 pub mod sim;
 
@@ -36,16 +38,28 @@ use serde::{Deserialize, Serialize};
 
 pub use changes::{Change, Op, Param, Target};
 pub use env::{BoxSpace, Env, EnvState, RngState, Step};
+pub use envs::ant::AntConfig;
+pub use envs::half_cheetah::HalfCheetahConfig;
 pub use envs::hopper::HopperConfig;
 pub use envs::inverted_double_pendulum::InvertedDoublePendulumConfig;
 pub use envs::inverted_pendulum::InvertedPendulumConfig;
+pub use envs::reacher::ReacherConfig;
+pub use envs::swimmer::SwimmerConfig;
 pub use envs::walker2d::Walker2dConfig;
 pub use error::EnvError;
 pub use mujoco_env::{MujocoEnv, Task, MAX_EPISODE_STEPS};
 
 /// The env ids this crate provides.
-pub const ENV_IDS: [&str; 4] =
-    ["InvertedPendulum-v5", "InvertedDoublePendulum-v5", "Hopper-v5", "Walker2d-v5"];
+pub const ENV_IDS: [&str; 8] = [
+    "InvertedPendulum-v5",
+    "InvertedDoublePendulum-v5",
+    "Hopper-v5",
+    "Walker2d-v5",
+    "HalfCheetah-v5",
+    "Ant-v5",
+    "Swimmer-v5",
+    "Reacher-v5",
+];
 
 /// The constructor options of one env (Gymnasium's keyword arguments), tagged by env id.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -63,6 +77,18 @@ pub enum EnvConfig {
     /// Walker2d-v5.
     #[serde(rename = "Walker2d-v5")]
     Walker2d(Walker2dConfig),
+    /// HalfCheetah-v5.
+    #[serde(rename = "HalfCheetah-v5")]
+    HalfCheetah(HalfCheetahConfig),
+    /// Ant-v5.
+    #[serde(rename = "Ant-v5")]
+    Ant(AntConfig),
+    /// Swimmer-v5.
+    #[serde(rename = "Swimmer-v5")]
+    Swimmer(SwimmerConfig),
+    /// Reacher-v5.
+    #[serde(rename = "Reacher-v5")]
+    Reacher(ReacherConfig),
 }
 
 impl EnvConfig {
@@ -73,6 +99,10 @@ impl EnvConfig {
             "InvertedDoublePendulum-v5" => Self::InvertedDoublePendulum(Default::default()),
             "Hopper-v5" => Self::Hopper(Default::default()),
             "Walker2d-v5" => Self::Walker2d(Default::default()),
+            "HalfCheetah-v5" => Self::HalfCheetah(Default::default()),
+            "Ant-v5" => Self::Ant(Default::default()),
+            "Swimmer-v5" => Self::Swimmer(Default::default()),
+            "Reacher-v5" => Self::Reacher(Default::default()),
             _ => return Err(EnvError::UnknownEnv { id: id.to_string() }),
         })
     }
@@ -84,6 +114,10 @@ impl EnvConfig {
             Self::InvertedDoublePendulum(c) => c.id(),
             Self::Hopper(c) => c.id(),
             Self::Walker2d(c) => c.id(),
+            Self::HalfCheetah(c) => c.id(),
+            Self::Ant(c) => c.id(),
+            Self::Swimmer(c) => c.id(),
+            Self::Reacher(c) => c.id(),
         }
     }
 
@@ -94,6 +128,10 @@ impl EnvConfig {
             Self::InvertedDoublePendulum(_) => "inverted_double_pendulum.xml",
             Self::Hopper(_) => "hopper.xml",
             Self::Walker2d(_) => "walker2d_v5.xml",
+            Self::HalfCheetah(_) => "half_cheetah.xml",
+            Self::Ant(_) => "ant.xml",
+            Self::Swimmer(_) => "swimmer.xml",
+            Self::Reacher(_) => "reacher.xml",
         }
     }
 
@@ -122,5 +160,9 @@ pub fn make_with(config: &EnvConfig, changes: &[Change]) -> Result<Box<dyn Env>,
         EnvConfig::InvertedDoublePendulum(c) => Box::new(MujocoEnv::new(c, m)),
         EnvConfig::Hopper(c) => Box::new(MujocoEnv::new(c, m)),
         EnvConfig::Walker2d(c) => Box::new(MujocoEnv::new(c, m)),
+        EnvConfig::HalfCheetah(c) => Box::new(MujocoEnv::new(c, m)),
+        EnvConfig::Ant(c) => Box::new(MujocoEnv::new(c, m)),
+        EnvConfig::Swimmer(c) => Box::new(MujocoEnv::new(c, m)),
+        EnvConfig::Reacher(c) => Box::new(MujocoEnv::new(c, m)),
     })
 }

@@ -8,7 +8,7 @@ use crate::env::{BoxSpace, Env, EnvState, Step};
 use crate::sim::Sim;
 use crate::{rng, EnvError};
 
-/// Gymnasium's `max_episode_steps` for every v5 env here.
+/// Gymnasium's `max_episode_steps` for every v5 env here but Reacher (50).
 pub const MAX_EPISODE_STEPS: u32 = 1000;
 
 /// What distinguishes one Gymnasium MuJoCo env from another.
@@ -25,6 +25,10 @@ pub trait Task: Send + 'static {
     fn reset_state(&self, sim: &Sim, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>);
     /// Applies `action` (calls [`Sim::do_simulation`]) and returns reward and `terminated`.
     fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool);
+    /// The time limit `gym.make` wraps the env in (`max_episode_steps` of its registration).
+    fn max_episode_steps(&self) -> u32 {
+        MAX_EPISODE_STEPS
+    }
 }
 
 /// A Gymnasium-v5 MuJoCo env with the 1000-step time limit of `gym.make`.
@@ -109,7 +113,7 @@ impl<T: Task> Env for MujocoEnv<T> {
             obs: self.obs.clone(),
             reward,
             terminated,
-            truncated: self.elapsed_steps >= MAX_EPISODE_STEPS,
+            truncated: self.elapsed_steps >= self.task.max_episode_steps(),
         }
     }
 
@@ -138,6 +142,7 @@ impl<T: Task> Env for MujocoEnv<T> {
             elapsed_steps: self.elapsed_steps,
             obs: self.obs.clone(),
             rng: rng::save(&self.rng),
+            xpos: d.xpos().iter().flatten().copied().collect(),
         }
     }
 
@@ -160,6 +165,12 @@ impl<T: Task> Env for MujocoEnv<T> {
         d.forward();
         // mj_forward may touch the warm start; the saved one is what the next step must see.
         d.qacc_warmstart_mut().copy_from_slice(&state.qacc_warmstart);
+        // mj_forward made xpos current; the env had it one substep behind (see EnvState::xpos).
+        if state.xpos.len() == 3 * d.xpos().len() {
+            for (x, v) in d.xpos_mut().iter_mut().flatten().zip(&state.xpos) {
+                *x = *v;
+            }
+        }
         self.elapsed_steps = state.elapsed_steps;
         self.obs.clone_from(&state.obs);
         self.rng = rng::restore(&state.rng);
@@ -171,6 +182,6 @@ impl<T: Task> Env for MujocoEnv<T> {
     }
 
     fn max_episode_steps(&self) -> u32 {
-        MAX_EPISODE_STEPS
+        self.task.max_episode_steps()
     }
 }

@@ -64,10 +64,13 @@ fn trajectories_match_gymnasium_bit_for_bit() {
     let mut failures = Vec::new();
     let mut envs_seen = std::collections::BTreeSet::new();
     let mut with_changes = 0;
+    let mut changes_per_env: std::collections::BTreeMap<String, usize> = Default::default();
     for path in &files {
         let case: Case = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
         envs_seen.insert(case.env.clone());
         with_changes += usize::from(!case.changes.is_empty());
+        *changes_per_env.entry(case.env.clone()).or_default() +=
+            usize::from(!case.changes.is_empty());
         if let Err(e) = replay(&case) {
             failures.push(format!("{} {} {:?}: {e}", case.env, case.case, case.changes));
         }
@@ -79,6 +82,9 @@ fn trajectories_match_gymnasium_bit_for_bit() {
         files.len(),
         failures.join("\n")
     );
-    assert_eq!(envs_seen.len(), 4, "cases for all four envs");
+    assert_eq!(envs_seen.len(), tb_envs::ENV_IDS.len(), "cases for every env");
     assert!(with_changes >= 10, "cases with dynamics changes: {with_changes}");
+    for (env, n) in changes_per_env {
+        assert!(n >= 2, "{env}: {n} case(s) with dynamics changes, want 2 or more");
+    }
 }

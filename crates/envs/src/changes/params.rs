@@ -246,6 +246,77 @@ fn walker(left: bool) -> Vec<Param> {
     v
 }
 
+fn friction() -> Param {
+    p(
+        "friction",
+        "sliding friction of every geom, floor included (contacts use the larger of the pair)",
+        ParamKind::Friction,
+    )
+}
+
+/// Damping and gear of each joint, named after the joint.
+fn joints(v: &mut Vec<Param>, names: &[&str]) {
+    for j in names {
+        v.push(damping(j, j));
+        v.push(gear(j, j));
+    }
+}
+
+fn half_cheetah() -> Vec<Param> {
+    let mut v = vec![p(
+        "torso.mass",
+        "mass of the torso (densities of `torso` and `head` scaled; inertia follows)",
+        ParamKind::Mass { body: "torso".into(), geoms: strings(&["torso", "head"]) },
+    )];
+    let links = ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"];
+    v.extend(links.iter().map(|l| mass(l, l, l)));
+    joints(&mut v, &links);
+    v.push(friction());
+    v.push(gravity());
+    v
+}
+
+fn ant() -> Vec<Param> {
+    let mut v = vec![mass("torso", "torso", "torso_geom")];
+    let ankles = ["left_ankle_geom", "right_ankle_geom", "third_ankle_geom", "fourth_ankle_geom"];
+    for (i, geom) in ankles.iter().enumerate() {
+        v.push(length(
+            &format!("ankle_{}", i + 1),
+            geom,
+            Segment::FromTo,
+            &[],
+            &[],
+            "the ankle joint",
+        ));
+    }
+    joints(
+        &mut v,
+        &["hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3", "hip_4", "ankle_4"],
+    );
+    v.push(friction());
+    v.push(gravity());
+    v
+}
+
+fn swimmer() -> Vec<Param> {
+    // The links' geoms have no names; their masses are reachable as `geom:...` only by name,
+    // so Swimmer lists its motors (and `option.viscosity`, the fluid, is a generic change).
+    let mut v = Vec::new();
+    joints(&mut v, &["motor1_rot", "motor2_rot"]);
+    v
+}
+
+fn reacher() -> Vec<Param> {
+    let mut v = vec![
+        mass("link0", "body0", "link0"),
+        length("link0", "link0", Segment::FromTo, &["body1"], &[], "the shoulder end"),
+        mass("link1", "body1", "link1"),
+        length("link1", "link1", Segment::FromTo, &["fingertip"], &[], "the elbow end"),
+    ];
+    joints(&mut v, &["joint0", "joint1"]);
+    v
+}
+
 /// The parameters of env `id`, or `None` for an unknown env.
 pub fn params_for(id: &str) -> Option<Vec<Param>> {
     match id {
@@ -253,6 +324,10 @@ pub fn params_for(id: &str) -> Option<Vec<Param>> {
         "InvertedDoublePendulum-v5" => Some(pendulum(true)),
         "Hopper-v5" => Some(walker(false)),
         "Walker2d-v5" => Some(walker(true)),
+        "HalfCheetah-v5" => Some(half_cheetah()),
+        "Ant-v5" => Some(ant()),
+        "Swimmer-v5" => Some(swimmer()),
+        "Reacher-v5" => Some(reacher()),
         _ => None,
     }
 }

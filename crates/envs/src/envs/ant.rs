@@ -1,0 +1,145 @@
+//! Ant-v5: a four-legged robot that learns to walk forward.
+//!
+//! | constructor argument | default | meaning |
+//! |---|---|---|
+//! | `forward_reward_weight` | 1.0 | weight of the forward velocity of the main body |
+//! | `ctrl_cost_weight` | 0.5 | weight of `sum(a²)` |
+//! | `contact_cost_weight` | 5e-4 | weight of `sum(clip(cfrc_ext)²)` |
+//! | `healthy_reward` | 1.0 | reward per step while healthy |
+//! | `main_body` | 1 | body whose x velocity is rewarded (1: the torso) |
+//! | `terminate_when_unhealthy` | true | end the episode when unhealthy |
+//! | `healthy_z_range` | (0.2, 1.0) | bounds on the torso height `qpos[2]`, inclusive |
+//! | `contact_force_range` | (-1, 1) | clip of the contact forces |
+//! | `reset_noise_scale` | 0.1 | qpos starts at init + U(-s, s), qvel at init + s·N(0, 1) |
+//! | `exclude_current_positions_from_observation` | true | drop x and y from the observation |
+//! | `include_cfrc_ext_in_observation` | true | append the clipped contact forces of every body but the world |
+//! | `frame_skip` | 5 | MuJoCo steps (0.01 s each) per env step |
+//!
+//! Observation (105): `qpos[2:]`, `qvel`, `clip(cfrc_ext[1:])` (13 bodies × 6). Action (8):
+//! torques in [-1, 1]. Reward: `forward_reward_weight·ẋ + healthy_reward·healthy −
+//! ctrl_cost_weight·Σa² − contact_cost_weight·Σ clip(cfrc_ext)²` (sums as NumPy's).
+//! Healthy: the state is finite and `qpos[2]` is within `healthy_z_range`.
+
+use mujoco_rs::prelude::MjModel;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::mujoco_env::Task;
+use crate::noise;
+use crate::numpy;
+use crate::sim::Sim;
+
+/// Constructor options of Ant-v5, with Gymnasium's defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AntConfig {
+    /// Weight of the forward velocity in the reward.
+    pub forward_reward_weight: f64,
+    /// Weight of the control cost `sum(a²)`.
+    pub ctrl_cost_weight: f64,
+    /// Weight of the contact cost `sum(clip(cfrc_ext)²)`.
+    pub contact_cost_weight: f64,
+    /// Reward per step while healthy.
+    pub healthy_reward: f64,
+    /// Index of the body whose x velocity is rewarded.
+    pub main_body: usize,
+    /// End the episode when the robot is unhealthy.
+    pub terminate_when_unhealthy: bool,
+    /// Bounds on the torso height `qpos[2]` (inclusive).
+    pub healthy_z_range: (f64, f64),
+    /// Clip range of the contact forces.
+    pub contact_force_range: (f64, f64),
+    /// Scale of the reset noise (uniform on qpos, normal on qvel).
+    pub reset_noise_scale: f64,
+    /// Drop the x and y position from the observation.
+    pub exclude_current_positions_from_observation: bool,
+    /// Append the clipped contact forces to the observation.
+    pub include_cfrc_ext_in_observation: bool,
+    /// MuJoCo steps per env step.
+    pub frame_skip: usize,
+}
+
+impl Default for AntConfig {
+    fn default() -> Self {
+        Self {
+            forward_reward_weight: 1.0,
+            ctrl_cost_weight: 0.5,
+            contact_cost_weight: 5e-4,
+            healthy_reward: 1.0,
+            main_body: 1,
+            terminate_when_unhealthy: true,
+            healthy_z_range: (0.2, 1.0),
+            contact_force_range: (-1.0, 1.0),
+            reset_noise_scale: 0.1,
+            exclude_current_positions_from_observation: true,
+            include_cfrc_ext_in_observation: true,
+            frame_skip: 5,
+        }
+    }
+}
+
+impl AntConfig {
+    /// `np.clip(cfrc_ext, low, high)`, flattened (every body, the world's included).
+    fn contact_forces(&self, sim: &Sim) -> Vec<f64> {
+        let (lo, hi) = self.contact_force_range;
+        // np.clip is min(max(x, lo), hi), NaN kept.
+        sim.data().cfrc_ext().iter().flatten().map(|&f| f.max(lo).min(hi)).collect()
+    }
+
+    fn is_healthy(&self, sim: &Sim) -> bool {
+        let d = sim.data();
+        let finite = d.qpos().iter().chain(d.qvel()).all(|v| v.is_finite());
+        let (lo, hi) = self.healthy_z_range;
+        finite && lo <= d.qpos()[2] && d.qpos()[2] <= hi
+    }
+}
+
+impl Task for AntConfig {
+    fn id(&self) -> &'static str {
+        "Ant-v5"
+    }
+
+    fn frame_skip(&self) -> usize {
+        self.frame_skip
+    }
+
+    fn obs_dim(&self, model: &MjModel) -> usize {
+        let f = model.ffi();
+        let skip = 2 * usize::from(self.exclude_current_positions_from_observation);
+        let forces =
+            if self.include_cfrc_ext_in_observation { 6 * (f.nbody as usize - 1) } else { 0 };
+        (f.nq + f.nv) as usize - skip + forces
+    }
+
+    fn observe(&self, sim: &Sim, out: &mut Vec<f64>) {
+        let d = sim.data();
+        out.clear();
+        out.extend_from_slice(
+            &d.qpos()[2 * usize::from(self.exclude_current_positions_from_observation)..],
+        );
+        out.extend_from_slice(d.qvel());
+        if self.include_cfrc_ext_in_observation {
+            out.extend_from_slice(&self.contact_forces(sim)[6..]);
+        }
+    }
+
+    fn reset_state(&self, sim: &Sim, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+        let qpos = noise::uniform(rng, &sim.init_qpos, self.reset_noise_scale);
+        let qvel = noise::normal(rng, &sim.init_qvel, self.reset_noise_scale);
+        (qpos, qvel)
+    }
+
+    fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool) {
+        let before = sim.data().xpos()[self.main_body][0];
+        sim.do_simulation(action);
+        let after = sim.data().xpos()[self.main_body][0];
+        let x_velocity = (after - before) / sim.dt();
+        let healthy = self.is_healthy(sim);
+        let forward = x_velocity * self.forward_reward_weight;
+        let healthy_reward = if healthy { self.healthy_reward } else { 0.0 };
+        let rewards = forward + healthy_reward;
+        let ctrl = self.ctrl_cost_weight * numpy::sum_of_squares(action);
+        let contact = self.contact_cost_weight * numpy::sum_of_squares(&self.contact_forces(sim));
+        (rewards - (ctrl + contact), !healthy && self.terminate_when_unhealthy)
+    }
+}

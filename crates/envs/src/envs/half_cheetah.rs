@@ -1,0 +1,87 @@
+//! HalfCheetah-v5: a planar cat-like robot that learns to run forward.
+//!
+//! | constructor argument | default | meaning |
+//! |---|---|---|
+//! | `forward_reward_weight` | 1.0 | weight of the forward velocity |
+//! | `ctrl_cost_weight` | 0.1 | weight of `sum(a²)` |
+//! | `reset_noise_scale` | 0.1 | qpos starts at init + U(-s, s), qvel at init + s·N(0, 1) |
+//! | `exclude_current_positions_from_observation` | true | drop x from the observation |
+//! | `frame_skip` | 5 | MuJoCo steps (0.01 s each) per env step |
+//!
+//! Observation (17): `qpos[1:]`, `qvel`. Action (6): torques in [-1, 1].
+//! Reward: `forward_reward_weight·ẋ − ctrl_cost_weight·Σa²`. Never terminates.
+
+use mujoco_rs::prelude::MjModel;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::locomotion::step_x_velocity;
+use crate::mujoco_env::Task;
+use crate::noise;
+use crate::numpy;
+use crate::sim::Sim;
+
+/// Constructor options of HalfCheetah-v5, with Gymnasium's defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HalfCheetahConfig {
+    /// Weight of the forward velocity in the reward.
+    pub forward_reward_weight: f64,
+    /// Weight of the control cost `sum(a²)`.
+    pub ctrl_cost_weight: f64,
+    /// Scale of the reset noise (uniform on qpos, normal on qvel).
+    pub reset_noise_scale: f64,
+    /// Drop the x position from the observation.
+    pub exclude_current_positions_from_observation: bool,
+    /// MuJoCo steps per env step.
+    pub frame_skip: usize,
+}
+
+impl Default for HalfCheetahConfig {
+    fn default() -> Self {
+        Self {
+            forward_reward_weight: 1.0,
+            ctrl_cost_weight: 0.1,
+            reset_noise_scale: 0.1,
+            exclude_current_positions_from_observation: true,
+            frame_skip: 5,
+        }
+    }
+}
+
+impl Task for HalfCheetahConfig {
+    fn id(&self) -> &'static str {
+        "HalfCheetah-v5"
+    }
+
+    fn frame_skip(&self) -> usize {
+        self.frame_skip
+    }
+
+    fn obs_dim(&self, model: &MjModel) -> usize {
+        let skip = usize::from(self.exclude_current_positions_from_observation);
+        (model.ffi().nq + model.ffi().nv) as usize - skip
+    }
+
+    fn observe(&self, sim: &Sim, out: &mut Vec<f64>) {
+        let d = sim.data();
+        out.clear();
+        out.extend_from_slice(
+            &d.qpos()[usize::from(self.exclude_current_positions_from_observation)..],
+        );
+        out.extend_from_slice(d.qvel());
+    }
+
+    fn reset_state(&self, sim: &Sim, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+        let qpos = noise::uniform(rng, &sim.init_qpos, self.reset_noise_scale);
+        let qvel = noise::normal(rng, &sim.init_qvel, self.reset_noise_scale);
+        (qpos, qvel)
+    }
+
+    fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool) {
+        let x_velocity = step_x_velocity(sim, action);
+        let forward = self.forward_reward_weight * x_velocity;
+        let ctrl = self.ctrl_cost_weight * numpy::sum_of_squares(action);
+        (forward - ctrl, false)
+    }
+}
