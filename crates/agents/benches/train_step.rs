@@ -1,15 +1,16 @@
-//! Training iterations per second, one thread: TD3 and DDPG at the TD3 paper's sizes (400-300,
-//! batch 100) and sfujim HEAD's (256-256, batch 256), for Hopper (obs 11, act 3) and Walker2d
+//! Training iterations per second, one thread: TD3, DDPG and SAC at the TD3 paper's sizes
+//! (400-300, batch 100) and sfujim HEAD's / CleanRL's (256-256, batch 256), for Hopper (obs 11, act 3) and Walker2d
 //! (obs 17, act 6) dimensions. Run: `cargo bench --bench train_step` (add `-- --quick` for a
 //! shorter run). Printed per wall second and per CPU second of this process (the latter is
 //! steadier on a shared machine). When `tools/.venv-torch` exists, `tools/torch_bench.py` runs the same PyTorch
-//! step (torch.set_num_threads(1)) and the ratio is printed.
+//! step (torch.set_num_threads(1); SAC: `tools/torch_sac_bench.py`, CleanRL's) and the ratio is
+//! printed.
 
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 use tb_agents::rng::{seeded, standard_normal, uniform};
-use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Td3, Td3Config};
+use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Sac, SacConfig, Td3, Td3Config};
 
 fn buffer(obs: usize, act: usize) -> ReplayBuffer {
     let mut rng = seeded(0);
@@ -66,7 +67,7 @@ fn main() {
         "(per cpu-s)",
         "ratio"
     );
-    for algo in ["td3", "ddpg"] {
+    for algo in ["td3", "ddpg", "sac"] {
         for (pname, head) in presets {
             for (ename, obs, act) in envs {
                 let buf = buffer(obs, act);
@@ -81,7 +82,14 @@ fn main() {
                     ("ddpg", false) => {
                         Box::new(Ddpg::new(obs, &max, DdpgConfig::default(), 0).unwrap())
                     }
-                    _ => Box::new(Ddpg::new(obs, &max, DdpgConfig::sfujim_head(), 0).unwrap()),
+                    ("ddpg", true) => {
+                        Box::new(Ddpg::new(obs, &max, DdpgConfig::sfujim_head(), 0).unwrap())
+                    }
+                    // SAC: CleanRL's defaults are 256-256/b256; `paper_sizes` is 400-300/b100.
+                    (_, false) => {
+                        Box::new(Sac::new(obs, &max, SacConfig::paper_sizes(), 0).unwrap())
+                    }
+                    _ => Box::new(Sac::new(obs, &max, SacConfig::default(), 0).unwrap()),
                 };
                 let rust = time(agent.as_mut(), &buf, secs);
                 let (hidden, batch) = if head { (256, 256) } else { (400, 100) };
@@ -119,10 +127,15 @@ fn torch_its(
     batch: usize,
     secs: f64,
 ) -> Option<(f64, Option<f64>)> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/torch_bench.py");
-    let out = Command::new(py)
-        .arg(script)
-        .args(["--algo", algo, "--obs", &obs.to_string(), "--act", &act.to_string()])
+    let tool = if algo == "sac" { "tools/torch_sac_bench.py" } else { "tools/torch_bench.py" };
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join(tool);
+    let mut cmd = Command::new(py);
+    cmd.arg(script);
+    if algo != "sac" {
+        cmd.args(["--algo", algo]);
+    }
+    let out = cmd
+        .args(["--obs", &obs.to_string(), "--act", &act.to_string()])
         .args([
             "--hidden",
             &hidden.to_string(),

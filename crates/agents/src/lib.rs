@@ -64,6 +64,7 @@ pub mod nn;
 pub mod params;
 pub mod registry;
 pub mod replay;
+pub mod sac;
 pub mod td3;
 pub mod transfer;
 
@@ -75,6 +76,7 @@ pub use params::{Param, ParamMut};
 pub use rand_core;
 pub use registry::{AgentConfig, Algorithm};
 pub use replay::{Batch, ReplayBuffer};
+pub use sac::{Sac, SacConfig};
 #[doc(hidden)]
 pub use serde as __serde; // for `hyperparameters!` in other crates
 /// Seeded random numbers (shared with the statistics, so there is one sampling policy).

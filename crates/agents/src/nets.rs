@@ -150,6 +150,16 @@ impl Critic {
         CriticLoss { loss, q_mean, q_max }
     }
 
+    /// `Q(s, a)` for `batch` rows, then a closure that gives the gradient of
+    /// `sum_i weight_i * Q(s_i, a_i)` w.r.t. the actions from those same activations (the
+    /// critic's own parameter gradients untouched): SAC weighs each row by which critic is the
+    /// smaller, so it needs the values before the gradient.
+    pub fn q_then_action_grad(&mut self, obs: &[f32], act: &[f32]) -> QThenGrad<'_> {
+        let batch = act.len() / self.act_dim;
+        self.forward(obs, act, batch);
+        QThenGrad { critic: self }
+    }
+
     /// `-Q(s, a).mean()` and its gradient w.r.t. the actions `act` (`[batch x act_dim]`),
     /// leaving the critic's own parameter gradients untouched (the actor loss of TD3 and DDPG).
     pub fn neg_mean_action_grad(&mut self, obs: &[f32], act: &[f32]) -> (f64, &[f32]) {
@@ -182,5 +192,26 @@ fn nan_max(a: f64, b: f64) -> f64 {
         f64::NAN
     } else {
         a.max(b)
+    }
+}
+
+/// A critic after a forward pass (see [`Critic::q_then_action_grad`]).
+pub struct QThenGrad<'a> {
+    critic: &'a mut Critic,
+}
+
+impl<'a> QThenGrad<'a> {
+    /// `Q(s, a)` of the forward pass, `[batch]`.
+    pub fn q(&self) -> &[f32] {
+        self.critic.net.output()
+    }
+
+    /// The gradient of `sum_i weight_i * Q(s_i, a_i)` w.r.t. the actions, `[batch x act_dim]`.
+    pub fn action_grad(self, weight: &[f32]) -> &'a [f32] {
+        let critic = self.critic;
+        let (o, a) = (critic.obs_dim, critic.act_dim);
+        critic.net.with_output_grad(|_, g| g.copy_from_slice(weight));
+        critic.net.backward(false, Some(o..o + a));
+        critic.net.input_grad(a)
     }
 }

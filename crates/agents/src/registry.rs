@@ -221,7 +221,7 @@ impl AgentConfig {
 
 /// The algorithms that come with the crate: one line each.
 pub fn builtins() -> Vec<Box<dyn Entry>> {
-    vec![entry::<crate::Td3>(), entry::<crate::Ddpg>()]
+    vec![entry::<crate::Td3>(), entry::<crate::Ddpg>(), entry::<crate::Sac>()]
 }
 
 /// The registry entry of algorithm `A`.

@@ -5,7 +5,7 @@ use common::{all_params, synthetic_buffer};
 use tb_agents::checkpoint::{export_actor, load_training, save_training, ACTOR_FILE, AGENT_FILE};
 use tb_agents::io::read_safetensors;
 use tb_agents::CommonConfig;
-use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Td3, Td3Config};
+use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Sac, SacConfig, Td3, Td3Config};
 
 fn cfg() -> Td3Config {
     Td3Config {
@@ -71,6 +71,19 @@ fn resume_is_bitwise<A: Agent>(make: impl Fn() -> A) {
 #[test]
 fn td3_resume_is_bitwise_identical() {
     resume_is_bitwise(|| Td3::new(7, &[1.0, 2.0], cfg(), 11).unwrap());
+}
+
+#[test]
+fn sac_resume_is_bitwise_identical() {
+    let c = SacConfig {
+        common: CommonConfig {
+            hidden: vec![32, 24],
+            batch_size: 16,
+            ..SacConfig::default().common
+        },
+        ..SacConfig::default()
+    };
+    resume_is_bitwise(|| Sac::new(7, &[1.0, 2.0], c.clone(), 11).unwrap());
 }
 
 #[test]

@@ -414,8 +414,9 @@ impl Spec {
 
 fn parse_algorithms(c: &mut Check, v: Option<&toml::Value>) -> Vec<&'static str> {
     let valid = registry::names().join(", ");
+    // Without `algorithms`, the paper's two (a spec's runs never change when one is added).
     let Some(v) = v else {
-        return registry::builtins().iter().map(|e| e.name()).collect();
+        return vec!["td3", "ddpg"];
     };
     let Some(items) = v.as_array() else {
         c.problem(

@@ -60,6 +60,28 @@ fn ddpg_learns_inverted_pendulum_within_30k_steps() {
 }
 
 #[test]
+fn sac_learns_inverted_pendulum_for_two_of_three_seeds() {
+    // CleanRL's defaults (256-256, batch 256, 5000 random steps); seeds in parallel.
+    let best: Vec<f64> = std::thread::scope(|scope| {
+        let jobs: Vec<_> = (0..3u64)
+            .map(|seed| {
+                scope.spawn(move || {
+                    let lc = LoopConfig { eval_every: 2500, ..LoopConfig::default() };
+                    let mut t =
+                        trainer("sac", "InvertedPendulum-v5", seed, serde_json::json!({}), lc);
+                    let mut obs = UntilReturn { target: 900.0, evals: Vec::new() };
+                    t.run(30_000, &mut obs).unwrap();
+                    obs.evals.iter().map(|e| e.1).fold(f64::MIN, f64::max)
+                })
+            })
+            .collect();
+        jobs.into_iter().map(|j| j.join().unwrap()).collect()
+    });
+    // A random policy keeps the pole up for a handful of steps (return < 10).
+    assert!(best.iter().filter(|b| **b >= 900.0).count() >= 2, "best returns per seed: {best:?}");
+}
+
+#[test]
 fn same_seed_same_evaluation_curve() {
     let lc = LoopConfig { eval_every: 500, eval_episodes: 3, ..LoopConfig::default() };
     let cfg = serde_json::json!({"start_steps": 300});
@@ -68,7 +90,7 @@ fn same_seed_same_evaluation_curve() {
         t.run(2000, &mut tb_bench::train::Silent).unwrap();
         t.state.evals.iter().flat_map(|e| e.returns.iter().map(|r| r.to_bits())).collect::<Vec<_>>()
     };
-    for algo in ["td3", "ddpg"] {
+    for algo in ["td3", "ddpg", "sac"] {
         assert_eq!(curve(algo), curve(algo), "{algo}");
     }
 }

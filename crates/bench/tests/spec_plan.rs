@@ -146,3 +146,23 @@ fn every_pattern_plan_accepts_transfers_and_every_rejection_names_what_exists() 
     // l1 between Hopper (11) and Walker2d (17) is a shape problem; critic2 is not DDPG's.
     assert!(accepted >= 20 && rejected >= 12, "accepted {accepted}, rejected {rejected}");
 }
+
+#[test]
+fn suite_presets_plan_every_env_and_all_three_algorithms() {
+    let dir = root().join("experiments/suite");
+    let spec = |f: &str| Spec::from_file(&dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+    // 8 envs x 2 changes x 3 algorithms x 3 seeds; the pre-change phase shared per env.
+    let dynamics = compile(&spec("dynamics.toml"), 1.0).unwrap().plan;
+    assert_eq!(dynamics.runs.len(), 8 * 2 * 3 * 3);
+    assert_eq!(dynamics.nodes.len(), 8 * 3 * 3 * (1 + 2));
+    let envs: std::collections::BTreeSet<&str> =
+        dynamics.nodes.iter().map(|n| n.env.id.as_str()).collect();
+    assert_eq!(envs.len(), tb_envs::ENV_IDS.len());
+    // 3 pairs x 3 algorithms x 3 seeds, each with its baseline.
+    let multitask = compile(&spec("multitask.toml"), 1.0).unwrap().plan;
+    assert_eq!(multitask.runs.len(), 3 * 3 * 3 * 2);
+    assert!(multitask
+        .runs
+        .iter()
+        .any(|r| r.algo == "sac" && r.agent["hidden"] == serde_json::json!([400, 300])));
+}

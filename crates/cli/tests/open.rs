@@ -78,9 +78,10 @@ fn algos_lists_fields_with_defaults_and_layer_names() {
         text.contains("ddpg:") && text.contains("layers: actor.l1") && !text.contains("td3:"),
         "{text}"
     );
-    let bad = bin().args(["algos", "sac"]).output().unwrap();
+    let bad = bin().args(["algos", "ppo"]).output().unwrap();
     assert!(
-        !bad.status.success() && stderr(&bad).contains("unknown algorithm `sac`; valid: td3, ddpg")
+        !bad.status.success()
+            && stderr(&bad).contains("unknown algorithm `ppo`; valid: td3, ddpg, sac")
     );
 }
 

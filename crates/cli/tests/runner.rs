@@ -265,13 +265,12 @@ fn train_writes_evals_and_checkpoints_and_report_redraws() {
     assert_eq!(std::fs::read_to_string(out_dir.join("evals.csv")).unwrap(), evals);
     // Bad input is refused before training.
     let bad = bin()
-        .args(["train", "--env", "InvertedPendulum-v5", "--algo", "sac", "--steps", "10", "--out"])
+        .args(["train", "--env", "InvertedPendulum-v5", "--algo", "ppo", "--steps", "10", "--out"])
         .arg(dir.join("bad"))
         .output()
         .unwrap();
-    assert!(
-        String::from_utf8_lossy(&bad.stderr).contains("unknown algorithm `sac`; valid: td3, ddpg")
-    );
+    assert!(String::from_utf8_lossy(&bad.stderr)
+        .contains("unknown algorithm `ppo`; valid: td3, ddpg, sac"));
     let bad = bin()
         .args([
             "train",

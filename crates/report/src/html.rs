@@ -43,7 +43,8 @@ fn columns(kind: Option<Kind>) -> Vec<(&'static str, &'static str, &'static str)
     }
 }
 
-fn cell(s: Option<&Summary>) -> String {
+/// A summary as a table cell: mean [95% interval] (i/n reached).
+pub(crate) fn cell(s: Option<&Summary>) -> String {
     let timed = s.is_some_and(|s| s.metric.contains("time_to_threshold"));
     match s {
         None => "–".into(),
@@ -266,6 +267,9 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
             }
         }
     }
+    if let Some(board) = sections::leaderboard(data, sums) {
+        let _ = write!(h, "<h2>Leaderboard: dynamics changes</h2><p>Per env and change, each algorithm's jumpstart, steps to the threshold after the change and asymptotic performance (against the spec's threshold; means across seeds with 95% bootstrap intervals). The best asymptote of a row is in bold.</p>{}", board.html());
+    }
     let _ = write!(h, "<h2>Runs</h2>{}", sections::runs_html(data));
     let _ = write!(h, "<h2>Settings</h2><p>Values that differ from the defaults are highlighted, with the default beside them.</p>{}", sections::settings_html(data));
     let _ = write!(h, "<h2>Spec</h2><pre>{}</pre>", esc(&data.spec_text));
@@ -308,7 +312,11 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
     }
     let _ = writeln!(
         m,
-        "## Runs\n\n{}\n## Settings\n\n{}## Spec\n\n```toml\n{}\n```",
+        "{}## Runs\n\n{}\n## Settings\n\n{}## Spec\n\n```toml\n{}\n```",
+        sections::leaderboard(data, sums).map_or(String::new(), |b| format!(
+            "## Leaderboard: dynamics changes\n\n{}\n",
+            b.markdown()
+        )),
         sections::runs_markdown(data),
         sections::settings_markdown(data),
         data.spec_text.trim_end()

@@ -7,7 +7,7 @@ use std::fmt::Write;
 use serde_json::Value;
 use tb_results::{LoopConfig, MetricsConfig, Role, Status};
 
-use crate::data::{MetricRow, ReportData, RunData};
+use crate::data::{MetricRow, ReportData, RunData, Summary};
 use crate::escape::escape as esc;
 use crate::format::number as num;
 use crate::metrics::is_stuck;
@@ -222,4 +222,126 @@ pub fn threshold_sensitivity(data: &ReportData, rows: &[MetricRow], exp: &str) -
         out.extend(disagree);
     }
     out
+}
+
+/// The dynamics-change leaderboard: a row per (experiment, change), a column per algorithm.
+pub struct Leaderboard {
+    algorithms: Vec<String>,
+    /// (experiment, condition, per algorithm: (lines of the cell, asymptote mean)).
+    rows: Vec<(String, String, Vec<(Vec<String>, f64)>)>,
+}
+
+/// The leaderboard of every dynamics-change experiment, when there is something to compare
+/// (two algorithms, or two experiments).
+pub fn leaderboard(data: &ReportData, sums: &[Summary]) -> Option<Leaderboard> {
+    let mut algorithms: Vec<String> = Vec::new();
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in data.runs.iter().filter(|r| matches!(r.plan.role, Role::Change { .. })) {
+        if !algorithms.contains(&r.plan.algo) {
+            algorithms.push(r.plan.algo.clone());
+        }
+        let k = (r.plan.experiment.clone(), r.plan.condition.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let experiments: std::collections::BTreeSet<&String> = keys.iter().map(|k| &k.0).collect();
+    if algorithms.len() < 2 && experiments.len() < 2 {
+        return None;
+    }
+    let find = |e: &str, c: &str, a: &str, m: &str| {
+        sums.iter().find(|s| {
+            s.experiment == e
+                && s.condition == c
+                && s.algorithm == a
+                && s.convention == "weak"
+                && s.metric == m
+        })
+    };
+    let rows = keys
+        .into_iter()
+        .map(|(e, c)| {
+            let cells = algorithms
+                .iter()
+                .map(|a| {
+                    let asym = find(&e, &c, a, "asymptotic");
+                    let lines = vec![
+                        format!("jumpstart {}", crate::html::cell(find(&e, &c, a, "jumpstart"))),
+                        format!(
+                            "to threshold {}",
+                            crate::html::cell(find(&e, &c, a, "time_to_threshold"))
+                        ),
+                        format!("asymptote {}", crate::html::cell(asym)),
+                    ];
+                    (lines, asym.map_or(f64::NAN, |s| s.mean))
+                })
+                .collect();
+            (e, c, cells)
+        })
+        .collect();
+    Some(Leaderboard { algorithms, rows })
+}
+
+impl Leaderboard {
+    /// The index of the best (highest) asymptote of a row, if any is defined.
+    fn best(cells: &[(Vec<String>, f64)]) -> Option<usize> {
+        cells
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.1.is_finite())
+            .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+            .map(|(i, _)| i)
+    }
+
+    /// As an HTML table.
+    pub fn html(&self) -> String {
+        let mut h =
+            String::from("<table class=\"board\"><tr><th>env (experiment)</th><th>change</th>");
+        for a in &self.algorithms {
+            let _ = write!(h, "<th>{}</th>", esc(&a.to_uppercase()));
+        }
+        h.push_str("</tr>");
+        for (e, c, cells) in &self.rows {
+            let best = Self::best(cells);
+            let _ = write!(h, "<tr><td>{}</td><td>{}</td>", esc(e), esc(c));
+            for (i, (lines, _)) in cells.iter().enumerate() {
+                let text: Vec<String> = lines.iter().map(|l| esc(l)).collect();
+                let body = text.join("<br>");
+                if Some(i) == best {
+                    let _ = write!(h, "<td><b>{body}</b></td>");
+                } else {
+                    let _ = write!(h, "<td>{body}</td>");
+                }
+            }
+            h.push_str("</tr>");
+        }
+        h.push_str("</table>");
+        h
+    }
+
+    /// As a Markdown table.
+    pub fn markdown(&self) -> String {
+        let mut m = format!(
+            "| env (experiment) | change | {} |\n|---|---|{}\n",
+            self.algorithms.iter().map(|a| a.to_uppercase()).collect::<Vec<_>>().join(" | "),
+            "---|".repeat(self.algorithms.len())
+        );
+        for (e, c, cells) in &self.rows {
+            let best = Self::best(cells);
+            let cols: Vec<String> = cells
+                .iter()
+                .enumerate()
+                .map(|(i, (lines, _))| {
+                    let t = lines.join("<br>");
+                    if Some(i) == best {
+                        format!("**{t}**")
+                    } else {
+                        t
+                    }
+                })
+                .collect();
+            let _ = writeln!(m, "| {e} | {c} | {} |", cols.join(" | "));
+        }
+        m
+    }
 }
