@@ -224,11 +224,14 @@ pub fn threshold_sensitivity(data: &ReportData, rows: &[MetricRow], exp: &str) -
     out
 }
 
+/// One cell of the leaderboard: its lines and the asymptote's mean (to find the best).
+type BoardCell = (Vec<String>, f64);
+
 /// The dynamics-change leaderboard: a row per (experiment, change), a column per algorithm.
 pub struct Leaderboard {
     algorithms: Vec<String>,
-    /// (experiment, condition, per algorithm: (lines of the cell, asymptote mean)).
-    rows: Vec<(String, String, Vec<(Vec<String>, f64)>)>,
+    /// (experiment, condition, a cell per algorithm).
+    rows: Vec<(String, String, Vec<BoardCell>)>,
 }
 
 /// The leaderboard of every dynamics-change experiment, when there is something to compare
@@ -284,7 +287,7 @@ pub fn leaderboard(data: &ReportData, sums: &[Summary]) -> Option<Leaderboard> {
 
 impl Leaderboard {
     /// The index of the best (highest) asymptote of a row, if any is defined.
-    fn best(cells: &[(Vec<String>, f64)]) -> Option<usize> {
+    fn best(cells: &[BoardCell]) -> Option<usize> {
         cells
             .iter()
             .enumerate()
