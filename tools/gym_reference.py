@@ -385,10 +385,10 @@ CASES = [
     C(WAL, "thigh_gear_2", 4006, 0.02, 400, ["actuator:thigh_joint.gear[0]*=2"], oob=1.5, policy="pd_noisy", amp=0.5),
     C(WAL, "foot_size_half", 4007, 0.02, 400, ["geom:foot_geom.size[1]*=0.5"], policy="pd_noisy", amp=0.5),
     C(WAL, "torso_up", 4008, 0.02, 400, ["body:torso.pos[2]+=0.1"], policy="pd_noisy", amp=0.5),
-    # HalfCheetah: never terminates; 300 random steps through many ground contacts
+    # HalfCheetah: never terminates; 200 random steps through many ground contacts
     C(HC, "random_a", 5001, 0.1, 200),
     C(HC, "random_oob", 5002, 0.1, 200, oob=1.5),
-    C(HC, "torso_mass_1_5", 5003, 0.1, 200, ["torso.mass*=1.5"]),
+    C(HC, "gravity_fthigh_gear", 5003, 0.1, 200, ["gravity=-14.7", "actuator:fthigh.gear[0]*=0.5"]),
     C(HC, "bthigh_damping_friction", 5004, 0.1, 200, ["bthigh.damping=2", "friction*=0.5"]),
     # Ant: terminated when the torso leaves z in [0.2, 1]; contact forces in the observation
     C(ANT, "random_a", 6001, 0.1, 300),

@@ -11,7 +11,8 @@
 //! | `replay.safetensors` | (training state only) replay columns `obs`, `action`, `reward`, `next_obs`, `not_done` |
 //! | `agent.json` | algorithm, sizes, config, iteration counter, generator state, Adam step counts |
 //!
-//! `actor.safetensors` and `critic.safetensors` are written for agents with those nets.
+//! `actor.safetensors` and `critic.safetensors` are written for agents with those nets (SAC's
+//! actor file holds `l1`, `l2`, `mean`, `log_std`: its own names, not a PyTorch module's).
 //! Every file is written atomically, and `agent.json` last, so a directory with `agent.json`
 //! is complete. Restoring and training on gives bitwise the same numbers as never stopping.
 

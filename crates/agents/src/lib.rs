@@ -1,4 +1,4 @@
-//! TD3 and DDPG agents for transfer-learning benchmarks, on a small f32 MLP engine.
+//! TD3, DDPG and SAC agents for transfer-learning benchmarks, on a small f32 MLP engine.
 //!
 //! The crate knows nothing of environments: observations and actions are `f64` slices at the
 //! API boundary; networks compute in `f32`. Actions lie in a symmetric box
@@ -9,7 +9,8 @@
 //! - [`agent`]: the object-safe [`Agent`] trait; [`params`]: parameters by name, all that
 //!   transfer and checkpoints see of an agent; [`registry`]: algorithms by name, typed configs.
 //! - [`td3`], [`ddpg`]: the TD3 paper's TD3 and "Our DDPG", each with a typed config; what they
-//!   share is in [`actor_critic`] and [`config`] ([`CommonConfig`]).
+//!   share is in [`actor_critic`] and [`config`] ([`CommonConfig`]). [`sac`]: SAC with CleanRL's
+//!   defaults, through the registry like any user's algorithm.
 //! - [`replay`]: the replay buffer; [`transfer`]: layer transfer by name; [`checkpoint`]:
 //!   safetensors files PyTorch can load, and bitwise-exact training resume.
 //!

@@ -257,8 +257,16 @@ impl Sac {
         }
     }
 
-    /// One iteration on `batch` with the given noise (the goldens pass PyTorch's).
+    /// One iteration (`it`, 1-based) on `batch` with the given noise (the goldens pass
+    /// PyTorch's). Iterations 1, 1 + policy_freq, ... update the actor: with the loop's training
+    /// from step `start_steps` on, that is CleanRL's `global_step % policy_frequency == 0` when
+    /// `start_steps` is a multiple of `policy_freq` (as the defaults are).
     pub fn update_with(&mut self, batch: &Batch, it: u64, noise: &Noise) -> Result<TrainStats> {
+        if it == 0 || (self.config.autotune && noise.alpha.len() < noise.actor.len()) {
+            return Err(AgentError::Dimension(
+                "update_with: iterations count from 1, and autotune needs a temperature noise per actor update".into(),
+            ));
+        }
         let b = batch.size;
         let na = self.max32.len();
         let Batch { obs: state, action, reward, next_obs: next_state, not_done, .. } = batch;

@@ -553,6 +553,17 @@ const KINDS: &str = "baseline, multi_task, dynamics_change, chain";
 
 fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> {
     let name = c.string(t, path, "name", None);
+    // Names become file names (plots/NAME_curves.png), run ids and HTML ids.
+    if let Some(n) = &name {
+        let ok =
+            !n.is_empty() && n.chars().all(|ch| ch.is_ascii_alphanumeric() || "_.-".contains(ch));
+        if !ok || n.starts_with('.') {
+            c.problem(
+                &join(path, "name"),
+                format!("`{n}`: use letters, digits, `_`, `.` and `-` only (it names files)"),
+            );
+        }
+    }
     let kind = c.string(t, path, "kind", None)?;
     let transfer_keys = ["targets", "buffer", "optimizer"];
     let kind = match kind.as_str() {

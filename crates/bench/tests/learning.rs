@@ -1,4 +1,6 @@
 //! Learning on real MuJoCo physics (release mode; `make test` runs these): TD3 and DDPG with
+//! the TD3 paper's settings, and SAC with CleanRL's, balance InvertedPendulum-v5 (a random policy
+//! cannot); TD3 and DDPG with
 //! the TD3 paper's settings balance InvertedPendulum-v5, which a random policy cannot, and the
 //! same seed gives bitwise the same evaluation curve.
 

@@ -150,7 +150,8 @@ impl<T: Task> Env for MujocoEnv<T> {
         let d = self.sim.data();
         let shapes = (d.qpos().len(), d.qvel().len(), d.act().len(), self.obs.len());
         let got = (state.qpos.len(), state.qvel.len(), state.act.len(), state.obs.len());
-        if shapes != got || state.qacc_warmstart.len() != shapes.1 {
+        let xpos_ok = state.xpos.is_empty() || state.xpos.len() == 3 * d.xpos().len();
+        if shapes != got || state.qacc_warmstart.len() != shapes.1 || !xpos_ok {
             return Err(EnvError::StateShape {
                 env: self.task.id().to_string(),
                 expected: format!("qpos/qvel/act/obs {shapes:?}"),
@@ -166,7 +167,7 @@ impl<T: Task> Env for MujocoEnv<T> {
         // mj_forward may touch the warm start; the saved one is what the next step must see.
         d.qacc_warmstart_mut().copy_from_slice(&state.qacc_warmstart);
         // mj_forward made xpos current; the env had it one substep behind (see EnvState::xpos).
-        if state.xpos.len() == 3 * d.xpos().len() {
+        if !state.xpos.is_empty() {
             for (x, v) in d.xpos_mut().iter_mut().flatten().zip(&state.xpos) {
                 *x = *v;
             }

@@ -12,6 +12,8 @@ use tb_results::{Kind, ResultsError, Role, Status};
 
 /// A rendered figure.
 pub struct RenderedFigure {
+    /// The experiment it shows.
+    pub experiment: String,
     /// File stem under `plots/`.
     pub name: String,
     /// Caption.
@@ -441,17 +443,17 @@ pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
         let fig = curves_figure(data, &exp);
         let (png, svg) = fig.render()?;
         let svg_raw = fig.to_svg();
-        out.push(RenderedFigure { name: format!("{exp}_curves"), caption: format!("Learning curves of `{exp}`: mean evaluation return across seeds with a 95% interval of the mean; thin dotted lines are stuck or diverged runs."), png, svg, svg_raw });
+        out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_curves"), caption: format!("Learning curves of `{exp}`: mean evaluation return across seeds with a 95% interval of the mean; thin dotted lines are stuck or diverged runs."), png, svg, svg_raw });
         if let Some(fig) = crate::diagnostics::figure(data, &exp) {
             let (png, svg) = fig.render()?;
             let svg_raw = fig.to_svg();
-            out.push(RenderedFigure { name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row."), png, svg, svg_raw });
+            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row."), png, svg, svg_raw });
         }
         let kind = data.experiment_runs(&exp).next().map(|r| r.plan.kind);
         if let Some(fig) = aggregate_figure(data, &summaries, &exp, kind) {
             let (png, svg) = fig.render()?;
             let svg_raw = fig.to_svg();
-            out.push(RenderedFigure { name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% bootstrap interval of the mean (with two or more seeds)."), png, svg, svg_raw });
+            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% bootstrap interval of the mean (with two or more seeds)."), png, svg, svg_raw });
         }
     }
     Ok(out)

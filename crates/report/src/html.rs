@@ -188,7 +188,10 @@ fn missing(data: &ReportData) -> Vec<String> {
         .collect()
 }
 
-const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal lines are the threshold (the performance before the change: the mean of the last k evaluations, and the paper's definition, the last evaluation, when k > 1). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% bootstrap intervals of the mean across seeds. Stuck runs (never above their first evaluation) and diverged runs are counted in the tables and drawn as thin dotted lines; they are never dropped. Hovering over a point shows its values (run, step, return); \"show each seed\" adds every run's own line beside the mean.";
+const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal lines are the threshold (the performance before the change: the mean of the last k evaluations, and the paper's definition, the last evaluation, when k > 1). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% bootstrap intervals of the mean across seeds. Stuck runs (never above their first evaluation) and diverged runs are counted in the tables and drawn as thin dotted lines; they are never dropped.";
+
+/// What only the HTML page has.
+const HOW_TO_READ_HTML: &str = "Hovering over a point shows its values (run, step, return); \"show each seed\" adds every run's own line beside the mean.";
 
 fn header_lines(data: &ReportData) -> Vec<String> {
     let done = data.runs.iter().filter(|r| r.status == Status::Done).count();
@@ -229,10 +232,15 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
         }
         h.push_str("</ul>");
     }
-    let _ = write!(h, "<h2>How to read this report</h2><p>{}</p>", esc(HOW_TO_READ));
+    let _ = write!(
+        h,
+        "<h2>How to read this report</h2><p>{} {}</p>",
+        esc(HOW_TO_READ),
+        esc(HOW_TO_READ_HTML)
+    );
     for (exp, kind, header, rows) in tables(data, sums) {
         let _ = write!(h, "<h2>Experiment <code>{}</code> ({})</h2>", esc(&exp), esc(&kind));
-        for f in figs.iter().filter(|f| f.name.starts_with(&format!("{exp}_"))) {
+        for f in figs.iter().filter(|f| f.experiment == exp) {
             // Inline SVG: every point carries its values as a <title> (shown on hover), and
             // the per-seed lines can be shown with a checkbox (CSS, no script).
             let id = esc(&f.name);
@@ -268,7 +276,7 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
         }
     }
     if let Some(board) = sections::leaderboard(data, sums) {
-        let _ = write!(h, "<h2>Leaderboard: dynamics changes</h2><p>Per env and change, each algorithm's jumpstart, steps to the threshold after the change and asymptotic performance (against the spec's threshold; means across seeds with 95% bootstrap intervals). The best asymptote of a row is in bold.</p>{}", board.html());
+        let _ = write!(h, "<h2>Leaderboard: dynamics changes</h2><p>Per env and change, each algorithm's jumpstart, steps to the threshold after the change and asymptotic performance (against the spec's threshold; means across seeds with 95% bootstrap intervals). The highest final return of a row (asymptote plus that algorithm's threshold) is in bold.</p>{}", board.html());
     }
     let _ = write!(h, "<h2>Runs</h2>{}", sections::runs_html(data));
     let _ = write!(h, "<h2>Settings</h2><p>Values that differ from the defaults are highlighted, with the default beside them.</p>{}", sections::settings_html(data));
@@ -294,7 +302,7 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
     let _ = writeln!(m, "\n## How to read this report\n\n{HOW_TO_READ}\n");
     for (exp, kind, header, rows) in tables(data, sums) {
         let _ = writeln!(m, "## Experiment `{exp}` ({kind})\n");
-        for f in figs.iter().filter(|f| f.name.starts_with(&format!("{exp}_"))) {
+        for f in figs.iter().filter(|f| f.experiment == exp) {
             let _ = writeln!(m, "![{}](plots/{}.png)\n\n{}\n", f.name, f.name, f.caption);
         }
         let _ = writeln!(m, "| {} |", header.join(" | "));

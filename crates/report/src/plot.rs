@@ -245,8 +245,12 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64, pw: f64) {
         ys.iter().copied().fold(f64::INFINITY, f64::min),
         ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     );
+    // Empty or non-finite data (a panel with only NaN values) gets a unit range.
     if !xlo.is_finite() {
-        (xlo, xhi, ylo, yhi) = (0.0, 1.0, 0.0, 1.0);
+        (xlo, xhi) = (0.0, 1.0);
+    }
+    if !ylo.is_finite() || !yhi.is_finite() {
+        (ylo, yhi) = (0.0, 1.0);
     }
     if xhi <= xlo {
         xhi = xlo + 1.0;
@@ -480,6 +484,27 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64, pw: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_panel_with_only_nan_values_still_renders() {
+        let fig = Figure {
+            title: "t".into(),
+            panels: vec![Panel {
+                series: vec![Series {
+                    points: vec![(0.0, f64::NAN), (1.0, f64::NAN)],
+                    ..Default::default()
+                }],
+                vlines: vec![Rule { at: 0.5, label: "change".into(), color: "#555".into() }],
+                hlines: vec![Rule {
+                    at: f64::NAN,
+                    label: "threshold".into(),
+                    color: "#555".into(),
+                }],
+                ..Default::default()
+            }],
+        };
+        assert!(fig.render().is_ok());
+    }
 
     #[test]
     fn ticks_are_round() {

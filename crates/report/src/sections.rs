@@ -224,7 +224,7 @@ pub fn threshold_sensitivity(data: &ReportData, rows: &[MetricRow], exp: &str) -
     out
 }
 
-/// One cell of the leaderboard: its lines and the asymptote's mean (to find the best).
+/// One cell of the leaderboard: its lines and the final return (to find the best).
 type BoardCell = (Vec<String>, f64);
 
 /// The dynamics-change leaderboard: a row per (experiment, change), a column per algorithm.
@@ -268,6 +268,7 @@ pub fn leaderboard(data: &ReportData, sums: &[Summary]) -> Option<Leaderboard> {
                 .iter()
                 .map(|a| {
                     let asym = find(&e, &c, a, "asymptotic");
+                    let threshold = find(&e, &c, a, "threshold");
                     let lines = vec![
                         format!("jumpstart {}", crate::html::cell(find(&e, &c, a, "jumpstart"))),
                         format!(
@@ -276,7 +277,14 @@ pub fn leaderboard(data: &ReportData, sums: &[Summary]) -> Option<Leaderboard> {
                         ),
                         format!("asymptote {}", crate::html::cell(asym)),
                     ];
-                    (lines, asym.map_or(f64::NAN, |s| s.mean))
+                    // Ranked by the final return itself (asymptote + own threshold): an
+                    // algorithm that learned little before the change must not win by
+                    // recovering to its own low level.
+                    let final_return = match (asym, threshold) {
+                        (Some(a), Some(t)) => a.mean + t.mean,
+                        _ => f64::NAN,
+                    };
+                    (lines, final_return)
                 })
                 .collect();
             (e, c, cells)
@@ -286,7 +294,7 @@ pub fn leaderboard(data: &ReportData, sums: &[Summary]) -> Option<Leaderboard> {
 }
 
 impl Leaderboard {
-    /// The index of the best (highest) asymptote of a row, if any is defined.
+    /// The index of the highest final return of a row, if any is defined.
     fn best(cells: &[BoardCell]) -> Option<usize> {
         cells
             .iter()
@@ -298,8 +306,7 @@ impl Leaderboard {
 
     /// As an HTML table.
     pub fn html(&self) -> String {
-        let mut h =
-            String::from("<table class=\"board\"><tr><th>env (experiment)</th><th>change</th>");
+        let mut h = String::from("<table class=\"board\"><tr><th>experiment</th><th>change</th>");
         for a in &self.algorithms {
             let _ = write!(h, "<th>{}</th>", esc(&a.to_uppercase()));
         }
@@ -325,7 +332,7 @@ impl Leaderboard {
     /// As a Markdown table.
     pub fn markdown(&self) -> String {
         let mut m = format!(
-            "| env (experiment) | change | {} |\n|---|---|{}\n",
+            "| experiment | change | {} |\n|---|---|{}\n",
             self.algorithms.iter().map(|a| a.to_uppercase()).collect::<Vec<_>>().join(" | "),
             "---|".repeat(self.algorithms.len())
         );

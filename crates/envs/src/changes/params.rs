@@ -263,14 +263,10 @@ fn joints(v: &mut Vec<Param>, names: &[&str]) {
 }
 
 fn half_cheetah() -> Vec<Param> {
-    let mut v = vec![p(
-        "torso.mass",
-        "mass of the torso (densities of `torso` and `head` scaled; inertia follows)",
-        ParamKind::Mass { body: "torso".into(), geoms: strings(&["torso", "head"]) },
-    )];
-    let links = ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"];
-    v.extend(links.iter().map(|l| mass(l, l, l)));
-    joints(&mut v, &links);
+    // No masses: half_cheetah.xml sets `<compiler settotalmass="14">`, so MuJoCo rescales every
+    // body after a density change and a "torso x1.5" would really be x1.23 with the rest x0.82.
+    let mut v = Vec::new();
+    joints(&mut v, &["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]);
     v.push(friction());
     v.push(gravity());
     v

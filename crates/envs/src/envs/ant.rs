@@ -82,8 +82,13 @@ impl AntConfig {
     /// `np.clip(cfrc_ext, low, high)`, flattened (every body, the world's included).
     fn contact_forces(&self, sim: &Sim) -> Vec<f64> {
         let (lo, hi) = self.contact_force_range;
-        // np.clip is min(max(x, lo), hi), NaN kept.
-        sim.data().cfrc_ext().iter().flatten().map(|&f| f.max(lo).min(hi)).collect()
+        // np.clip keeps NaN (f64::max would turn it into `lo`).
+        sim.data()
+            .cfrc_ext()
+            .iter()
+            .flatten()
+            .map(|&f| if f.is_nan() { f } else { f.max(lo).min(hi) })
+            .collect()
     }
 
     fn is_healthy(&self, sim: &Sim) -> bool {
