@@ -6,7 +6,8 @@
 /// struct (serde, `Clone`, `Debug`, `PartialEq`), its `Default`, and `fields()`, the
 /// (name, doc) of every field in order, which `transfer-bench algos` prints. An optional first
 /// `#[flatten]` field embeds a shared config (its fields appear at the top level in TOML and
-/// JSON, and first in `fields()`).
+/// JSON, and first in `fields()`); with a [`CommonConfig`] there, the macro also implements
+/// [`Hyperparameters`](crate::config::Hyperparameters), which [`Algorithm::Config`](crate::Algorithm::Config) needs.
 ///
 /// ```
 /// tb_agents::hyperparameters! {
@@ -62,7 +63,33 @@ macro_rules! hyperparameters {
                 shared.into_iter().flatten().chain(own).collect()
             }
         }
+
+        $(
+            impl $crate::config::Hyperparameters for $name {
+                fn fields() -> Vec<(&'static str, &'static str)> {
+                    Self::fields()
+                }
+                fn common(&self) -> &$crate::CommonConfig {
+                    &self.$shared
+                }
+                fn common_mut(&mut self) -> &mut $crate::CommonConfig {
+                    &mut self.$shared
+                }
+            }
+        )?
     };
+}
+
+/// What an algorithm's config gives the registry: its field docs and its shared settings. The
+/// [`hyperparameters!`](crate::hyperparameters) macro implements it for every config with a
+/// `#[flatten]` [`CommonConfig`] field.
+pub trait Hyperparameters {
+    /// Name and one-line doc of every field, in order.
+    fn fields() -> Vec<(&'static str, &'static str)>;
+    /// The shared settings.
+    fn common(&self) -> &CommonConfig;
+    /// The shared settings, mutable (the plan scales `start_steps`).
+    fn common_mut(&mut self) -> &mut CommonConfig;
 }
 
 hyperparameters! {

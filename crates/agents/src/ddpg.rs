@@ -57,15 +57,6 @@ impl Algorithm for Ddpg {
     const ABOUT: &'static str =
         "\"Our DDPG\" of the TD3 paper (Fujimoto et al. 2018): DDPG with TD3's networks and hyperparameters";
 
-    fn fields() -> Vec<(&'static str, &'static str)> {
-        DdpgConfig::fields()
-    }
-    fn common(config: &DdpgConfig) -> &CommonConfig {
-        &config.common
-    }
-    fn common_mut(config: &mut DdpgConfig) -> &mut CommonConfig {
-        &mut config.common
-    }
     fn validate(config: &DdpgConfig) -> Result<()> {
         config.validate()
     }

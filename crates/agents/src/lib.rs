@@ -70,7 +70,7 @@ pub mod td3;
 pub mod transfer;
 
 pub use agent::{Agent, TrainState, TrainStats};
-pub use config::CommonConfig;
+pub use config::{CommonConfig, Hyperparameters};
 pub use ddpg::{Ddpg, DdpgConfig};
 pub use error::{AgentError, Result};
 pub use params::{Param, ParamMut};

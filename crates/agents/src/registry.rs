@@ -15,23 +15,25 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 
 use crate::agent::Agent;
-use crate::config::CommonConfig;
+use crate::config::{CommonConfig, Hyperparameters};
 use crate::error::{AgentError, Result};
 
 /// An algorithm: its name, its typed config and how to build an agent from it.
 pub trait Algorithm: 'static {
     /// The typed config: every field with a default (serde `default`) and a one-line doc.
-    type Config: Clone + Debug + PartialEq + Serialize + DeserializeOwned + Default + Send + Sync;
+    type Config: Hyperparameters
+        + Clone
+        + Debug
+        + PartialEq
+        + Serialize
+        + DeserializeOwned
+        + Default
+        + Send
+        + Sync;
     /// Registry name, as in specs and on the command line (`td3`).
     const NAME: &'static str;
     /// One line about it, with its paper.
     const ABOUT: &'static str;
-    /// Name and one-line doc of every config field (the `hyperparameters!` macro makes it).
-    fn fields() -> Vec<(&'static str, &'static str)>;
-    /// The shared settings inside the config.
-    fn common(config: &Self::Config) -> &CommonConfig;
-    /// The shared settings, mutable (the plan scales `start_steps`).
-    fn common_mut(config: &mut Self::Config) -> &mut CommonConfig;
     /// Every out-of-range value of `config`.
     fn validate(config: &Self::Config) -> Result<()>;
     /// A fresh agent for observations of `obs_dim` and actions in `[-max_action, max_action]`.
@@ -68,7 +70,7 @@ impl<A: Algorithm> Entry for Registered<A> {
         A::ABOUT
     }
     fn fields(&self) -> Vec<(&'static str, &'static str)> {
-        A::fields()
+        A::Config::fields()
     }
     fn default_config(&self) -> AgentConfig {
         AgentConfig(Arc::new(Typed::<A>(A::Config::default())))
@@ -87,7 +89,7 @@ impl<A: Algorithm> Entry for Registered<A> {
                 "{} config: unknown field(s) {}; valid: {}",
                 A::NAME,
                 unknown.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "),
-                A::fields().iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
+                A::Config::fields().iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
             )));
         }
         let config: A::Config = serde_json::from_value(value.clone())
@@ -122,11 +124,11 @@ impl<A: Algorithm> ErasedConfig for Typed<A> {
         serde_json::to_value(&self.0).expect("configs serialise")
     }
     fn common(&self) -> &CommonConfig {
-        A::common(&self.0)
+        self.0.common()
     }
     fn with_common(&self, common: CommonConfig) -> Arc<dyn ErasedConfig> {
         let mut c = self.0.clone();
-        *A::common_mut(&mut c) = common;
+        *c.common_mut() = common;
         Arc::new(Typed::<A>(c))
     }
     fn build(&self, obs_dim: usize, max_action: &[f64], seed: u64) -> Result<Box<dyn Agent>> {

@@ -493,15 +493,6 @@ impl Algorithm for Sac {
     const ABOUT: &'static str =
         "SAC (Haarnoja et al. 2018b): twin soft Q networks, tanh-Gaussian policy, learned temperature (CleanRL's defaults)";
 
-    fn fields() -> Vec<(&'static str, &'static str)> {
-        SacConfig::fields()
-    }
-    fn common(config: &SacConfig) -> &CommonConfig {
-        &config.common
-    }
-    fn common_mut(config: &mut SacConfig) -> &mut CommonConfig {
-        &mut config.common
-    }
     fn validate(config: &SacConfig) -> Result<()> {
         config.validate()
     }

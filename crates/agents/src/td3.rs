@@ -78,15 +78,6 @@ impl Algorithm for Td3 {
     const ABOUT: &'static str =
         "TD3 (Fujimoto, van Hoof & Meger 2018): twin critics, target policy smoothing, delayed policy updates";
 
-    fn fields() -> Vec<(&'static str, &'static str)> {
-        Td3Config::fields()
-    }
-    fn common(config: &Td3Config) -> &CommonConfig {
-        &config.common
-    }
-    fn common_mut(config: &mut Td3Config) -> &mut CommonConfig {
-        &mut config.common
-    }
     fn validate(config: &Td3Config) -> Result<()> {
         config.validate()
     }

@@ -46,15 +46,6 @@ impl Algorithm for RandomWalk {
     type Config = WalkConfig;
     const NAME: &'static str = "random_walk";
     const ABOUT: &'static str = "a test plug-in: linear policy, random weight steps";
-    fn fields() -> Vec<(&'static str, &'static str)> {
-        WalkConfig::fields()
-    }
-    fn common(c: &WalkConfig) -> &CommonConfig {
-        &c.common
-    }
-    fn common_mut(c: &mut WalkConfig) -> &mut CommonConfig {
-        &mut c.common
-    }
     fn validate(c: &WalkConfig) -> Result<()> {
         let p = c.common.problems();
         tb_agents::AgentError::from_list(p.into_iter().map(tb_agents::AgentError::Config).collect())
