@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# Create (or refresh) tools/.venv with the pinned Gymnasium + MuJoCo stack from
-# tools/requirements-gym.txt. Idempotent: re-running only installs what is missing.
+# Create (or refresh) a venv with the pinned packages of a requirements file; by default
+# tools/.venv with the Gymnasium + MuJoCo stack of tools/requirements-gym.txt.
+# Idempotent: re-running does nothing when every pinned version is installed.
 #
-# Usage: tools/make_venv.sh            (from anywhere)
+# Usage: tools/make_venv.sh [REQUIREMENTS VENV]   (from anywhere; make_tb_venv.sh passes its own)
 # Env:   PYTHON=python3.11 tools/make_venv.sh   to choose the interpreter.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-venv="$here/.venv"
-req="$here/requirements-gym.txt"
+req="${1:-$here/requirements-gym.txt}"
+venv="${2:-$here/.venv}"
 python="${PYTHON:-python3}"
 
 if ! command -v "$python" >/dev/null 2>&1; then
@@ -57,4 +58,9 @@ if ! "$venv/bin/python" -m pip install --disable-pip-version-check -r "$req" >"$
     exit 1
 fi
 rm -f "$log"
-"$venv/bin/python" -c 'import gymnasium, mujoco, numpy; print("make_venv.sh: ok: gymnasium", gymnasium.__version__, "mujoco", mujoco.__version__, "numpy", numpy.__version__)'
+"$venv/bin/python" - "$req" <<'EOF'
+import sys
+from importlib.metadata import version
+names = [l.split("#", 1)[0].strip().split("==")[0].split("[")[0] for l in open(sys.argv[1])]
+print("make_venv.sh: ok:", ", ".join(f"{n} {version(n)}" for n in names if n))
+EOF
