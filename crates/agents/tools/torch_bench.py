@@ -47,6 +47,19 @@ class Critic(nn.Module):
         return self.run(self.q1, sa), (self.run(self.q2, sa) if self.q2 is not None else None)
 
 
+def measure(step, seconds):
+    """Warm up, run `step` for `seconds` (an even count), and print iterations per wall
+    second, then per CPU second of this process (the Rust bench reads both)."""
+    for _ in range(20):
+        step()
+    t0, c0 = time.perf_counter(), time.process_time()
+    k = 0
+    while time.perf_counter() - t0 < seconds or k % 2:
+        step()
+        k += 1
+    print(f"{k / (time.perf_counter() - t0):.1f} {k / (time.process_time() - c0):.1f}")
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--algo", default="td3")
@@ -101,15 +114,7 @@ def main():
                     for pp, tp in zip(net.parameters(), tgt.parameters()):
                         tp.data.copy_(0.005 * pp.data + (1 - 0.005) * tp.data)
 
-    for _ in range(20):
-        step()
-    t0, c0 = time.perf_counter(), time.process_time()
-    k = 0
-    while time.perf_counter() - t0 < args.seconds or k % 2:
-        step()
-        k += 1
-    # iterations per wall second, then per CPU second of this process
-    print(f"{k / (time.perf_counter() - t0):.1f} {k / (time.process_time() - c0):.1f}")
+    measure(step, args.seconds)
 
 
 if __name__ == "__main__":

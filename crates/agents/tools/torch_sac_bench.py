@@ -8,12 +8,13 @@ Usage: tools/.venv-torch/bin/python tools/torch_sac_bench.py --obs 11 --act 3 \
 --hidden 400 means 400-300 (the paper's sizes), anything else H-H.
 """
 import argparse
-import time
 
 import numpy as np
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
+
+from torch_bench import measure  # the same timing as the TD3 reference
 
 torch.set_num_threads(1)
 LOG_STD_MAX, LOG_STD_MIN = 2, -5
@@ -110,14 +111,7 @@ def main():
             for pp, tp in zip(net.parameters(), tgt.parameters()):
                 tp.data.copy_(0.005 * pp.data + (1 - 0.005) * tp.data)
 
-    for _ in range(20):
-        step()
-    t0, c0 = time.perf_counter(), time.process_time()
-    k = 0
-    while time.perf_counter() - t0 < args.seconds or k % 2:
-        step()
-        k += 1
-    print(f"{k / (time.perf_counter() - t0):.1f} {k / (time.process_time() - c0):.1f}")
+    measure(step, args.seconds)
 
 
 if __name__ == "__main__":
