@@ -4,12 +4,12 @@
 //! no overlapping labels, hover values, the per-seed toggle. Screenshots are kept under the
 //! test's output folder (`target/tmp/browser/screenshots/`).
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::Command;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::root;
 
 const COMMON: &str = r#"
 algorithms = ["td3", "ddpg"]
@@ -117,7 +117,7 @@ fn reports_of_every_kind_pass_the_browser_check() {
         std::fs::create_dir_all(&dir).unwrap();
         let spec = dir.join("spec.toml");
         std::fs::write(&spec, format!("name = \"{kind}\"\n{COMMON}\n{experiment}")).unwrap();
-        let run = Command::new(env!("CARGO_BIN_EXE_transfer-bench"))
+        let run = common::bin()
             .arg("run")
             .arg(&spec)
             .arg("--out")

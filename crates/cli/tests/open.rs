@@ -3,22 +3,15 @@
 //! TensorBoard events (read back with TensorBoard's own reader when its venv exists), the
 //! report of a copied folder needs no MuJoCo model file, and a log file gets plain progress.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_transfer-bench"))
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::{bin, root};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tb-open-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp_dir("open", name)
 }
 
 fn stderr(o: &std::process::Output) -> String {

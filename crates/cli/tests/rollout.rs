@@ -1,14 +1,12 @@
 //! `transfer-bench rollout --json` reproduces Gymnasium's recorded trajectories exactly, and
 //! bad input gets a clear error, not a panic.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
+use common::bin;
 use serde_json::Value;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_transfer-bench"))
-}
 
 fn parity_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../envs/tests/parity")

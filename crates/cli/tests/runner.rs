@@ -2,19 +2,16 @@
 //! uninterrupted run; a second runner on the same folder is refused; divergence of one run
 //! does not stop the others; a changed spec is refused.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_transfer-bench"))
-}
+use common::bin;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tb-runner-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp_dir("runner", name)
 }
 
 const TINY: &str = r#"

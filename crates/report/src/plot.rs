@@ -292,26 +292,19 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64, pw: f64) {
             fmt_tick(t)
         );
     }
-    for (i, label) in p.y_categories.iter().enumerate() {
-        let y = sy(i as f64);
+    // Grid lines with labels: the categories of a categorical axis, else numeric ticks.
+    let y_labels: Vec<(f64, String)> = if p.y_categories.is_empty() {
+        ticks(ylo, yhi).into_iter().map(|t| (sy(t), fmt_tick(t))).collect()
+    } else {
+        p.y_categories.iter().enumerate().map(|(i, l)| (sy(i as f64), esc(l))).collect()
+    };
+    for (y, label) in y_labels {
         let _ = write!(
             s,
-            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="{SMALL}">{}</text>"##,
+            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="{SMALL}">{label}</text>"##,
             x0 + pw,
             x0 - 6.0,
             y + 4.0,
-            esc(label)
-        );
-    }
-    for t in ticks(ylo, yhi).into_iter().filter(|_| p.y_categories.is_empty()) {
-        let y = sy(t);
-        let _ = write!(
-            s,
-            r##"<line x1="{x0}" y1="{y}" x2="{}" y2="{y}" stroke="#e6e6e6"/><text x="{}" y="{}" text-anchor="end" font-size="{SMALL}">{}</text>"##,
-            x0 + pw,
-            x0 - 6.0,
-            y + 4.0,
-            fmt_tick(t)
         );
     }
     let _ = write!(
