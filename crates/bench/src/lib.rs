@@ -14,9 +14,9 @@
 //! let spec = Spec::from_file(path)?;
 //! let compiled = plan::compile(&spec, 0.1)?; // every step count x 0.1
 //! let store = Store::new("results/fig4a-x0.1");
-//! let _lock = runner::lock(&store.dir)?;
-//! runner::prepare(&store, &compiled.plan, &std::fs::read_to_string(path).unwrap(), false)?;
-//! let opts = runner::RunOptions { jobs: 2, progress: true, stop: Default::default() };
+//! let _lock = runner::lock(&store.dir, None)?;
+//! runner::prepare(&store, &compiled.plan, &std::fs::read_to_string(path).unwrap(), false, None)?;
+//! let opts = runner::RunOptions { jobs: 2, progress: true, stop: Default::default(), only: None };
 //! let summary = runner::run(&compiled, &store, &opts)?;
 //! tb_report::write_report(&store.dir)?;
 //! println!("{} phases done", summary.done);
@@ -33,6 +33,7 @@ pub mod plan;
 mod progress;
 pub mod runner;
 pub mod settings;
+pub mod shard;
 pub mod spec;
 mod spec_lines;
 pub mod train;

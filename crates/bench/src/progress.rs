@@ -57,6 +57,15 @@ impl Progress {
         self.overall.set_message(msg);
     }
 
+    /// Prints a line above the bars (to stderr when there are none).
+    pub fn println(&self, line: String) {
+        if self.mode == Mode::Bars {
+            let _ = self.multi.println(line);
+        } else {
+            eprintln!("{line}");
+        }
+    }
+
     /// A job's display, labelled `label`, over `total` steps starting at `start`.
     pub fn job(&self, label: String, total: u64, start: u64) -> Job {
         let bar = (self.mode == Mode::Bars).then(|| {

@@ -1,18 +1,20 @@
 //! The runner: carries out a plan's nodes in parallel (one single-threaded job per core by
-//! default, parents before children), resumable, with one runner per results folder (lock).
+//! default, parents before children), resumable. One runner per results folder, or one per
+//! shard of it ([`crate::shard`]); each node is locked while it trains.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Instant;
 
-use tb_results::{Node, NodeStatus, Plan, Status, Store};
+use tb_results::{Node, NodeStatus, Plan, RunPlan, Status, Store};
 
 use crate::node::run_node;
 use crate::plan::Compiled;
 use crate::progress::Progress;
+use crate::shard::Shard;
 use crate::train::Outcome;
 use crate::BenchError;
 
@@ -23,8 +25,11 @@ pub struct RunOptions {
     pub jobs: usize,
     /// Show progress (bars on a terminal, plain lines otherwise).
     pub progress: bool,
-    /// Set to stop every job after its next checkpoint (Ctrl-C).
+    /// Set to stop every job after its next checkpoint (Ctrl-C, SIGTERM, SIGUSR1).
     pub stop: Arc<AtomicBool>,
+    /// The nodes to run (a shard's), all when `None`; their runs' manifests and logs are
+    /// written, the others' left to their own runners.
+    pub only: Option<BTreeSet<String>>,
 }
 
 /// What a run of the runner achieved.
@@ -40,38 +45,87 @@ pub struct RunSummary {
     pub blocked: usize,
     /// Nodes left unfinished (stopped, or not reached).
     pub unfinished: usize,
+    /// Nodes left to other shards.
+    pub elsewhere: usize,
     /// Wall time of this invocation, seconds.
     pub wall_s: f64,
 }
 
-/// Holds the folder's lock for as long as it lives.
+/// Holds a results folder's locks for as long as it lives.
 pub struct FolderLock {
-    _file: File,
+    _files: Vec<File>,
 }
 
-/// Takes the exclusive lock of results folder `dir`; a second runner gets a clear error.
-pub fn lock(dir: &Path) -> Result<FolderLock, BenchError> {
-    std::fs::create_dir_all(dir).map_err(|e| BenchError::io(dir, e))?;
-    let path = dir.join(".lock");
-    let file = File::options()
+fn open_lock(path: &Path) -> Result<File, BenchError> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| BenchError::io(dir, e))?;
+    }
+    File::options()
         .create(true)
         .truncate(false)
         .write(true)
-        .open(&path)
-        .map_err(|e| BenchError::io(&path, e))?;
-    match file.try_lock() {
-        Ok(()) => Ok(FolderLock { _file: file }),
-        Err(_) => Err(BenchError::invalid(format!(
-            "{} is in use by another `transfer-bench run` (lock {}); wait for it to finish or use another --out",
-            dir.display(),
-            path.display()
-        ))),
+        .open(path)
+        .map_err(|e| BenchError::io(path, e))
+}
+
+fn in_use(dir: &Path, what: &str, path: &Path) -> BenchError {
+    BenchError::invalid(format!(
+        "{} is in use by another `transfer-bench run`{what} (lock {}); wait for it to finish or use another --out",
+        dir.display(),
+        path.display()
+    ))
+}
+
+/// Takes the lock of results folder `dir`: exclusive for a whole-plan runner; for a runner of
+/// `shard`, the folder shared with the other shards and the shard exclusive. A second runner
+/// of the same folder (or shard) gets a clear error.
+pub fn lock(dir: &Path, shard: Option<Shard>) -> Result<FolderLock, BenchError> {
+    let path = dir.join(".lock");
+    let folder = open_lock(&path)?;
+    let Some(shard) = shard else {
+        return match folder.try_lock() {
+            Ok(()) => Ok(FolderLock { _files: vec![folder] }),
+            Err(_) => Err(in_use(dir, "", &path)),
+        };
+    };
+    if folder.try_lock_shared().is_err() {
+        return Err(in_use(dir, " without --shard", &path));
+    }
+    let path = dir.join(format!(".lock-shard-{}-of-{}", shard.index, shard.count));
+    let own = open_lock(&path)?;
+    match own.try_lock() {
+        Ok(()) => Ok(FolderLock { _files: vec![folder, own] }),
+        Err(_) => Err(in_use(dir, &format!(" on shard {shard}"), &path)),
     }
 }
 
+/// Whether node `id` is being trained by some process now (its lock is held).
+pub fn node_busy(store: &Store, id: &str) -> bool {
+    let path = store.node_dir(id).join(".lock");
+    match File::options().write(true).open(&path) {
+        Ok(f) => f.try_lock_shared().is_err(),
+        Err(_) => false,
+    }
+}
+
+/// Takes node `id`'s lock for as long as its training runs; `None` when another process
+/// holds it.
+fn lock_node(store: &Store, id: &str) -> Result<Option<File>, BenchError> {
+    let f = open_lock(&store.node_dir(id).join(".lock"))?;
+    Ok(f.try_lock().is_ok().then_some(f))
+}
+
 /// Checks the folder against `plan`, removes the temp files a killed run left, and records
-/// the spec and plan in it. Call it holding the folder's [`lock`].
-pub fn prepare(store: &Store, plan: &Plan, spec_text: &str, force: bool) -> Result<(), BenchError> {
+/// the spec and plan in it. Call it holding the folder's [`lock`]. With `only` (a shard's
+/// nodes) it cleans only those nodes' and their runs' folders, since other shards may be
+/// writing into theirs, and writes the plan only when the folder has none or another one.
+pub fn prepare(
+    store: &Store,
+    plan: &Plan,
+    spec_text: &str,
+    force: bool,
+    only: Option<&BTreeSet<String>>,
+) -> Result<(), BenchError> {
     if let Some(old) = store.read_plan()? {
         if old.hash != plan.hash && !force {
             return Err(BenchError::invalid(format!(
@@ -82,8 +136,22 @@ pub fn prepare(store: &Store, plan: &Plan, spec_text: &str, force: bool) -> Resu
             )));
         }
     }
-    tb_util::fs::remove_stale_temps(&store.dir)?;
-    Ok(store.write_plan(plan, spec_text)?)
+    let Some(only) = only else {
+        tb_util::fs::remove_stale_temps(&store.dir)?;
+        return Ok(store.write_plan(plan, spec_text)?);
+    };
+    for id in only {
+        tb_util::fs::remove_stale_temps(&store.node_dir(id))?;
+    }
+    for r in plan.runs.iter().filter(|r| r.phases.iter().all(|p| only.contains(&p.node))) {
+        tb_util::fs::remove_stale_temps(&store.run_dir(&r.id))?;
+    }
+    let same = store.read_plan()?.is_some_and(|old| old == *plan)
+        && std::fs::read_to_string(store.dir.join("spec.toml")).is_ok_and(|t| t == spec_text);
+    if !same {
+        store.write_plan(plan, spec_text)?;
+    }
+    Ok(())
 }
 
 /// Where a node stands in this invocation.
@@ -101,8 +169,11 @@ enum State {
     Failed,
     /// Not to be run: an ancestor diverged or failed.
     Blocked,
-    /// Stopped after a checkpoint (Ctrl-C); resumes on the next invocation.
+    /// Stopped after a checkpoint (Ctrl-C), or being trained by another process; resumes on
+    /// the next invocation.
     Stopped,
+    /// Another shard's.
+    Elsewhere,
 }
 
 /// What a job should do next.
@@ -125,9 +196,17 @@ struct Scheduler<'a> {
 impl<'a> Scheduler<'a> {
     /// The states from the stored statuses (a failure or block is retried on a rerun;
     /// divergence is a result).
-    fn new(plan: &'a Plan, store: &Store) -> Result<Self, BenchError> {
+    fn new(
+        plan: &'a Plan,
+        store: &Store,
+        only: Option<&BTreeSet<String>>,
+    ) -> Result<Self, BenchError> {
         let mut state = BTreeMap::new();
         for n in &plan.nodes {
+            if only.is_some_and(|o| !o.contains(&n.id)) {
+                state.insert(n.id.as_str(), State::Elsewhere);
+                continue;
+            }
             let s = match store.node_status(&n.id)?.status {
                 Status::Done => State::Done,
                 Status::Diverged => State::Diverged,
@@ -204,19 +283,24 @@ pub fn run(
 ) -> Result<RunSummary, BenchError> {
     let plan = &compiled.plan;
     let started = Instant::now();
-    let sched = Scheduler::new(plan, store)?;
-    for run in &plan.runs {
+    let only = opts.only.as_ref();
+    let sched = Scheduler::new(plan, store, only)?;
+    let mine = |id: &str| only.is_none_or(|o| o.contains(id));
+    let runs: Vec<&RunPlan> =
+        plan.runs.iter().filter(|r| r.phases.iter().all(|p| mine(&p.node))).collect();
+    for run in &runs {
         store.write_manifest(plan, run)?;
     }
-    let total_steps: u64 = plan.nodes.iter().map(|n| n.steps).sum();
+    let nodes: Vec<&Node> = plan.nodes.iter().filter(|n| mine(&n.id)).collect();
+    let total_steps: u64 = nodes.iter().map(|n| n.steps).sum();
     // Steps already done: finished nodes and the checkpointed part of unfinished ones.
     let mut done_steps = 0;
-    for n in &plan.nodes {
+    for n in &nodes {
         done_steps += store.node_status(&n.id)?.phase_step.min(n.steps);
     }
     let progress = Progress::new(opts.progress, &plan.name, total_steps, done_steps);
     let phases_done = AtomicUsize::new(sched.state.values().filter(|s| **s == State::Done).count());
-    let message = |n: usize| format!("{n}/{} phases done", plan.nodes.len());
+    let message = |n: usize| format!("{n}/{} phases done", nodes.len());
     progress.set_message(message(phases_done.load(Ordering::Relaxed)));
     let shared = (Mutex::new(sched), Condvar::new());
     let failures: Mutex<Vec<(String, String)>> = Mutex::default();
@@ -233,6 +317,17 @@ pub fn run(
                             Next::Finished => return,
                         }
                     }
+                };
+                let Ok(Some(_node_lock)) = lock_node(store, &node.id) else {
+                    // Another process (a shard of another split) trains it; leave it.
+                    progress.println(format!(
+                        "{}: being trained by another process; skipped",
+                        job_label(plan, node)
+                    ));
+                    let (lock, cvar) = &shared;
+                    lock.lock().unwrap_or_else(|e| e.into_inner()).finish(&node.id, State::Stopped);
+                    cvar.notify_all();
+                    continue;
                 };
                 let status = store.node_status(&node.id).map_or(0, |s| s.phase_step);
                 let job = progress.job(job_label(plan, node), node.steps, status);
@@ -298,9 +393,10 @@ pub fn run(
                 store.set_node_status(&n.id, &NodeStatus { status: Status::Blocked, ..s })?;
             }
             State::Waiting | State::Running | State::Stopped => summary.unfinished += 1,
+            State::Elsewhere => summary.elsewhere += 1,
         }
     }
-    for run in &plan.runs {
+    for run in &runs {
         store.write_run_logs(run, plan.loop_config.tensorboard)?;
         store.write_manifest(plan, run)?;
     }

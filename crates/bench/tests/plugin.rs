@@ -230,9 +230,9 @@ fn a_registered_algorithm_runs_end_to_end_beside_td3() {
     let compiled = plan::compile(&spec, 1.0).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let store = Store::new(dir.path());
-    let _lock = runner::lock(&store.dir).unwrap();
-    runner::prepare(&store, &compiled.plan, &text, false).unwrap();
-    let opts = RunOptions { jobs: 2, progress: false, stop: Default::default() };
+    let _lock = runner::lock(&store.dir, None).unwrap();
+    runner::prepare(&store, &compiled.plan, &text, false, None).unwrap();
+    let opts = RunOptions { jobs: 2, progress: false, stop: Default::default(), only: None };
     let summary = runner::run(&compiled, &store, &opts).unwrap();
     assert_eq!((summary.done, summary.failed.len()), (compiled.plan.nodes.len(), 0), "{summary:?}");
     let files = tb_report::write_report(dir.path()).unwrap();

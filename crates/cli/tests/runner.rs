@@ -119,7 +119,8 @@ fn killed_runner_resumes_to_bitwise_identical_results() {
         child.wait().unwrap();
     }
     assert!(kills >= 1, "the runner finished before it could be killed");
-    // Ctrl-C (SIGINT): the jobs write a checkpoint and the runner exits cleanly.
+    // Ctrl-C (SIGINT): the jobs write a checkpoint and the runner exits with 75 (rerun to
+    // resume) when something is left.
     let mut child = bin()
         .arg("run")
         .arg(&spec)
@@ -137,7 +138,11 @@ fn killed_runner_resumes_to_bitwise_identical_results() {
     let out = child.wait_with_output().unwrap();
     if interrupted {
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.success(), "Ctrl-C exits cleanly: {err}");
+        let code = out.status.code();
+        assert!(
+            code == Some(75) || code == Some(0),
+            "Ctrl-C exits 75 (or 0 if all was done): {err}"
+        );
         assert!(err.contains("stopping") || err.contains("phases done"), "{err}");
     }
     let out = run(&spec, &b, &[]);

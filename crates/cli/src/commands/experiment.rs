@@ -1,17 +1,22 @@
 //! `transfer-bench run`, `plan` and `export`: experiments from a spec.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::Ordering;
 
 use anyhow::{bail, Context};
 use tb_bench::estimate::{fmt_duration, wall_seconds};
 use tb_bench::plan::{self, Compiled};
 use tb_bench::runner::{self, RunOptions};
+use tb_bench::shard::{self, Shard};
 use tb_bench::spec::Spec;
-use tb_results::{Plan, Store};
+use tb_results::{Plan, Status, Store};
 
-fn default_jobs() -> usize {
+use super::signals::stop_flag;
+
+/// Exit status of a run stopped before its end (a signal): rerun to resume (EX_TEMPFAIL).
+pub const EXIT_UNFINISHED: i32 = 75;
+
+pub fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
@@ -21,7 +26,10 @@ fn default_jobs() -> usize {
   transfer-bench run experiments/paper/fig4a.toml --scale 0.1
   transfer-bench run my_spec.toml --out results/my_spec --jobs 2
 Rerunning the same command resumes: finished phases are skipped, unfinished ones continue from
-their last checkpoint. Ctrl-C stops after writing a checkpoint.")]
+their last checkpoint. Ctrl-C, SIGTERM or SIGUSR1 stop after writing a checkpoint (exit status
+75: rerun to resume).
+On a cluster: `--shard I/N` runs shard I (0-based) of N; in a Slurm array task the shard comes
+from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT (see `transfer-bench slurm`, docs/cluster.md).")]
 pub struct RunArgs {
     /// The spec (TOML), see docs/spec.md.
     spec: PathBuf,
@@ -40,6 +48,13 @@ pub struct RunArgs {
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
+    /// Run only shard I of N (0-based): whole independent trees of the plan, balanced by cost.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
+    /// The number of shards when the index comes from the environment (Kubernetes'
+    /// JOB_COMPLETION_INDEX; Slurm's array count is read from SLURM_ARRAY_TASK_COUNT).
+    #[arg(long, value_name = "N", conflicts_with = "shard")]
+    shards: Option<usize>,
 }
 
 /// Print the runs and phases of a spec, the training steps and a wall-time estimate.
@@ -57,6 +72,9 @@ pub struct PlanArgs {
     /// Print the plan as JSON.
     #[arg(long)]
     json: bool,
+    /// Print how the plan splits into N shards (`run --shard I/N`), with each one's estimate.
+    #[arg(long, value_name = "N")]
+    shards: Option<usize>,
 }
 
 /// Write report.html, report.md, metrics.csv and plots/ for a results folder.
@@ -103,21 +121,8 @@ pub fn default_out(plan: &Plan) -> PathBuf {
     }
 }
 
-/// Installs the Ctrl-C handler: the first stops jobs after a checkpoint, the second exits.
-pub fn stop_flag() -> Arc<AtomicBool> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    let _ = ctrlc::set_handler(move || {
-        if s.swap(true, Ordering::SeqCst) {
-            eprintln!("\nsecond Ctrl-C: exiting without a checkpoint");
-            std::process::exit(130);
-        }
-        eprintln!("\nstopping: each job writes a checkpoint; rerun the same command to resume");
-    });
-    stop
-}
-
-/// Runs a plan into `out`, printing a summary; the error lists failed phases.
+/// Runs a plan (or one shard of it) into `out`, printing a summary; the error lists failed
+/// phases. Exits with [`EXIT_UNFINISHED`] when a signal stopped it before the end.
 pub fn execute(
     compiled: &Compiled,
     spec_text: &str,
@@ -125,18 +130,26 @@ pub fn execute(
     jobs: usize,
     force: bool,
     progress: bool,
+    shard: Option<Shard>,
 ) -> anyhow::Result<()> {
     let plan = &compiled.plan;
     let store = Store::new(out);
-    let _lock = runner::lock(out)?;
-    runner::prepare(&store, plan, spec_text, force)?;
-    let opts = RunOptions { jobs, progress, stop: stop_flag() };
+    let only = shard.map(|s| shard::work(plan, s).nodes);
+    let _lock = runner::lock(out, shard)?;
+    runner::prepare(&store, plan, spec_text, force, only.as_ref())?;
+    if let Some(s) = shard {
+        shard::record(&store, s, jobs)?;
+        let n = only.as_ref().map_or(0, |o| o.len());
+        eprintln!("shard {s}: {n} of {} phases", plan.nodes.len());
+    }
+    let stop = stop_flag();
+    let opts = RunOptions { jobs, progress, stop: stop.clone(), only };
     let s = runner::run(compiled, &store, &opts)?;
+    let label = shard.map_or(plan.name.clone(), |sh| format!("{} shard {sh}", plan.name));
     eprintln!(
-        "{}: {} of {} phases done, {} diverged, {} blocked, {} failed, {} unfinished, in {}; results in {}",
-        plan.name,
+        "{label}: {} of {} phases done, {} diverged, {} blocked, {} failed, {} unfinished, in {}; results in {}",
         s.done,
-        plan.nodes.len(),
+        plan.nodes.len() - s.elsewhere,
         s.diverged,
         s.blocked,
         s.failed.len(),
@@ -150,20 +163,82 @@ pub fn execute(
     if s.unfinished > 0 {
         eprintln!("unfinished: rerun the same command to resume");
     }
-    match tb_report::write_report(out) {
-        Ok(r) => eprintln!("report: {}", r.html.display()),
-        Err(e) => eprintln!("could not write the report: {e}"),
+    // A shard writes the report only once every shard has finished (the last one does).
+    let all_ended = shard.is_none() || all_nodes_ended(&store, plan)?;
+    if all_ended {
+        match tb_report::write_report(out) {
+            Ok(r) => eprintln!("report: {}", r.html.display()),
+            Err(e) => eprintln!("could not write the report: {e}"),
+        }
+    } else {
+        eprintln!(
+            "other shards are not done: `transfer-bench report {}` once they are",
+            out.display()
+        );
     }
     if !s.failed.is_empty() {
         bail!("{} phase(s) failed", s.failed.len());
     }
+    if s.unfinished > 0 && stop.load(Ordering::Relaxed) {
+        std::process::exit(EXIT_UNFINISHED);
+    }
     Ok(())
 }
 
+/// Whether every node of the plan is done or diverged.
+fn all_nodes_ended(store: &Store, plan: &Plan) -> anyhow::Result<bool> {
+    for n in &plan.nodes {
+        if !matches!(store.node_status(&n.id)?.status, Status::Done | Status::Diverged) {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+/// The shard to run: `--shard`, else the scheduler's environment (with a line saying so).
+fn shard_of(a: &RunArgs) -> anyhow::Result<Option<Shard>> {
+    if let Some(s) = a.shard {
+        return Ok(Some(s));
+    }
+    let found = shard::from_env(|k| std::env::var(k).ok(), a.shards)?;
+    if let Some((s, source)) = &found {
+        eprintln!("shard {s} from {source}");
+    } else if let Some(n) = a.shards {
+        bail!("--shards {n} needs the shard index from JOB_COMPLETION_INDEX or SLURM_ARRAY_TASK_ID; neither is set (use --shard I/{n})");
+    }
+    Ok(found.map(|(s, _)| s))
+}
+
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
+    let shard = shard_of(&a)?;
     let (compiled, text) = load_plan(&a.spec, a.scale)?;
     let out = a.out.unwrap_or_else(|| default_out(&compiled.plan));
-    execute(&compiled, &text, &out, a.jobs.unwrap_or_else(default_jobs), a.force, !a.quiet)
+    let jobs = a.jobs.unwrap_or_else(default_jobs);
+    execute(&compiled, &text, &out, jobs, a.force, !a.quiet, shard)
+}
+
+/// Prints how `plan` splits into `n` shards.
+fn print_shards(plan: &Plan, n: usize, jobs: usize) {
+    let trees = shard::trees(plan).len();
+    println!(
+        "{} shards of {} independent trees (the largest useful number of shards is {trees}):",
+        n.max(1),
+        trees
+    );
+    for (i, ts) in shard::assign(plan, n).iter().enumerate() {
+        let cost: f64 = ts.iter().map(|t| t.cost_s).sum();
+        let nodes: usize = ts.iter().map(|t| t.nodes.len()).sum();
+        let runs: Vec<&str> = ts.iter().flat_map(|t| t.runs.iter().map(String::as_str)).collect();
+        println!(
+            "  shard {i}/{n}: {} runs, {nodes} phases, estimated {} on one core ({} with {jobs} jobs)",
+            runs.len(),
+            fmt_duration(cost),
+            fmt_duration(cost / jobs.max(1) as f64),
+        );
+        for r in runs {
+            println!("    {r}");
+        }
+    }
 }
 
 pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
@@ -174,6 +249,13 @@ pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let jobs = a.jobs.unwrap_or_else(default_jobs);
+    if let Some(n) = a.shards {
+        if n == 0 {
+            bail!("--shards 0: give at least 1");
+        }
+        print_shards(plan, n, jobs);
+        return Ok(());
+    }
     println!(
         "{} (plan {}, scale {}): {} runs, {} training phases",
         plan.name,

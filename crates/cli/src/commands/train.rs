@@ -114,7 +114,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         report: Default::default(),
     };
     let compiled = plan::compile(&spec, 1.0)?;
-    execute(&compiled, &spec_text(&a, &settings), &a.out, 1, a.force, !a.quiet)?;
+    execute(&compiled, &spec_text(&a, &settings), &a.out, 1, a.force, !a.quiet, None)?;
     let store = Store::new(&a.out);
     let run = &compiled.plan.runs[0];
     let rows = store.run_rows(run)?;
