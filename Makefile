@@ -2,7 +2,7 @@
 # Each target does the set-up it needs first (scripts/setup.sh is idempotent).
 CARGO ?= cargo
 
-.PHONY: setup demo test bench lint gym-venv
+.PHONY: setup demo test test-slurm bench lint gym-venv
 
 setup:
 	@bash scripts/setup.sh
@@ -14,6 +14,11 @@ demo: setup
 
 test: setup
 	$(CARGO) test --workspace --release
+
+# The sweep on a real single-node Slurm (installs and starts it: scripts/slurm-up.sh).
+test-slurm: setup
+	bash scripts/slurm-up.sh
+	TB_SLURM=1 $(CARGO) test --release -p transfer-bench --test slurm
 
 bench: setup
 	$(CARGO) run --release -p transfer-bench -- bench-envs

@@ -436,6 +436,29 @@ mod tests {
     }
 
     #[test]
+    fn shards_share_the_folder_but_not_a_shard_and_a_whole_runner_excludes_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (Shard::new(0, 2).unwrap(), Shard::new(1, 2).unwrap());
+        let first = lock(dir.path(), Some(a)).unwrap();
+        let other = lock(dir.path(), Some(b)).unwrap();
+        let e = lock(dir.path(), Some(a)).err().unwrap().to_string();
+        assert!(e.contains("in use") && e.contains("shard 0/2"), "{e}");
+        let e = lock(dir.path(), None).err().unwrap().to_string();
+        assert!(e.contains("in use"), "{e}");
+        drop((first, other));
+        let whole = lock(dir.path(), None).unwrap();
+        let e = lock(dir.path(), Some(a)).err().unwrap().to_string();
+        assert!(e.contains("without --shard"), "{e}");
+        drop(whole);
+        // A node lock: held, the node is busy and cannot be taken twice.
+        let store = Store::new(dir.path());
+        let held = lock_node(&store, "n").unwrap().unwrap();
+        assert!(node_busy(&store, "n") && lock_node(&store, "n").unwrap().is_none());
+        drop(held);
+        assert!(!node_busy(&store, "n"));
+    }
+
+    #[test]
     fn parents_first_children_of_a_divergence_blocked_nothing_new_when_stopping() {
         // a -> b -> c, d alone.
         let p = plan(vec![

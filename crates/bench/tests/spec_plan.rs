@@ -166,3 +166,61 @@ fn suite_presets_plan_every_env_and_all_three_algorithms() {
         .iter()
         .any(|r| r.algo == "sac" && r.agent["hidden"] == serde_json::json!([400, 300])));
 }
+
+#[test]
+fn shards_of_every_preset_hold_whole_trees_once_and_are_balanced() {
+    use std::collections::BTreeMap;
+    use tb_bench::shard::{assign, trees, work, Shard};
+    let mut files = Vec::new();
+    for sub in ["experiments/paper", "experiments/suite"] {
+        for e in std::fs::read_dir(root().join(sub)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                files.push(p);
+            }
+        }
+    }
+    assert!(files.len() >= 7, "{files:?}");
+    for f in files {
+        let plan = compile(&Spec::from_file(&f).unwrap(), 1.0).unwrap().plan;
+        let t = trees(&plan);
+        // A node's parent and every phase of a run lie in the node's tree.
+        let tree_of: BTreeMap<&str, usize> = t
+            .iter()
+            .enumerate()
+            .flat_map(|(i, t)| t.nodes.iter().map(move |n| (n.as_str(), i)))
+            .collect();
+        assert_eq!(tree_of.len(), plan.nodes.len(), "{f:?}: every node in one tree");
+        for n in &plan.nodes {
+            if let Some(p) = &n.parent {
+                assert_eq!(tree_of[p.as_str()], tree_of[n.id.as_str()], "{f:?}");
+            }
+        }
+        for r in &plan.runs {
+            let first = tree_of[r.phases[0].node.as_str()];
+            assert!(r.phases.iter().all(|p| tree_of[p.node.as_str()] == first), "{f:?} {}", r.id);
+        }
+        for n in [1, 2, 3, t.len(), t.len() + 2] {
+            let shards = assign(&plan, n);
+            assert_eq!(shards.len(), n);
+            let mut nodes = Vec::new();
+            let mut runs = 0;
+            for i in 0..n {
+                let w = work(&plan, Shard::new(i, n).unwrap());
+                nodes.extend(w.nodes);
+                runs += w.runs.len();
+            }
+            nodes.sort();
+            let mut all: Vec<String> = plan.nodes.iter().map(|n| n.id.clone()).collect();
+            all.sort();
+            assert_eq!(nodes, all, "{f:?} {n} shards: every node exactly once");
+            assert_eq!(runs, plan.runs.len(), "{f:?} {n} shards: every run once");
+            // Longest first: no shard exceeds another by more than the largest tree.
+            let load: Vec<f64> = shards.iter().map(|s| s.iter().map(|t| t.cost_s).sum()).collect();
+            let largest = t.iter().map(|t| t.cost_s).fold(0.0, f64::max);
+            let (lo, hi) = load.iter().fold((f64::MAX, 0.0_f64), |(a, b), &x| (a.min(x), b.max(x)));
+            assert!(hi - lo <= largest + 1e-9, "{f:?} {n}: loads {load:?}");
+            assert_eq!(shards, assign(&plan, n), "deterministic");
+        }
+    }
+}
