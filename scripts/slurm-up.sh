@@ -6,8 +6,8 @@
 set -euo pipefail
 if [ "$(id -u)" = 0 ]; then as_root=(); else as_root=(sudo); fi
 
-if sinfo -h -o %T 2>/dev/null | grep -qx idle; then
-    echo "slurm: already up"; exit 0
+if command -v sinfo >/dev/null && sinfo -h -o %T 2>/dev/null | grep -qxE 'idle|mixed|allocated'; then
+    echo "slurm: already up"; sinfo; exit 0
 fi
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     "${as_root[@]}" apt-get update -qq

@@ -32,6 +32,11 @@ enum Command {
 fn main() {
     // No logger: tb-envs prints MuJoCo's warnings to stderr (`mujoco: ...`), keeping `--json`
     // output on stdout clean, and the plot renderer's `log` messages are dropped.
+    // `transfer-bench plan ... | head` ends quietly, as other Unix tools do, instead of a panic
+    // on the closed pipe. SAFETY: called first thing, before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => commands::experiment::run(a),
