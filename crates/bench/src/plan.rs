@@ -95,9 +95,12 @@ fn run_id(experiment: &str, condition: &str, algo: &str, seed: u64) -> String {
 
 impl Builder<'_> {
     fn run(&mut self, r: RunSpec) -> Result<(), BenchError> {
-        for agent in self.agents.clone() {
-            let algo = agent.algorithm();
-            let config = agent.to_json();
+        // Built-in algorithms with their configs, then external ones (configs of their own).
+        let mut algos: Vec<(String, Value)> =
+            self.agents.iter().map(|a| (a.algorithm().to_string(), a.to_json())).collect();
+        algos.extend(self.spec.external.iter().map(|n| (n.clone(), json!({"external": true}))));
+        for (algo, config) in &algos {
+            let algo = algo.as_str();
             for &seed in &self.spec.seeds {
                 let id = run_id(r.experiment, &r.condition, algo, seed);
                 // The loop's training settings only: diagnostics settings keep finished nodes.
@@ -313,6 +316,7 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                 Some((a.algorithm().to_string(), entry.default_config().to_json()))
             })
             .collect(),
+        external: spec.external.clone(),
         runs: b.runs,
         nodes,
     };
@@ -346,6 +350,10 @@ fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
         let (Some(parent), Some(t)) = (&node.parent, &node.transfer_in) else {
             continue;
         };
+        // An external algorithm's layers are its own business.
+        if c.plan.is_external(&node.algo) {
+            continue;
+        }
         let Some(src) = c.plan.node(parent) else {
             continue;
         };

@@ -47,6 +47,8 @@ pub struct RunSummary {
     pub unfinished: usize,
     /// Nodes left to other shards.
     pub elsewhere: usize,
+    /// Nodes of external algorithms (recorded from Python, never run here).
+    pub external: usize,
     /// Wall time of this invocation, seconds.
     pub wall_s: f64,
 }
@@ -80,22 +82,34 @@ fn in_use(dir: &Path, what: &str, path: &Path) -> BenchError {
 /// `shard`, the folder shared with the other shards and the shard exclusive. A second runner
 /// of the same folder (or shard) gets a clear error.
 pub fn lock(dir: &Path, shard: Option<Shard>) -> Result<FolderLock, BenchError> {
+    match shard {
+        None => {
+            let path = dir.join(".lock");
+            let folder = open_lock(&path)?;
+            match folder.try_lock() {
+                Ok(()) => Ok(FolderLock { _files: vec![folder] }),
+                Err(_) => Err(in_use(dir, "", &path)),
+            }
+        }
+        Some(s) => {
+            lock_part(dir, &format!("shard-{}-of-{}", s.index, s.count), &format!("shard {s}"))
+        }
+    }
+}
+
+/// Takes the folder shared with other parts (shards, recorders of external algorithms) and
+/// part `name` exclusive (`DIR/.lock-NAME`); `what` names the part in the error.
+pub fn lock_part(dir: &Path, name: &str, what: &str) -> Result<FolderLock, BenchError> {
     let path = dir.join(".lock");
     let folder = open_lock(&path)?;
-    let Some(shard) = shard else {
-        return match folder.try_lock() {
-            Ok(()) => Ok(FolderLock { _files: vec![folder] }),
-            Err(_) => Err(in_use(dir, "", &path)),
-        };
-    };
     if folder.try_lock_shared().is_err() {
         return Err(in_use(dir, " without --shard", &path));
     }
-    let path = dir.join(format!(".lock-shard-{}-of-{}", shard.index, shard.count));
+    let path = dir.join(format!(".lock-{name}"));
     let own = open_lock(&path)?;
     match own.try_lock() {
         Ok(()) => Ok(FolderLock { _files: vec![folder, own] }),
-        Err(_) => Err(in_use(dir, &format!(" on shard {shard}"), &path)),
+        Err(_) => Err(in_use(dir, &format!(" on {what}"), &path)),
     }
 }
 
@@ -110,7 +124,7 @@ pub fn node_busy(store: &Store, id: &str) -> bool {
 
 /// Takes node `id`'s lock for as long as its training runs; `None` when another process
 /// holds it.
-fn lock_node(store: &Store, id: &str) -> Result<Option<File>, BenchError> {
+pub fn lock_node(store: &Store, id: &str) -> Result<Option<File>, BenchError> {
     let f = open_lock(&store.node_dir(id).join(".lock"))?;
     Ok(f.try_lock().is_ok().then_some(f))
 }
@@ -174,6 +188,8 @@ enum State {
     Stopped,
     /// Another shard's.
     Elsewhere,
+    /// An external algorithm's: recorded by its own code, never run here.
+    External,
 }
 
 /// What a job should do next.
@@ -205,6 +221,10 @@ impl<'a> Scheduler<'a> {
         for n in &plan.nodes {
             if only.is_some_and(|o| !o.contains(&n.id)) {
                 state.insert(n.id.as_str(), State::Elsewhere);
+                continue;
+            }
+            if plan.is_external(&n.algo) {
+                state.insert(n.id.as_str(), State::External);
                 continue;
             }
             let s = match store.node_status(&n.id)?.status {
@@ -285,7 +305,10 @@ pub fn run(
     let started = Instant::now();
     let only = opts.only.as_ref();
     let sched = Scheduler::new(plan, store, only)?;
-    let mine = |id: &str| only.is_none_or(|o| o.contains(id));
+    let mine = |id: &str| {
+        only.is_none_or(|o| o.contains(id))
+            && plan.node(id).is_some_and(|n| !plan.is_external(&n.algo))
+    };
     let runs: Vec<&RunPlan> =
         plan.runs.iter().filter(|r| r.phases.iter().all(|p| mine(&p.node))).collect();
     for run in &runs {
@@ -394,6 +417,7 @@ pub fn run(
             }
             State::Waiting | State::Running | State::Stopped => summary.unfinished += 1,
             State::Elsewhere => summary.elsewhere += 1,
+            State::External => summary.external += 1,
         }
     }
     for run in &runs {
@@ -430,6 +454,7 @@ mod tests {
             loop_config: Default::default(),
             report: Default::default(),
             agent_defaults: Default::default(),
+            external: vec![],
             runs: vec![],
             nodes,
         }

@@ -105,6 +105,9 @@ pub struct Spec {
     /// The algorithms to run, each with its full config (defaults, then the common `[agent]`
     /// fields, then `[agent.NAME]`), typed and validated.
     pub agents: Vec<AgentConfig>,
+    /// Algorithms trained outside transfer-bench (a researcher's own, in Python), whose runs
+    /// the plan holds and `transfer_bench.Recorder` fills (`external_algorithms`).
+    pub external: Vec<String>,
     /// Seeds.
     pub seeds: Vec<u64>,
     /// Loop options.
@@ -309,7 +312,16 @@ fn join(path: &str, key: &str) -> String {
     }
 }
 
-const TOP_KEYS: &[&str] = &["name", "algorithms", "seeds", "agent", "loop", "report", "experiment"];
+const TOP_KEYS: &[&str] = &[
+    "name",
+    "algorithms",
+    "external_algorithms",
+    "seeds",
+    "agent",
+    "loop",
+    "report",
+    "experiment",
+];
 
 impl Spec {
     /// Reads and validates a spec file.
@@ -344,6 +356,7 @@ impl Spec {
         c.keys(&doc, "", TOP_KEYS);
         let name = c.string(&doc, "", "name", None).unwrap_or_default();
         let algorithms = parse_algorithms(&mut c, doc.get("algorithms"));
+        let external = parse_external(&mut c, doc.get("external_algorithms"));
         let seeds = parse_seeds(&mut c, doc.get("seeds"));
         let agents = parse_agent(&mut c, doc.get("agent"), &algorithms);
         // Layer names of each algorithm, from its config (or its defaults when the config
@@ -404,7 +417,7 @@ impl Spec {
             Some(_) => c.problem("experiment", "expected [[experiment]] tables"),
         }
         if c.problems.is_empty() {
-            Ok(Spec { name, agents, seeds, loop_config, experiments, report })
+            Ok(Spec { name, agents, external, seeds, loop_config, experiments, report })
         } else {
             c.problems.sort_by_key(|(l, _)| *l);
             Err(c.problems.into_iter().map(|(l, m)| format!("{l}: {m}")).collect())
@@ -438,6 +451,41 @@ fn parse_algorithms(c: &mut Check, v: Option<&toml::Value>) -> Vec<&'static str>
     }
     if out.is_empty() && c.problems.is_empty() {
         c.problem("algorithms", format!("empty; valid: {valid}"));
+    }
+    out
+}
+
+/// `external_algorithms = ["my_sac"]`: names of the researcher's own algorithms (lowercase
+/// letters, digits, `_`; not a registered algorithm's name).
+fn parse_external(c: &mut Check, v: Option<&toml::Value>) -> Vec<String> {
+    let Some(v) = v else {
+        return Vec::new();
+    };
+    let Some(items) = v.as_array() else {
+        c.problem("external_algorithms", "expected an array of names, e.g. [\"my_sac\"]");
+        return Vec::new();
+    };
+    let mut out: Vec<String> = Vec::new();
+    for (i, a) in items.iter().enumerate() {
+        let path = format!("external_algorithms[{i}]");
+        let Some(name) = a.as_str() else {
+            c.problem(&path, "expected a string");
+            continue;
+        };
+        let well_formed = name.starts_with(|ch: char| ch.is_ascii_lowercase())
+            && name.chars().all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '_');
+        if !well_formed {
+            c.problem(
+                &path,
+                format!("`{name}`: use lowercase letters, digits and `_`, starting with a letter"),
+            );
+        } else if registry::find(name).is_ok() {
+            c.problem(&path, format!("`{name}` is a built-in algorithm; list it in `algorithms`, or give yours another name"));
+        } else if out.iter().any(|o| o == name) {
+            c.problem(&path, "listed twice");
+        } else {
+            out.push(name.to_string());
+        }
     }
     out
 }

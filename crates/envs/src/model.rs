@@ -29,17 +29,52 @@ pub fn read_and_validate(id: &str, path: &Path, changes: &[Change]) -> Result<St
     Ok(xml)
 }
 
-/// Parses `path`, applies `changes` in order to the spec and compiles it.
-pub fn compile(id: &str, path: &Path, changes: &[Change]) -> Result<MjModel, EnvError> {
+/// The spec of `path` with `changes` applied in order.
+fn changed_spec(id: &str, path: &Path, changes: &[Change]) -> Result<MjSpec, EnvError> {
     route_mujoco_log();
     read_and_validate(id, path, changes)?;
-    let what = || format!("{} ({id})", path.display());
     let mut spec = MjSpec::from_xml(path).map_err(|e| EnvError::Mujoco {
         action: "parse",
-        what: what(),
+        what: format!("{} ({id})", path.display()),
         message: e.to_string(),
     })?;
     apply_changes(&mut spec, id, changes)?;
+    Ok(spec)
+}
+
+/// The model of `path` with `changes` applied, as MuJoCo XML (to render it elsewhere, e.g.
+/// with the `mujoco` Python package).
+pub fn changed_xml(id: &str, path: &Path, changes: &[Change]) -> Result<String, EnvError> {
+    let mut spec = changed_spec(id, path, changes)?;
+    // Saving needs a compiled spec.
+    compile_spec(id, path, changes, &mut spec)?;
+    let save = |size| spec.save_xml_string(size);
+    let xml = match save(1 << 16) {
+        Err(mujoco_rs::error::MjEditError::XmlBufferTooSmall { required_size }) => {
+            save(required_size + 1)
+        }
+        other => other,
+    };
+    xml.map_err(|e| EnvError::Mujoco {
+        action: "save",
+        what: format!("{} ({id})", path.display()),
+        message: e.to_string(),
+    })
+}
+
+/// Parses `path`, applies `changes` in order to the spec and compiles it.
+pub fn compile(id: &str, path: &Path, changes: &[Change]) -> Result<MjModel, EnvError> {
+    let mut spec = changed_spec(id, path, changes)?;
+    compile_spec(id, path, changes, &mut spec)
+}
+
+fn compile_spec(
+    id: &str,
+    path: &Path,
+    changes: &[Change],
+    spec: &mut MjSpec,
+) -> Result<MjModel, EnvError> {
+    let what = || format!("{} ({id})", path.display());
     spec.compile().map_err(|e| {
         let list: Vec<String> = changes.iter().map(ToString::to_string).collect();
         let what = if list.is_empty() {

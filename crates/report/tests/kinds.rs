@@ -148,6 +148,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
             ..Default::default()
         },
         agent_defaults: Default::default(),
+        external: vec![],
         runs,
         nodes: vec![src, tgt, base, pre, post, scratch, solo, ca, cb],
     };

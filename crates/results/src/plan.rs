@@ -231,6 +231,9 @@ pub struct Plan {
     /// Each algorithm's default config (so the report can show what a spec changed).
     #[serde(default)]
     pub agent_defaults: std::collections::BTreeMap<String, serde_json::Value>,
+    /// Algorithms trained outside transfer-bench (their nodes are recorded, not run).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub external: Vec<String>,
     /// Runs.
     pub runs: Vec<RunPlan>,
     /// Nodes, parents before children.
@@ -238,6 +241,11 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// Whether `algo` is trained outside transfer-bench (its nodes are recorded, not run).
+    pub fn is_external(&self, algo: &str) -> bool {
+        self.external.iter().any(|a| a == algo)
+    }
+
     /// Every inconsistency a hand-made or foreign plan may have (a run without phases, a role
     /// pointing at a phase or run that does not exist, a phase whose node is missing), so that
     /// the report never indexes out of bounds.

@@ -149,7 +149,7 @@ pub fn execute(
     eprintln!(
         "{label}: {} of {} phases done, {} diverged, {} blocked, {} failed, {} unfinished, in {}; results in {}",
         s.done,
-        plan.nodes.len() - s.elsewhere,
+        plan.nodes.len() - s.elsewhere - s.external,
         s.diverged,
         s.blocked,
         s.failed.len(),
@@ -159,6 +159,13 @@ pub fn execute(
     );
     for (node, e) in &s.failed {
         eprintln!("  failed: {node}: {e}");
+    }
+    if s.external > 0 {
+        eprintln!(
+            "{} phases of external algorithms ({}) are not run here: their own code records them (transfer_bench.Recorder, docs/python.md)",
+            s.external,
+            plan.external.join(", ")
+        );
     }
     if s.unfinished > 0 {
         eprintln!("unfinished: rerun the same command to resume");

@@ -99,6 +99,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let spec = Spec {
         name: "train".into(),
         agents: vec![agent],
+        external: vec![],
         seeds: vec![a.seed],
         loop_config: settings.loop_config.clone(),
         experiments: vec![Experiment {
