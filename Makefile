@@ -2,7 +2,7 @@
 # Each target does the set-up it needs first (scripts/setup.sh is idempotent).
 CARGO ?= cargo
 
-.PHONY: setup demo test test-slurm bench lint gym-venv
+.PHONY: setup demo test test-slurm test-python python bench lint gym-venv
 
 setup:
 	@bash scripts/setup.sh
@@ -14,6 +14,21 @@ demo: setup
 
 test: setup
 	$(CARGO) test --workspace --release
+	$(MAKE) test-python
+
+# The Python package: a venv with maturin and the test tools, the wheel built and installed.
+PYVENV := python/.venv
+WHEEL_DIR := target/wheels
+python: setup
+	bash tools/make_venv.sh python/requirements-dev.txt $(PYVENV)
+	CARGO_TARGET_DIR=target/python $(PYVENV)/bin/maturin build --release -m python/Cargo.toml \
+		--auditwheel skip -o $(WHEEL_DIR) -i $(PYVENV)/bin/python
+	$(PYVENV)/bin/pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/transfer_bench-*.whl
+
+# pytest against the installed wheel (uses target/release/transfer-bench for mixed folders).
+test-python: python
+	$(CARGO) build --release -p transfer-bench
+	cd python/tests && ../.venv/bin/python -m pytest -q -p no:cacheprovider
 
 # The sweep on a real single-node Slurm (installs and starts it: scripts/slurm-up.sh).
 test-slurm: setup
@@ -24,6 +39,8 @@ bench: setup
 	$(CARGO) run --release -p transfer-bench -- bench-envs
 	$(CARGO) bench -p tb-agents --bench train_step
 	$(CARGO) run --release -p transfer-bench -- bench-loop
+	$(MAKE) python
+	$(PYVENV)/bin/python python/bench_step.py
 
 lint:
 	$(CARGO) fmt --all --check

@@ -145,10 +145,7 @@ impl NativeEnv {
     /// MuJoCo substeps per env step.
     #[getter]
     fn frame_skip(&self) -> u32 {
-        serde_json::to_value(&self.config)
-            .ok()
-            .and_then(|v| v.get("frame_skip").and_then(|f| f.as_u64()))
-            .map_or(1, |f| f as u32)
+        self.config.frame_skip() as u32
     }
 
     /// The changes, in canonical form.
@@ -162,6 +159,12 @@ impl NativeEnv {
         tb_envs::model::changed_xml(self.config.id(), &self.config.xml_path(), &self.changes)
             .map_err(runtime_error)
     }
+}
+
+/// The episode step limit of env `id` (Gymnasium's registration: 1000, Reacher 50).
+#[pyfunction]
+fn max_episode_steps(id: &str) -> PyResult<u32> {
+    Ok(EnvConfig::default_for(id).map_err(value_error)?.max_episode_steps())
 }
 
 /// Every env with its sizes and changeable parameters, as JSON (`transfer-bench envs`).
@@ -231,7 +234,7 @@ fn plan_json(path: &str, scale: f64, external: Vec<String>) -> PyResult<(String,
 struct NativeFolder {
     store: tb_results::Store,
     plan: tb_results::Plan,
-    _lock: tb_bench::runner::FolderLock,
+    lock: Option<tb_bench::runner::FolderLock>,
     nodes: std::collections::BTreeMap<String, std::fs::File>,
 }
 
@@ -253,6 +256,9 @@ impl NativeFolder {
     }
 
     fn recording(&self, id: &str) -> PyResult<()> {
+        if self.lock.is_none() {
+            return Err(value_error("the recorder is closed"));
+        }
         if self.nodes.contains_key(id) {
             Ok(())
         } else {
@@ -289,7 +295,7 @@ impl NativeFolder {
         for r in plan.runs.iter().filter(|r| r.algo == algorithm) {
             store.write_manifest(&plan, r).map_err(runtime_error)?;
         }
-        Ok(Self { store, plan, _lock: lock, nodes: Default::default() })
+        Ok(Self { store, plan, lock: Some(lock), nodes: Default::default() })
     }
 
     /// `status.json` of node `id`, as JSON.
@@ -306,10 +312,13 @@ impl NativeFolder {
         serde_json::to_string(&e).map_err(runtime_error)
     }
 
-    /// Starts (or resumes) recording node `id`: takes its lock, drops evaluations after
-    /// `resume_step` (the agent's own checkpoint is authoritative, as in the Rust runner) and
-    /// marks it running. Returns the evaluations kept, as JSON.
+    /// Starts (or resumes) recording node `id`: takes its lock, keeps only the evaluations
+    /// before `resume_step` (the step of the agent's own checkpoint, which is authoritative as
+    /// in the Rust runner; 0 starts over) and marks it running. Returns them as JSON.
     fn start(&mut self, id: &str, resume_step: u64) -> PyResult<String> {
+        if self.lock.is_none() {
+            return Err(value_error("the recorder is closed"));
+        }
         let node = self.node(id)?.clone();
         if !self.plan.is_external(&node.algo) {
             return Err(value_error(format!(
@@ -333,7 +342,7 @@ impl NativeFolder {
             self.nodes.insert(id.to_string(), f);
         }
         let mut evals = self.store.node_evals(id).map_err(runtime_error)?;
-        evals.retain(|e| e.phase_step <= resume_step);
+        evals.retain(|e| e.phase_step < resume_step);
         self.store.set_node_evals(id, &evals).map_err(runtime_error)?;
         let mut s = self.store.node_status(id).map_err(runtime_error)?;
         s.status = tb_results::Status::Running;
@@ -430,6 +439,12 @@ impl NativeFolder {
         Ok(())
     }
 
+    /// Releases the folder and every node lock; the recorder cannot record after this.
+    fn close(&mut self) {
+        self.nodes.clear();
+        self.lock = None;
+    }
+
     /// The node's folder, for the agent's own files (weights a child phase transfers from).
     fn node_dir(&self, id: &str) -> PyResult<String> {
         self.node(id)?;
@@ -466,6 +481,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan_json, m)?)?;
     m.add_function(wrap_pyfunction!(write_report, m)?)?;
     m.add_function(wrap_pyfunction!(evals_json, m)?)?;
+    m.add_function(wrap_pyfunction!(max_episode_steps, m)?)?;
     m.add("ENV_IDS", ENV_IDS.to_vec())?;
     Ok(())
 }

@@ -11,7 +11,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ._native import ENV_IDS, NativeEnv, envs_json
+from ._native import ENV_IDS, NativeEnv, envs_json, max_episode_steps
 
 NAMESPACE = "transfer_bench"
 
@@ -135,7 +135,8 @@ def make(env_id: str, changes: Sequence[str] = (), **kwargs: Any) -> gymnasium.E
 
 
 def register_envs() -> None:
-    """Registers ``transfer_bench/<id>`` for every env (done on import)."""
+    """Registers ``transfer_bench/<id>`` for every env (done on import), with Gymnasium's
+    episode limits (1000 steps, Reacher 50)."""
     for env_id in ENV_IDS:
         name = f"{NAMESPACE}/{env_id}"
         if name not in gymnasium.registry:
@@ -143,7 +144,7 @@ def register_envs() -> None:
                 id=name,
                 entry_point="transfer_bench._env:TransferBenchEnv",
                 kwargs={"env_id": env_id},
-                max_episode_steps=1000,
+                max_episode_steps=max_episode_steps(env_id),
             )
 
 

@@ -68,10 +68,13 @@ class Recorder:
     run``), so ``transfer-bench run DIR/spec.toml --out DIR --scale S`` trains the built-in
     algorithms of the same plan into it, and ``transfer-bench report DIR`` compares them all.
 
-    >>> rec = Recorder("results/mine", plan, "my_sac")
-    >>> for node in rec.todo():
-    ...     with rec.node(node) as n:
-    ...         ...  # train, calling n.evaluate(policy, step) at every step of plan.eval_steps(node)
+    >>> with Recorder("results/mine", plan, "my_sac") as rec:
+    ...     for node in rec.todo():
+    ...         with rec.node(node) as n:
+    ...             ...  # train, calling n.evaluate(policy, step) at every step of plan.eval_steps(node)
+
+    It holds the folder (shared with ``transfer-bench run --shard`` runners, not with a
+    whole-plan ``run``) until ``close()`` or the end of the ``with`` block.
     """
 
     def __init__(self, dir: str | os.PathLike[str], plan: Plan, algorithm: str | None = None) -> None:
@@ -103,8 +106,9 @@ class Recorder:
 
     @contextmanager
     def node(self, node: Node, resume_step: int = 0) -> Iterator[NodeRecording]:
-        """Records ``node``: its lock is held for the block; evaluations after ``resume_step``
-        (where your own checkpoint is, 0 without one) are dropped. Leaving the block after the
+        """Records ``node``: its lock is held for the block; only the evaluations before
+        ``resume_step`` are kept (the step of your own checkpoint; 0, the default, starts
+        over), so evaluate again from ``resume_step`` on. Leaving the block after the
         evaluation at the last step marks the node done; an exception marks it failed (a
         ``FloatingPointError`` diverged, Ctrl-C leaves it to resume) and is re-raised."""
         evals = json.loads(self._native.start(node.id, int(resume_step)))
@@ -121,9 +125,24 @@ class Recorder:
             self._native.finish(node.id, "failed", time.monotonic() - rec._started, f"{type(e).__name__}: {e}")
             raise
         else:
-            self._native.finish(node.id, "done", time.monotonic() - rec._started)
+            wall = time.monotonic() - rec._started
+            try:
+                self._native.finish(node.id, "done", wall)
+            except ValueError as e:
+                self._native.finish(node.id, "failed", wall, str(e))
+                raise
         finally:
             rec.close()
+
+    def close(self) -> None:
+        """Releases the folder (so that ``transfer-bench run`` can take it)."""
+        self._native.close()
+
+    def __enter__(self) -> "Recorder":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     def builtin_command(self) -> str:
         """The command that trains the plan's built-in algorithms into the same folder."""

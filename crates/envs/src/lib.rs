@@ -121,6 +121,30 @@ impl EnvConfig {
         }
     }
 
+    /// The env's task (its Gymnasium logic), without a model.
+    fn task(&self) -> &dyn Task {
+        match self {
+            Self::InvertedPendulum(c) => c,
+            Self::InvertedDoublePendulum(c) => c,
+            Self::Hopper(c) => c,
+            Self::Walker2d(c) => c,
+            Self::HalfCheetah(c) => c,
+            Self::Ant(c) => c,
+            Self::Swimmer(c) => c,
+            Self::Reacher(c) => c,
+        }
+    }
+
+    /// The episode step limit of Gymnasium's registration (1000; Reacher 50).
+    pub fn max_episode_steps(&self) -> u32 {
+        self.task().max_episode_steps()
+    }
+
+    /// MuJoCo steps per env step.
+    pub fn frame_skip(&self) -> usize {
+        self.task().frame_skip()
+    }
+
     /// Gymnasium's model file for this env.
     pub fn xml_file(&self) -> &'static str {
         match self {
