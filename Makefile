@@ -40,7 +40,7 @@ bench: setup
 	$(CARGO) bench -p tb-agents --bench train_step
 	$(CARGO) run --release -p transfer-bench -- bench-loop
 	$(MAKE) python
-	$(PYVENV)/bin/python python/bench_step.py
+	$(PYVENV)/bin/python python/benches/bench_step.py
 
 lint:
 	$(CARGO) fmt --all --check
