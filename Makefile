@@ -45,6 +45,8 @@ bench: setup
 lint:
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
+	cd python && $(CARGO) fmt --check
+	cd python && CARGO_TARGET_DIR=../target/python PYO3_PYTHON=$(CURDIR)/$(PYVENV)/bin/python $(CARGO) clippy --release -- -D warnings
 
 gym-venv:
 	bash tools/make_venv.sh

@@ -122,7 +122,7 @@ fn node_cost(algo: &str, env: &str, steps: u64) -> f64 {
     steps as f64 / steps_per_s(algo, env)
 }
 
-/// The plan's independent trees, in the order of their first node.
+/// The plan's independent trees (of its built-in algorithms), in the order of their first node.
 pub fn trees(plan: &Plan) -> Vec<Tree> {
     let index = |id: &str| plan.nodes.iter().position(|n| n.id == id);
     // Union-find over nodes: joined by a parent link or by a run they share.
@@ -151,6 +151,10 @@ pub fn trees(plan: &Plan) -> Vec<Tree> {
     }
     let mut out: Vec<(usize, Tree)> = Vec::new();
     for (i, n) in plan.nodes.iter().enumerate() {
+        // An external algorithm's nodes are recorded by its own code, never by a shard.
+        if plan.is_external(&n.algo) {
+            continue;
+        }
         let r = find(&mut root, i);
         let at = match out.iter().position(|(k, _)| *k == r) {
             Some(at) => at,
@@ -163,7 +167,7 @@ pub fn trees(plan: &Plan) -> Vec<Tree> {
         t.nodes.push(n.id.clone());
         t.cost_s += node_cost(&n.algo, &n.env.id, n.steps);
     }
-    for r in &plan.runs {
+    for r in plan.runs.iter().filter(|r| !plan.is_external(&r.algo)) {
         let first = r.phases.first().and_then(|p| index(&p.node));
         if let Some(i) = first {
             let k = find(&mut root, i);

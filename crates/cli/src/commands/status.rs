@@ -126,7 +126,7 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
     let count = split(&records, shards);
     // Node -> shard label.
     let mut shard_of: BTreeMap<String, String> = BTreeMap::new();
-    let labels: Vec<String> = match count {
+    let mut labels: Vec<String> = match count {
         Some(n) => {
             for (i, trees) in shard::assign(plan, n).iter().enumerate() {
                 for t in trees {
@@ -139,7 +139,16 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
         }
         None => vec!["all".into()],
     };
-    let label = |id: &str| shard_of.get(id).cloned().unwrap_or_else(|| "all".into());
+    if !plan.external.is_empty() {
+        labels.push("external".into());
+    }
+    let label = |n: &Node| {
+        if plan.is_external(&n.algo) {
+            "external".to_string()
+        } else {
+            shard_of.get(&n.id).cloned().unwrap_or_else(|| "all".into())
+        }
+    };
     let mut stats: BTreeMap<String, ShardStatus> = BTreeMap::new();
     for l in &labels {
         let rec = l
@@ -164,14 +173,14 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
     let mut active: BTreeMap<String, usize> = BTreeMap::new();
     for n in &plan.nodes {
         let (state, step) = state_of(store, n)?;
-        let l = label(&n.id);
+        let l = label(n);
         let st = stats.get_mut(&l).expect("every shard has an entry");
         *st.phases.get_mut(&state).expect("every state") += 1;
         // Diverged, failed and blocked phases will not train further: count them as done.
         let ended = matches!(state, State::Done | State::Diverged | State::Blocked);
         st.steps_done += if ended { n.steps } else { step };
         st.steps_total += n.steps;
-        if state == State::Done {
+        if state == State::Done && !plan.is_external(&n.algo) {
             let s = store.node_status(&n.id)?;
             done_steps += n.steps;
             done_wall += s.wall_s;
