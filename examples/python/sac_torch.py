@@ -178,8 +178,8 @@ def main() -> None:
             train_node(rec, node, start_steps=max(1, round(5000 * args.scale)))
             print(f"{node.id}: {rec.status(node)['status']}, last eval {rec.status(node)['phase_step']}", flush=True)
         command = rec.builtin_command()
-    print("running", command)
-    subprocess.run([args.bin, *command.split()[1:], "--quiet"], check=True)
+    print("running", " ".join(command))
+    subprocess.run([args.bin, *command[1:], "--quiet"], check=True)
     print("report:", tb.report(args.out))
     m = tb.load_metrics(args.out)
     m = m[(m.convention == "weak") & m.metric.isin(["threshold", "jumpstart", "asymptotic", "time_to_threshold"])]

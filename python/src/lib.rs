@@ -205,7 +205,9 @@ fn plan_json(path: &str, scale: f64, external: Vec<String>) -> PyResult<(String,
     let spec = if external.is_empty() || external.iter().all(|e| spec.external.contains(e)) {
         spec
     } else {
-        if !spec.external.is_empty() {
+        let declared =
+            text.parse::<toml::Table>().is_ok_and(|t| t.contains_key("external_algorithms"));
+        if declared {
             return Err(value_error(format!(
                 "{path} declares external_algorithms = {:?}; add {:?} there",
                 spec.external, external

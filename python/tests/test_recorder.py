@@ -92,7 +92,7 @@ def test_a_mixed_folder_reports_the_python_agent_beside_td3(tmp_path, bin_path):
     assert "my_linear" in (out / "report.md").read_text()
     evals = tb.load_evals(out)
     subprocess.run([bin_path, "export", out, "-o", tmp_path / "all.csv"], check=True, capture_output=True)
-    exported = pd.read_csv(tmp_path / "all.csv", float_precision="round_trip", keep_default_na=False)
+    exported = pd.read_csv(tmp_path / "all.csv", keep_default_na=False)
     assert list(evals.columns) == list(exported.columns)
     assert len(evals) == len(exported) and set(evals["algorithm"]) == {"td3", "my_linear"}
     for col in evals.columns:
@@ -128,6 +128,20 @@ def test_wrong_use_is_refused_with_what_to_do(tmp_path):
     other = tb.load_plan(spec, scale=0.5, external=["my_linear"])
     with pytest.raises(ValueError, match="different spec or scale"):
         tb.Recorder(out, other)
+
+
+def test_a_diverged_node_blocks_its_children_in_todo(tmp_path):
+    plan = tb.load_plan(spec_file(tmp_path), external=["my_linear"])
+    with tb.Recorder(tmp_path / "d", plan) as rec:
+        root = rec.todo()[0]
+        with pytest.raises(FloatingPointError):
+            with rec.node(root) as n:
+                n.record(0, [1.0], [1])
+                raise FloatingPointError("Q is NaN")
+        assert rec.status(root)["status"] == "diverged"
+        left = rec.todo()
+        assert root not in left and all(n.parent != root.id for n in left)
+        assert len(left) == len(plan.nodes("my_linear")) - 2  # seed 0's root and child
 
 
 def test_evaluate_follows_the_runners_seeding():

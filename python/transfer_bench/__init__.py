@@ -29,7 +29,7 @@ _os.environ.setdefault("TRANSFER_BENCH_ASSETS", _gymnasium_assets())
 from . import _native  # noqa: E402
 from ._env import TransferBenchEnv, envs, make, register_envs  # noqa: E402
 from ._evaluate import evaluate  # noqa: E402
-from ._plan import Phase, Plan, Run, load_plan  # noqa: E402
+from ._plan import Node, Phase, Plan, Run, Transfer, load_plan  # noqa: E402
 from ._results import load_evals, load_metrics, report  # noqa: E402
 from ._recorder import Recorder  # noqa: E402
 
@@ -40,10 +40,12 @@ register_envs()
 
 __all__ = [
     "ENV_IDS",
+    "Node",
     "Phase",
     "Plan",
     "Recorder",
     "Run",
+    "Transfer",
     "TransferBenchEnv",
     "envs",
     "evaluate",

@@ -106,7 +106,7 @@ class Plan:
     def eval_seed_offset(self) -> int:
         """The evaluation env of a node with seed ``s`` is reset with seed ``s + offset`` at
         the first episode of every evaluation (``evaluate`` does this)."""
-        return int(self.raw["loop_config"].get("eval_seed_offset", 0))
+        return int(self.raw["loop_config"]["eval_seed_offset"])
 
     @property
     def runs(self) -> list[Run]:

@@ -55,6 +55,7 @@ class NodeRecording:
         return returns, lengths
 
     def close(self) -> None:
+        """Closes the node's evaluation env (the recorder does it when the block ends)."""
         if self._eval_env is not None:
             self._eval_env.close()
             self._eval_env = None
@@ -73,8 +74,9 @@ class Recorder:
     ...         with rec.node(node) as n:
     ...             ...  # train, calling n.evaluate(policy, step) at every step of plan.eval_steps(node)
 
-    It holds the folder (shared with ``transfer-bench run --shard`` runners, not with a
-    whole-plan ``run``) until ``close()`` or the end of the ``with`` block.
+    It holds the folder until ``close()`` or the end of the ``with`` block: shared with
+    ``transfer-bench run --shard I/N`` runners (``--shard 0/1`` runs the whole plan beside it),
+    while a whole-plan ``transfer-bench run`` is refused with a clear error until then.
     """
 
     def __init__(self, dir: str | os.PathLike[str], plan: Plan, algorithm: str | None = None) -> None:
@@ -97,8 +99,16 @@ class Recorder:
         return self.status(node)["status"] in ("done", "diverged")
 
     def todo(self) -> list[Node]:
-        """This algorithm's nodes not ended yet, parents first."""
-        return [n for n in self.plan.nodes(self.algorithm) if not self.is_done(n)]
+        """This algorithm's nodes still to record, parents first: not ended, and not below a
+        node that diverged (those can never start; the Rust runner calls them blocked)."""
+        out, dead = [], set()
+        for n in self.plan.nodes(self.algorithm):
+            status = self.status(n)["status"]
+            if n.parent in dead or status == "diverged":
+                dead.add(n.id)
+            elif status != "done":
+                out.append(n)
+        return out
 
     def node_dir(self, node: Node | str) -> str:
         """A node's folder (where its agent was saved: a child loads its parent's from here)."""
@@ -144,7 +154,7 @@ class Recorder:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def builtin_command(self) -> str:
-        """The command that trains the plan's built-in algorithms into the same folder."""
+    def builtin_command(self) -> list[str]:
+        """The command (argv) that trains the plan's built-in algorithms into the same folder."""
         spec = os.path.join(self.dir, "spec.toml")
-        return f"transfer-bench run {spec} --out {self.dir} --scale {self.plan.scale:g}"
+        return ["transfer-bench", "run", spec, "--out", self.dir, "--scale", repr(self.plan.scale)]

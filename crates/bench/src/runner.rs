@@ -72,10 +72,24 @@ fn open_lock(path: &Path) -> Result<File, BenchError> {
 
 fn in_use(dir: &Path, what: &str, path: &Path) -> BenchError {
     BenchError::invalid(format!(
-        "{} is in use by another `transfer-bench run`{what} (lock {}); wait for it to finish or use another --out",
+        "{} is in use by another transfer-bench process{what} (a runner, a shard or a Python Recorder; lock {}); wait for it to finish, or use another folder",
         dir.display(),
         path.display()
     ))
+}
+
+/// Tries a lock: `Ok(true)` taken, `Ok(false)` held by another process; any other failure
+/// (a file system without `flock`, e.g. NFS without lockd) is an error, never "busy".
+fn try_take(file: &File, path: &Path, shared: bool) -> Result<bool, BenchError> {
+    let r = if shared { file.try_lock_shared() } else { file.try_lock() };
+    match r {
+        Ok(()) => Ok(true),
+        Err(std::fs::TryLockError::WouldBlock) => Ok(false),
+        Err(std::fs::TryLockError::Error(e)) => Err(BenchError::io(
+            path,
+            format!("cannot lock ({e}); the results folder must be on a file system with flock (on Lustre mount with -o flock)"),
+        )),
+    }
 }
 
 /// Takes the lock of results folder `dir`: exclusive for a whole-plan runner; for a runner of
@@ -86,9 +100,10 @@ pub fn lock(dir: &Path, shard: Option<Shard>) -> Result<FolderLock, BenchError> 
         None => {
             let path = dir.join(".lock");
             let folder = open_lock(&path)?;
-            match folder.try_lock() {
-                Ok(()) => Ok(FolderLock { _files: vec![folder] }),
-                Err(_) => Err(in_use(dir, "", &path)),
+            if try_take(&folder, &path, false)? {
+                Ok(FolderLock { _files: vec![folder] })
+            } else {
+                Err(in_use(dir, "", &path))
             }
         }
         Some(s) => {
@@ -102,14 +117,15 @@ pub fn lock(dir: &Path, shard: Option<Shard>) -> Result<FolderLock, BenchError> 
 pub fn lock_part(dir: &Path, name: &str, what: &str) -> Result<FolderLock, BenchError> {
     let path = dir.join(".lock");
     let folder = open_lock(&path)?;
-    if folder.try_lock_shared().is_err() {
-        return Err(in_use(dir, " without --shard", &path));
+    if !try_take(&folder, &path, true)? {
+        return Err(in_use(dir, " running the whole plan", &path));
     }
     let path = dir.join(format!(".lock-{name}"));
     let own = open_lock(&path)?;
-    match own.try_lock() {
-        Ok(()) => Ok(FolderLock { _files: vec![folder, own] }),
-        Err(_) => Err(in_use(dir, &format!(" on {what}"), &path)),
+    if try_take(&own, &path, false)? {
+        Ok(FolderLock { _files: vec![folder, own] })
+    } else {
+        Err(in_use(dir, &format!(" on {what}"), &path))
     }
 }
 
@@ -117,22 +133,37 @@ pub fn lock_part(dir: &Path, name: &str, what: &str) -> Result<FolderLock, Bench
 pub fn node_busy(store: &Store, id: &str) -> bool {
     let path = store.node_dir(id).join(".lock");
     match File::options().write(true).open(&path) {
-        Ok(f) => f.try_lock_shared().is_err(),
+        Ok(f) => matches!(f.try_lock_shared(), Err(std::fs::TryLockError::WouldBlock)),
         Err(_) => false,
     }
 }
 
+/// Node `id`'s lock if it is free now (no retry).
+fn lock_node_now(store: &Store, id: &str) -> Result<Option<File>, BenchError> {
+    let path = store.node_dir(id).join(".lock");
+    let f = open_lock(&path)?;
+    Ok(try_take(&f, &path, false)?.then_some(f))
+}
+
 /// Takes node `id`'s lock for as long as its training runs; `None` when another process
-/// holds it.
+/// holds it. Retries briefly: `transfer-bench status` holds each node's lock for an instant
+/// to see whether it is busy.
 pub fn lock_node(store: &Store, id: &str) -> Result<Option<File>, BenchError> {
-    let f = open_lock(&store.node_dir(id).join(".lock"))?;
-    Ok(f.try_lock().is_ok().then_some(f))
+    let path = store.node_dir(id).join(".lock");
+    let f = open_lock(&path)?;
+    for _ in 0..20 {
+        if try_take(&f, &path, false)? {
+            return Ok(Some(f));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(25));
+    }
+    Ok(None)
 }
 
 /// Checks the folder against `plan`, removes the temp files a killed run left, and records
 /// the spec and plan in it. Call it holding the folder's [`lock`]. With `only` (a shard's
-/// nodes) it cleans only those nodes' and their runs' folders, since other shards may be
-/// writing into theirs, and writes the plan only when the folder has none or another one.
+/// nodes) it cleans only those nodes' folders that no other process holds, since other shards
+/// may be writing into theirs, and writes the plan only when the folder has none or another.
 pub fn prepare(
     store: &Store,
     plan: &Plan,
@@ -142,8 +173,17 @@ pub fn prepare(
 ) -> Result<(), BenchError> {
     if let Some(old) = store.read_plan()? {
         if old.hash != plan.hash && !force {
+            let hint = if old.external.is_empty() || !plan.external.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; it holds external algorithms ({}) recorded from Python: run its own spec, {}",
+                    old.external.join(", "),
+                    store.dir.join("spec.toml").display()
+                )
+            };
             return Err(BenchError::invalid(format!(
-                "{} holds results of a different spec or scale (plan {} there, {} now); use another --out, or --force to run this plan there (finished phases that are unchanged are kept)",
+                "{} holds results of a different spec or scale (plan {} there, {} now); use another --out, or --force to run this plan there (finished phases that are unchanged are kept){hint}",
                 store.dir.display(),
                 old.hash,
                 plan.hash
@@ -154,12 +194,15 @@ pub fn prepare(
         tb_util::fs::remove_stale_temps(&store.dir)?;
         return Ok(store.write_plan(plan, spec_text)?);
     };
+    // Another split of the same folder may be writing into a node: clean only those whose
+    // lock this process can take.
     for id in only {
-        tb_util::fs::remove_stale_temps(&store.node_dir(id))?;
+        if let Some(_held) = lock_node_now(store, id)? {
+            tb_util::fs::remove_stale_temps(&store.node_dir(id))?;
+        }
     }
-    for r in plan.runs.iter().filter(|r| r.phases.iter().all(|p| only.contains(&p.node))) {
-        tb_util::fs::remove_stale_temps(&store.run_dir(&r.id))?;
-    }
+    // Run folders are left alone: a runner of another split may be writing a run's logs, and
+    // a stale temp there is harmless (a whole-plan runner cleans it).
     let same = store.read_plan()?.is_some_and(|old| old == *plan)
         && std::fs::read_to_string(store.dir.join("spec.toml")).is_ok_and(|t| t == spec_text);
     if !same {
@@ -341,32 +384,53 @@ pub fn run(
                         }
                     }
                 };
-                let Ok(Some(_node_lock)) = lock_node(store, &node.id) else {
-                    // Another process (a shard of another split) trains it; leave it.
-                    progress.println(format!(
-                        "{}: being trained by another process; skipped",
-                        job_label(plan, node)
-                    ));
-                    let (lock, cvar) = &shared;
-                    lock.lock().unwrap_or_else(|e| e.into_inner()).finish(&node.id, State::Stopped);
+                let finish = |state: State| {
+                    let (l, cvar) = &shared;
+                    l.lock().unwrap_or_else(|e| e.into_inner()).finish(&node.id, state);
                     cvar.notify_all();
-                    continue;
                 };
-                let status = store.node_status(&node.id).map_or(0, |s| s.phase_step);
-                let job = progress.job(job_label(plan, node), node.steps, status);
-                // A panic in a job must not leave its node running forever (the other jobs
-                // would wait for it): it ends the node as failed, like an error.
-                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_node(compiled, store, node, opts.stop.clone(), Some(job))
-                }))
-                .unwrap_or_else(|p| {
-                    let what = p
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| p.downcast_ref::<String>().cloned())
-                        .unwrap_or_else(|| "unknown".into());
-                    Err(BenchError::invalid(format!("internal error (panic): {what}")))
-                });
+                let node_lock = lock_node(store, &node.id);
+                let result = match &node_lock {
+                    Ok(None) => {
+                        // Another process (a shard of another split) trains it; leave it.
+                        progress.println(format!(
+                            "{}: being trained by another process; skipped",
+                            job_label(plan, node)
+                        ));
+                        finish(State::Stopped);
+                        continue;
+                    }
+                    Err(e) => Err(BenchError::invalid(e.to_string())),
+                    Ok(Some(_)) => {
+                        // Another split of this folder may have ended it since it was read.
+                        match store.node_status(&node.id).map(|s| s.status) {
+                            Ok(Status::Done) => {
+                                finish(State::Done);
+                                continue;
+                            }
+                            Ok(Status::Diverged) => {
+                                finish(State::Diverged);
+                                continue;
+                            }
+                            _ => {}
+                        }
+                        let status = store.node_status(&node.id).map_or(0, |s| s.phase_step);
+                        let job = progress.job(job_label(plan, node), node.steps, status);
+                        // A panic in a job must not leave its node running forever (the other
+                        // jobs would wait for it): it ends the node as failed, like an error.
+                        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            run_node(compiled, store, node, opts.stop.clone(), Some(job))
+                        }))
+                        .unwrap_or_else(|p| {
+                            let what = p
+                                .downcast_ref::<&str>()
+                                .map(|s| s.to_string())
+                                .or_else(|| p.downcast_ref::<String>().cloned())
+                                .unwrap_or_else(|| "unknown".into());
+                            Err(BenchError::invalid(format!("internal error (panic): {what}")))
+                        })
+                    }
+                };
                 let state = match result {
                     Ok(Outcome::Done) => {
                         let n = phases_done.fetch_add(1, Ordering::Relaxed) + 1;

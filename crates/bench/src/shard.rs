@@ -124,6 +124,17 @@ fn node_cost(algo: &str, env: &str, steps: u64) -> f64 {
 
 /// The plan's independent trees (of its built-in algorithms), in the order of their first node.
 pub fn trees(plan: &Plan) -> Vec<Tree> {
+    // An external algorithm's nodes are recorded by its own code, never by a shard.
+    components(plan, |n| !plan.is_external(&n.algo))
+}
+
+/// Every independent tree of the plan, external algorithms' included.
+pub fn all_trees(plan: &Plan) -> Vec<Tree> {
+    components(plan, |_| true)
+}
+
+/// The trees of the nodes `keep` accepts.
+fn components(plan: &Plan, keep: impl Fn(&tb_results::Node) -> bool) -> Vec<Tree> {
     let index = |id: &str| plan.nodes.iter().position(|n| n.id == id);
     // Union-find over nodes: joined by a parent link or by a run they share.
     let mut root: Vec<usize> = (0..plan.nodes.len()).collect();
@@ -151,8 +162,7 @@ pub fn trees(plan: &Plan) -> Vec<Tree> {
     }
     let mut out: Vec<(usize, Tree)> = Vec::new();
     for (i, n) in plan.nodes.iter().enumerate() {
-        // An external algorithm's nodes are recorded by its own code, never by a shard.
-        if plan.is_external(&n.algo) {
+        if !keep(n) {
             continue;
         }
         let r = find(&mut root, i);
@@ -167,8 +177,8 @@ pub fn trees(plan: &Plan) -> Vec<Tree> {
         t.nodes.push(n.id.clone());
         t.cost_s += node_cost(&n.algo, &n.env.id, n.steps);
     }
-    for r in plan.runs.iter().filter(|r| !plan.is_external(&r.algo)) {
-        let first = r.phases.first().and_then(|p| index(&p.node));
+    for r in &plan.runs {
+        let first = r.phases.first().and_then(|p| index(&p.node)).filter(|&i| keep(&plan.nodes[i]));
         if let Some(i) = first {
             let k = find(&mut root, i);
             if let Some((_, t)) = out.iter_mut().find(|(key, _)| *key == k) {
@@ -209,7 +219,7 @@ pub struct ShardWork {
 /// The nodes and runs of `shard`.
 pub fn work(plan: &Plan, shard: Shard) -> ShardWork {
     let mut w = ShardWork::default();
-    for t in assign(plan, shard.count).swap_remove(shard.index) {
+    for t in assign(plan, shard.count).into_iter().nth(shard.index).unwrap_or_default() {
         w.nodes.extend(t.nodes);
         w.runs.extend(t.runs);
         w.cost_s += t.cost_s;

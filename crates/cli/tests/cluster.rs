@@ -104,6 +104,34 @@ fn four_shards_at_once_into_one_folder_equal_one_runner() {
 }
 
 #[test]
+fn two_splits_of_one_folder_at_once_still_equal_one_runner() {
+    let dir = tmp("splits");
+    let (spec, out) = (spec(&dir), dir.join("out"));
+    let shards = ["0/2", "1/2", "0/4", "1/4", "2/4", "3/4"];
+    let children: Vec<_> = shards
+        .iter()
+        .map(|s| {
+            bin()
+                .arg("run")
+                .arg(&spec)
+                .arg("--out")
+                .arg(&out)
+                .args(["--scale", "0.01", "--quiet", "--jobs", "1", "--shard", s])
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for c in children {
+        ok(&c.wait_with_output().unwrap());
+    }
+    // Whatever ran first, a rerun of either split finds everything done.
+    let again = ok(&run(&spec, &out, "0.01", &["--jobs", "1", "--shard", "0/2"]));
+    assert!(again.contains("8 of 8 phases done"), "{again}");
+    assert_eq!(&results(&out), reference(), "two splits at once differ from one runner");
+}
+
+#[test]
 fn folders_run_apart_merge_into_the_same_results_and_other_plans_are_refused() {
     let dir = tmp("merge");
     let spec = spec(&dir);

@@ -1,7 +1,8 @@
 //! Atomic file and directory writes: a reader sees the old content or the new, never half.
 //!
-//! The temp name is unique per process and per call (`.NAME.tmp-PID-N`), so two threads or two
-//! processes writing the same file never share a temp file; a killed writer leaves its temp
+//! The temp name is unique per host, process and call (`.NAME.tmp-HOST-PID-N`), so two threads
+//! or two processes (on one machine or on a cluster's shared folder) writing the same file never
+//! share a temp file; a killed writer leaves its temp
 //! behind, which [`remove_stale_temps`] deletes on the next run.
 
 use std::fs::{self, File};
@@ -16,11 +17,21 @@ const OLD: &str = ".old-";
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
-/// `dir/.NAME.tmp-PID-N` for `path = dir/NAME`.
+/// This host's name, folder-safe: with the pid it keeps temp names unique across the machines
+/// of a cluster writing into one shared folder (pids repeat from host to host).
+fn host() -> &'static str {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(|| {
+        let h = fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+        h.trim().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').take(32).collect()
+    })
+}
+
+/// `dir/.NAME.tmp-HOST-PID-N` for `path = dir/NAME`.
 fn temp_path(path: &Path, marker: &str) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    path.with_file_name(format!(".{name}{marker}{}-{n}", std::process::id()))
+    path.with_file_name(format!(".{name}{marker}{}-{}-{n}", host(), std::process::id()))
 }
 
 /// The folder of `path` (`.` for a bare file name).

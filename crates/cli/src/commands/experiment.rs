@@ -16,6 +16,15 @@ use super::signals::stop_flag;
 /// Exit status of a run stopped before its end (a signal): rerun to resume (EX_TEMPFAIL).
 pub const EXIT_UNFINISHED: i32 = 75;
 
+/// clap's parser of a count of at least 1 (`--shards`, `--cpus-per-task`).
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("`{s}`: give a whole number of at least 1")),
+    }
+}
+
+/// One training job per core.
 pub fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
@@ -53,7 +62,7 @@ pub struct RunArgs {
     shard: Option<Shard>,
     /// The number of shards when the index comes from the environment (Kubernetes'
     /// JOB_COMPLETION_INDEX; Slurm's array count is read from SLURM_ARRAY_TASK_COUNT).
-    #[arg(long, value_name = "N", conflicts_with = "shard")]
+    #[arg(long, value_name = "N", conflicts_with = "shard", value_parser = at_least_one)]
     shards: Option<usize>,
 }
 
@@ -73,7 +82,7 @@ pub struct PlanArgs {
     #[arg(long)]
     json: bool,
     /// Print how the plan splits into N shards (`run --shard I/N`), with each one's estimate.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = at_least_one)]
     shards: Option<usize>,
 }
 
@@ -146,6 +155,9 @@ pub fn execute(
     let opts = RunOptions { jobs, progress, stop: stop.clone(), only };
     let s = runner::run(compiled, &store, &opts)?;
     let label = shard.map_or(plan.name.clone(), |sh| format!("{} shard {sh}", plan.name));
+    if shard.is_some() && s.elsewhere + s.external == plan.nodes.len() {
+        eprintln!("this shard has nothing to do (more shards than the plan's independent trees)");
+    }
     eprintln!(
         "{label}: {} of {} phases done, {} diverged, {} blocked, {} failed, {} unfinished, in {}; results in {}",
         s.done,
@@ -183,18 +195,21 @@ pub fn execute(
             out.display()
         );
     }
-    if !s.failed.is_empty() {
-        bail!("{} phase(s) failed", s.failed.len());
-    }
+    // Stopped with work left: 75 first, so that a scheduler requeues (failed phases are
+    // retried by the rerun too).
     if s.unfinished > 0 && stop.load(Ordering::Relaxed) {
         std::process::exit(EXIT_UNFINISHED);
+    }
+    if !s.failed.is_empty() {
+        bail!("{} phase(s) failed", s.failed.len());
     }
     Ok(())
 }
 
-/// Whether every node of the plan is done or diverged.
+/// Whether every node of the plan's built-in algorithms is done or diverged (an external
+/// algorithm's nodes are recorded by its own code, whenever it runs).
 fn all_nodes_ended(store: &Store, plan: &Plan) -> anyhow::Result<bool> {
-    for n in &plan.nodes {
+    for n in plan.nodes.iter().filter(|n| !plan.is_external(&n.algo)) {
         if !matches!(store.node_status(&n.id)?.status, Status::Done | Status::Diverged) {
             return Ok(false);
         }
@@ -216,6 +231,7 @@ fn shard_of(a: &RunArgs) -> anyhow::Result<Option<Shard>> {
     Ok(found.map(|(s, _)| s))
 }
 
+/// `transfer-bench run`.
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let shard = shard_of(&a)?;
     let (compiled, text) = load_plan(&a.spec, a.scale)?;
@@ -248,6 +264,7 @@ fn print_shards(plan: &Plan, n: usize, jobs: usize) {
     }
 }
 
+/// `transfer-bench plan`.
 pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
     let (compiled, _) = load_plan(&a.spec, a.scale)?;
     let plan = &compiled.plan;
@@ -257,9 +274,6 @@ pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
     }
     let jobs = a.jobs.unwrap_or_else(default_jobs);
     if let Some(n) = a.shards {
-        if n == 0 {
-            bail!("--shards 0: give at least 1");
-        }
         print_shards(plan, n, jobs);
         return Ok(());
     }

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use tb_bench::runner;
+use tb_bench::{runner, shard};
 use tb_results::{NodeStatus, Plan, Status, Store};
 
 /// Join results folders of the same spec and scale into OUT.
@@ -13,8 +13,9 @@ use tb_results::{NodeStatus, Plan, Status, Store};
 #[command(after_help = "Example:
   transfer-bench merge results/fig4a cluster-a/fig4a cluster-b/fig4a
   transfer-bench report results/fig4a
-Each phase is taken from the folder where it got furthest (finished before unfinished; the
-first folder given wins a tie). Folders of different plans are refused. OUT may be new, or one
+Each tree of the plan (a source phase and the phases forked from it) is taken whole from the
+folder where it got furthest (most phases finished, then most steps; OUT itself, then the
+folders in the order given, win a tie). Folders of different plans are refused. OUT may be new, or one
 of the folders (then the others are merged into it); checkpoints are copied, so `run` can go
 on from OUT.")]
 pub struct Args {
@@ -25,7 +26,7 @@ pub struct Args {
     dirs: Vec<PathBuf>,
 }
 
-/// How far a node got: ended (done/diverged) first, then steps.
+/// How far a node got: ended (done/diverged), and steps.
 fn progress(s: &NodeStatus) -> (bool, u64) {
     (matches!(s.status, Status::Done | Status::Diverged), s.phase_step)
 }
@@ -59,6 +60,7 @@ fn same_dir(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// `transfer-bench merge`.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let mut plans: Vec<(Store, Plan)> = Vec::new();
     for d in &a.dirs {
@@ -100,40 +102,58 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let spec = std::fs::read_to_string(plans[0].0.dir.join("spec.toml"))
         .with_context(|| format!("cannot read {}/spec.toml", plans[0].0.dir.display()))?;
     runner::prepare(&out, &plan, &spec, false, None)?;
+    // OUT's own results count too (first, so that they win a tie), unless it is an input.
+    if out.read_plan()?.is_some() && !plans.iter().any(|(s, _)| same_dir(&s.dir, &out.dir)) {
+        plans.insert(0, (Store::new(&a.out), plan.clone()));
+    }
+    // Whole trees from one folder: a phase forked from a parent is kept with that parent.
     let mut taken = vec![0usize; plans.len()];
     let mut differ = Vec::new();
-    for n in &plan.nodes {
-        let mut best: Option<(usize, NodeStatus)> = None;
+    for tree in shard::all_trees(&plan) {
+        let mut best: Option<(usize, Vec<(bool, u64)>)> = None;
         for (i, (s, _)) in plans.iter().enumerate() {
-            let st = s.node_status(&n.id)?;
-            if st.status == Status::Pending && st.phase_step == 0 {
-                continue;
-            }
+            let p: Vec<(bool, u64)> = tree
+                .nodes
+                .iter()
+                .map(|id| s.node_status(id).map(|st| progress(&st)))
+                .collect::<Result<_, _>>()?;
+            let score = |p: &[(bool, u64)]| {
+                (p.iter().filter(|x| x.0).count(), p.iter().map(|x| x.1).sum::<u64>())
+            };
             match &best {
-                Some((b, bs)) if progress(&st) <= progress(bs) => {
-                    // Two finished copies: the same plan and seed should give the same numbers.
-                    if progress(&st).0 && progress(bs).0 {
-                        let evals =
-                            |s: &Store| std::fs::read(s.node_dir(&n.id).join("evals.json")).ok();
-                        if evals(s) != evals(&plans[*b].0) {
-                            differ.push(n.id.clone());
+                Some((b, bp)) if score(&p) <= score(bp) => {
+                    // The same tree finished in two folders: the same plan and seed should
+                    // give the same numbers.
+                    if score(&p) == score(bp) && p.iter().all(|x| x.0) {
+                        for id in &tree.nodes {
+                            let evals =
+                                |s: &Store| std::fs::read(s.node_dir(id).join("evals.json")).ok();
+                            if evals(s) != evals(&plans[*b].0) {
+                                differ.push(id.clone());
+                            }
                         }
                     }
                 }
-                _ => best = Some((i, st)),
+                _ => best = Some((i, p)),
             }
         }
-        let Some((i, _)) = best else { continue };
+        let Some((i, p)) = best else { continue };
+        if p.iter().all(|x| *x == (false, 0)) {
+            continue; // nowhere started
+        }
         let src = &plans[i].0;
-        taken[i] += 1;
+        taken[i] += tree.nodes.len();
         if same_dir(&src.dir, &out.dir) {
             continue;
         }
-        let to = out.node_dir(&n.id);
-        tb_util::fs::write_dir_atomic(&to, |tmp| copy_tree(&src.node_dir(&n.id), tmp))
-            .with_context(|| {
-                format!("copying {} to {}", src.node_dir(&n.id).display(), to.display())
-            })?;
+        for id in &tree.nodes {
+            let (from, to) = (src.node_dir(id), out.node_dir(id));
+            if !from.exists() {
+                continue;
+            }
+            tb_util::fs::write_dir_atomic(&to, |tmp| copy_tree(&from, tmp))
+                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
+        }
     }
     for r in &plan.runs {
         out.write_run_logs(r, plan.loop_config.tensorboard)?;

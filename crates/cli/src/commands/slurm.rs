@@ -10,16 +10,16 @@ use tb_bench::estimate::fmt_duration;
 use tb_bench::runner;
 use tb_bench::shard;
 
-use super::experiment::{load_plan, EXIT_UNFINISHED};
+use super::experiment::{at_least_one, load_plan, EXIT_UNFINISHED};
 
 /// Write DIR/slurm/array.sbatch and report.sbatch for a spec and submit them with sbatch.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:
   transfer-bench slurm experiments/paper/fig4a.toml --out /scratch/$USER/fig4a --partition cpu
   transfer-bench slurm experiments/paper/fig2a.toml --out /scratch/fig2a --shards 6 --time 4:00:00 --dry-run
-Each array task runs one shard (`run --shard I/N`); on SIGTERM (preemption, scancel) or
-SIGUSR1 (sent two minutes before the time limit) it writes a checkpoint, requeues itself and
-resumes there. The report job waits for the whole array (afterany). See docs/cluster.md.")]
+Each array task runs one shard (`run --shard I/N`); on SIGTERM (preemption, or
+`scancel --signal=TERM`) or SIGUSR1 (sent two minutes before the time limit) it writes a
+checkpoint, requeues itself and resumes there. A plain `scancel` cancels the task. The report job waits for the whole array (afterany). See docs/cluster.md.")]
 pub struct Args {
     /// The spec (TOML).
     spec: PathBuf,
@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1.0)]
     scale: f64,
     /// Array tasks (default: the plan's independent trees, the largest useful number).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     shards: Option<usize>,
     /// Slurm partition (default: the cluster's default).
     #[arg(long)]
@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(long)]
     time: Option<String>,
     /// CPUs per task; each task runs that many training jobs at once.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = at_least_one)]
     cpus_per_task: usize,
     /// Memory per task (sbatch's --mem, e.g. 4G).
     #[arg(long)]
@@ -138,20 +138,15 @@ fn sbatch(script: &Path, dependency: Option<&str>) -> anyhow::Result<String> {
     Ok(id)
 }
 
+/// `transfer-bench slurm`.
 pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(t) = &a.time {
         check_time(t)?;
     }
-    if a.cpus_per_task == 0 {
-        bail!("--cpus-per-task 0: give at least 1");
-    }
     let (compiled, text) = load_plan(&a.spec, a.scale)?;
     let plan = &compiled.plan;
     let trees = shard::trees(plan).len();
-    let n = a.shards.unwrap_or(trees);
-    if n == 0 {
-        bail!("--shards 0: give at least 1");
-    }
+    let n = a.shards.unwrap_or(trees).max(1);
     if n > trees {
         eprintln!(
             "note: {n} shards of {trees} independent trees: {} array tasks will have nothing to do",

@@ -23,7 +23,7 @@ pub struct Args {
     /// Results folder.
     dir: PathBuf,
     /// Group by this many shards (default: the split the folder was last run with).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::experiment::at_least_one)]
     shards: Option<usize>,
     /// Print JSON.
     #[arg(long)]
@@ -131,11 +131,11 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
             for (i, trees) in shard::assign(plan, n).iter().enumerate() {
                 for t in trees {
                     for id in &t.nodes {
-                        shard_of.insert(id.clone(), format!("{i}/{n}"));
+                        shard_of.insert(id.clone(), format!("{}", Shard { index: i, count: n }));
                     }
                 }
             }
-            (0..n).map(|i| format!("{i}/{n}")).collect()
+            (0..n).map(|i| format!("{}", Shard { index: i, count: n })).collect()
         }
         None => vec!["all".into()],
     };
@@ -176,7 +176,7 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
         let l = label(n);
         let st = stats.get_mut(&l).expect("every shard has an entry");
         *st.phases.get_mut(&state).expect("every state") += 1;
-        // Diverged, failed and blocked phases will not train further: count them as done.
+        // Diverged and blocked phases will not train further: their steps count as done.
         let ended = matches!(state, State::Done | State::Diverged | State::Blocked);
         st.steps_done += if ended { n.steps } else { step };
         st.steps_total += n.steps;
@@ -229,12 +229,10 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
     })
 }
 
+/// `transfer-bench status`.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let store = Store::new(&a.dir);
     let plan = store.plan()?;
-    if a.shards == Some(0) {
-        anyhow::bail!("--shards 0: give at least 1");
-    }
     let r = build(&store, &plan, a.shards)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
