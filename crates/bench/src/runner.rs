@@ -537,7 +537,7 @@ mod tests {
         drop((first, other));
         let whole = lock(dir.path(), None).unwrap();
         let e = lock(dir.path(), Some(a)).err().unwrap().to_string();
-        assert!(e.contains("without --shard"), "{e}");
+        assert!(e.contains("running the whole plan"), "{e}");
         drop(whole);
         // A node lock: held, the node is busy and cannot be taken twice.
         let store = Store::new(dir.path());
