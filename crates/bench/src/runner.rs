@@ -70,9 +70,9 @@ fn open_lock(path: &Path) -> Result<File, BenchError> {
         .map_err(|e| BenchError::io(path, e))
 }
 
-fn in_use(dir: &Path, what: &str, path: &Path) -> BenchError {
+fn in_use(dir: &Path, holder: &str, path: &Path) -> BenchError {
     BenchError::invalid(format!(
-        "{} is in use by another transfer-bench process{what} (a runner, a shard or a Python Recorder; lock {}); wait for it to finish, or use another folder",
+        "{} is in use by {holder} (lock {}); wait for it to finish, or use another folder",
         dir.display(),
         path.display()
     ))
@@ -103,7 +103,11 @@ pub fn lock(dir: &Path, shard: Option<Shard>) -> Result<FolderLock, BenchError> 
             if try_take(&folder, &path, false)? {
                 Ok(FolderLock { _files: vec![folder] })
             } else {
-                Err(in_use(dir, "", &path))
+                Err(in_use(
+                    dir,
+                    "another transfer-bench process (a runner, a shard or a Python Recorder)",
+                    &path,
+                ))
             }
         }
         Some(s) => {
@@ -118,14 +122,14 @@ pub fn lock_part(dir: &Path, name: &str, what: &str) -> Result<FolderLock, Bench
     let path = dir.join(".lock");
     let folder = open_lock(&path)?;
     if !try_take(&folder, &path, true)? {
-        return Err(in_use(dir, " running the whole plan", &path));
+        return Err(in_use(dir, "a transfer-bench run of the whole plan", &path));
     }
     let path = dir.join(format!(".lock-{name}"));
     let own = open_lock(&path)?;
     if try_take(&own, &path, false)? {
         Ok(FolderLock { _files: vec![folder, own] })
     } else {
-        Err(in_use(dir, &format!(" on {what}"), &path))
+        Err(in_use(dir, &format!("another transfer-bench process on {what}"), &path))
     }
 }
 
@@ -537,7 +541,7 @@ mod tests {
         drop((first, other));
         let whole = lock(dir.path(), None).unwrap();
         let e = lock(dir.path(), Some(a)).err().unwrap().to_string();
-        assert!(e.contains("running the whole plan"), "{e}");
+        assert!(e.contains("run of the whole plan"), "{e}");
         drop(whole);
         // A node lock: held, the node is busy and cannot be taken twice.
         let store = Store::new(dir.path());

@@ -170,7 +170,7 @@ fn a_second_runner_on_the_same_folder_is_refused() {
     let second = run(&spec, &out_dir, &[]);
     let err = String::from_utf8_lossy(&second.stderr);
     assert!(!second.status.success());
-    assert!(err.contains("is in use by another `transfer-bench run`"), "{err}");
+    assert!(err.contains("is in use by another transfer-bench process"), "{err}");
     assert!(first.wait().unwrap().success());
     let again = run(&spec, &out_dir, &[]);
     assert!(again.status.success(), "after the first one ends the folder is free");
