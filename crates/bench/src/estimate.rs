@@ -4,21 +4,26 @@ use tb_results::Plan;
 
 pub use tb_report::format::duration as fmt_duration;
 
-/// Measured full-loop env steps per second (env step + one train iteration) on one core of
-/// this project's machine, 400-300 networks, batch 100. See docs/benchmarks.md.
+/// Measured full-loop env steps per second (env step + one train iteration) of one run on one
+/// core of this project's machine, TD3 at 400-300 networks, batch 100: `transfer-bench
+/// bench-loop --steps 3000 --env ENV` on 2026-12-13 (docs/benchmarks.md). Two runs at once
+/// scale 1.98-2.00x on 2 cores, so the runner's jobs each go about this fast.
 pub fn steps_per_s(algo: &str, env: &str) -> f64 {
     let base = match env {
-        // Hopper measured (bench-loop); the others scaled by their env step cost.
-        "InvertedPendulum-v5" => 235.0,
-        "InvertedDoublePendulum-v5" => 230.0,
-        "Hopper-v5" => 215.0,
-        "Walker2d-v5" => 205.0,
-        _ => 200.0,
+        "InvertedPendulum-v5" => 651.0,
+        "InvertedDoublePendulum-v5" => 638.0,
+        "Hopper-v5" => 623.0,
+        "Walker2d-v5" => 594.0,
+        "HalfCheetah-v5" => 613.0,
+        "Ant-v5" => 471.0,
+        "Swimmer-v5" => 629.0,
+        "Reacher-v5" => 644.0,
+        _ => 600.0,
     };
-    // DDPG trains one critic and updates the actor every step (measured 1.13x TD3's speed);
-    // other algorithms are assumed as costly as TD3.
+    // DDPG trains one critic and updates the actor every step: measured 1.14-1.17x TD3's
+    // speed on every env. Other algorithms (SAC, plug-ins) are assumed as costly as TD3.
     match algo {
-        "ddpg" => base * 1.13,
+        "ddpg" => base * 1.15,
         _ => base,
     }
 }
