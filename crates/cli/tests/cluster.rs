@@ -250,6 +250,22 @@ fn sigterm_and_sigusr1_stop_at_a_checkpoint_with_status_75_and_a_rerun_resumes_b
 }
 
 #[test]
+fn every_paper_preset_is_one_slurm_command_with_one_task_per_tree() {
+    let dir = tmp("presets");
+    for (preset, trees) in [("fig2a", 12), ("fig2b", 12), ("fig3", 9), ("fig4a", 2), ("fig4b", 2)] {
+        let out = dir.join(preset);
+        let spec = common::root().join(format!("experiments/paper/{preset}.toml"));
+        let o =
+            bin().arg("slurm").arg(&spec).arg("--out").arg(&out).arg("--dry-run").output().unwrap();
+        ok(&o);
+        let array = std::fs::read_to_string(out.join("slurm/array.sbatch")).unwrap();
+        assert!(array.contains(&format!("#SBATCH --array=0-{}", trees - 1)), "{preset}:\n{array}");
+        assert!(array.contains(&format!("--shard \"$SLURM_ARRAY_TASK_ID/{trees}\"")), "{preset}");
+        assert!(out.join("slurm/report.sbatch").exists() && out.join("plan.json").exists());
+    }
+}
+
+#[test]
 fn slurm_dry_run_writes_plain_scripts_and_bad_options_are_refused() {
     let dir = tmp("sbatch");
     let (spec, out) = (spec(&dir), dir.join("out"));
