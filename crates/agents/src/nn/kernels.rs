@@ -6,9 +6,14 @@ use super::simd::multiversion;
 
 /// `dst[c * ld + r] = src[r * cols + c]` for `rows x cols` row-major `src`.
 pub(crate) fn transpose_into(src: &[f32], rows: usize, cols: usize, dst: &mut [f32], ld: usize) {
-    for (r, row) in src.chunks_exact(cols).take(rows).enumerate() {
-        for (c, &v) in row.iter().enumerate() {
-            dst[c * ld + r] = v;
+    // Column by column: the stores run along `dst` and the strided loads stay in the small
+    // source. Row by row, the stores `ld` floats apart alias the loads 4 KiB apart when `ld`
+    // is 256 (batch 256), and every load waits (the SAC 256-256/b256 step spent a quarter of
+    // its time here).
+    let src = &src[..rows * cols];
+    for (c, col) in dst.chunks_mut(ld).take(cols).enumerate() {
+        for (r, d) in col[..rows].iter_mut().enumerate() {
+            *d = src[r * cols + c];
         }
     }
 }
