@@ -217,10 +217,12 @@ impl Sac {
     fn heads(&mut self, obs: &[f32], b: usize, mu: &mut Vec<f32>, s: &mut Sample) {
         let (lo, hi) = (self.config.log_std_min as f32, self.config.log_std_max as f32);
         let p = &mut self.policy;
-        let h = p.trunk.forward(obs, b);
+        // The trunk's output stays feature by feature into the heads (no transposes).
+        p.trunk.forward_to_cols(obs, b);
+        let h = p.trunk.output_cols();
         mu.clear();
-        mu.extend_from_slice(p.mean.forward(h, b));
-        let raw = p.log_std.forward(h, b);
+        mu.extend_from_slice(p.mean.forward_from_cols(h, b));
+        let raw = p.log_std.forward_from_cols(h, b);
         s.t.clear();
         s.t.extend(raw.iter().map(|r| r.tanh()));
         s.log_std.clear();
@@ -421,15 +423,16 @@ impl Sac {
         let p = &mut self.policy;
         let hdim = p.trunk.output_dim();
         let mut d_h = vec![0.0f32; b * hdim];
+        // dL/dh feature by feature, as the trunk's deltas hold it (the same sums as by rows).
         for (head, grad) in [(&mut p.mean, &d_mu), (&mut p.log_std, &d_raw)] {
             head.output_grad_mut().copy_from_slice(grad);
-            head.backward(true, Some(0..hdim));
-            for (d, g) in d_h.iter_mut().zip(head.input_grad(hdim)) {
+            head.backward_to_cols(true, 0..hdim);
+            for (d, g) in d_h.iter_mut().zip(head.input_grad_cols(hdim)) {
                 *d += g;
             }
         }
         let grad_sq = p.mean.grad_sq_norm() + p.log_std.grad_sq_norm();
-        p.trunk.output_grad_mut().copy_from_slice(&d_h);
+        p.trunk.output_grad_cols_mut().copy_from_slice(&d_h);
         if step {
             for (head, adam) in
                 [(&mut p.mean, &mut p.mean_adam), (&mut p.log_std, &mut p.log_std_adam)]
@@ -437,9 +440,9 @@ impl Sac {
                 let (params, grads) = head.params_and_grads();
                 adam.step(params, grads);
             }
-            p.trunk.backward_step(&mut p.trunk_adam);
+            p.trunk.backward_step_from_cols(&mut p.trunk_adam);
         } else {
-            p.trunk.backward(true, None);
+            p.trunk.backward_from_cols(true);
         }
         let grad_sq = grad_sq + p.trunk.grad_sq_norm();
         (loss, grad_sq.sqrt())

@@ -164,6 +164,48 @@ impl Mlp {
         assert_eq!(col, inp, "forward: inputs narrower than the first layer");
         debug_assert!(rows <= cap);
         self.batch = batch;
+        self.run_layers();
+        let (last, out) = (self.layers.len() - 1, self.output_dim());
+        transpose_from(&self.outs[last], rows, out, &mut self.out_rows[..batch * out], batch);
+        &self.out_rows[..batch * out]
+    }
+
+    /// Forward pass of `batch` rows given feature by feature (`x_cols[k * batch + b]`, as
+    /// [`Mlp::output_cols`] of another net gives them); returns `[batch x output_dim]`. Saves
+    /// the two transposes between a trunk and its heads.
+    pub fn forward_from_cols(&mut self, x_cols: &[f32], batch: usize) -> &[f32] {
+        self.reserve_batch(batch);
+        let inp = self.input_dim();
+        assert_eq!(x_cols.len(), inp * batch, "forward: input length");
+        self.input[..inp * batch].copy_from_slice(x_cols);
+        self.batch = batch;
+        self.run_layers();
+        let (last, out) = (self.layers.len() - 1, self.output_dim());
+        transpose_from(&self.outs[last], batch, out, &mut self.out_rows[..batch * out], batch);
+        &self.out_rows[..batch * out]
+    }
+
+    /// Forward pass of `batch` rows of `x` (`[batch x input_dim]`) leaving the output feature
+    /// by feature in [`Mlp::output_cols`] (no row-major copy).
+    pub fn forward_to_cols(&mut self, x: &[f32], batch: usize) -> &[f32] {
+        self.reserve_batch(batch);
+        let inp = self.input_dim();
+        assert!(batch > 0 && x.len() == inp * batch, "forward: input length");
+        transpose_into(x, batch, inp, &mut self.input[..inp * batch], batch);
+        self.batch = batch;
+        self.run_layers();
+        self.output_cols()
+    }
+
+    /// The last forward pass's output feature by feature (`[output_dim x batch]`).
+    pub fn output_cols(&self) -> &[f32] {
+        let last = self.layers.len() - 1;
+        &self.outs[last][..self.output_dim() * self.batch]
+    }
+
+    /// The layers on `self.input` (feature by feature, `self.batch` rows).
+    fn run_layers(&mut self) {
+        let rows = self.batch;
         for l in 0..self.layers.len() {
             let Layer { inp, out, w, b, act } = self.layers[l];
             let (below, here) = self.outs.split_at_mut(l);
@@ -185,9 +227,6 @@ impl Mlp {
                 bias_act(row, bj, act);
             }
         }
-        let (last, out) = (self.layers.len() - 1, self.output_dim());
-        transpose_from(&self.outs[last], rows, out, &mut self.out_rows[..batch * out], batch);
-        &self.out_rows[..batch * out]
     }
 
     /// Output of the last forward pass, `[batch x output_dim]`.
@@ -211,26 +250,66 @@ impl Mlp {
     /// With `param_grads`, parameter gradients are overwritten (not accumulated); with
     /// `input_cols`, the gradient w.r.t. those input columns goes to [`Mlp::input_grad`].
     pub fn backward(&mut self, param_grads: bool, input_cols: Option<Range<usize>>) {
-        self.backward_impl(param_grads, None, input_cols);
+        self.load_output_grad();
+        self.backward_impl(param_grads, None, input_cols, true);
     }
 
     /// Backward pass computing parameter gradients, with `adam` stepping each layer as soon as
     /// its gradient and its use in the pass are done (same numbers as a step after the pass,
     /// while the layer is still in cache).
     pub fn backward_step(&mut self, adam: &mut Adam) {
-        self.backward_impl(true, Some(adam), None);
+        let (last, nout, rows) = (self.layers.len() - 1, self.output_dim(), self.batch);
+        let top = &mut self.deltas[last][..nout * rows];
+        transpose_into(&self.dout_rows[..rows * nout], rows, nout, top, rows);
+        self.backward_impl(true, Some(adam), None, true);
     }
 
+    /// Where the caller writes dLoss/dOutput feature by feature (`[output_dim x batch]`) before
+    /// [`Mlp::backward_step_from_cols`].
+    pub fn output_grad_cols_mut(&mut self) -> &mut [f32] {
+        let (last, nout, rows) = (self.layers.len() - 1, self.output_dim(), self.batch);
+        &mut self.deltas[last][..nout * rows]
+    }
+
+    /// [`Mlp::backward_step`] from the gradient in [`Mlp::output_grad_cols_mut`].
+    pub fn backward_step_from_cols(&mut self, adam: &mut Adam) {
+        self.backward_impl(true, Some(adam), None, true);
+    }
+
+    /// [`Mlp::backward`] from the gradient in [`Mlp::output_grad_cols_mut`].
+    pub fn backward_from_cols(&mut self, param_grads: bool) {
+        self.backward_impl(param_grads, None, None, true);
+    }
+
+    /// [`Mlp::backward`] leaving the input gradient feature by feature in
+    /// [`Mlp::input_grad_cols`] (no row-major copy).
+    pub fn backward_to_cols(&mut self, param_grads: bool, input_cols: Range<usize>) {
+        self.load_output_grad();
+        self.backward_impl(param_grads, None, Some(input_cols), false);
+    }
+
+    /// The input gradient of the last [`Mlp::backward_to_cols`], `[cols x batch]`.
+    pub fn input_grad_cols(&self, cols: usize) -> &[f32] {
+        &self.dinput[..cols * self.batch]
+    }
+
+    /// Moves dLoss/dOutput from [`Mlp::output_grad_mut`] into the top layer's deltas.
+    fn load_output_grad(&mut self) {
+        let (last, nout, rows) = (self.layers.len() - 1, self.output_dim(), self.batch);
+        let top = &mut self.deltas[last][..nout * rows];
+        transpose_into(&self.dout_rows[..rows * nout], rows, nout, top, rows);
+    }
+
+    /// Back through the layers from the top layer's deltas; the input gradient (of
+    /// `input_cols`) goes to `dinput`, and to `din_rows` too when `input_rows`.
     fn backward_impl(
         &mut self,
         param_grads: bool,
         mut adam: Option<&mut Adam>,
         input_cols: Option<Range<usize>>,
+        input_rows: bool,
     ) {
         let (batch, rows) = (self.batch, self.batch); // `rows`: the leading dimension inside
-        let (last, nout) = (self.layers.len() - 1, self.output_dim());
-        let top = &mut self.deltas[last][..nout * rows];
-        transpose_into(&self.dout_rows[..batch * nout], batch, nout, top, rows);
         for l in (0..self.layers.len()).rev() {
             let Layer { inp, out, w, b, act } = self.layers[l];
             // dZ = dY * act'(y), and db = sums of dZ over the batch, in one pass.
@@ -285,7 +364,9 @@ impl Mlp {
                     View { data: dz, rs: 1, cs: rows },
                     wcols,
                 );
-                transpose_from(&self.dinput, rows, n, &mut self.din_rows[..batch * n], batch);
+                if input_rows {
+                    transpose_from(&self.dinput, rows, n, &mut self.din_rows[..batch * n], batch);
+                }
             }
             if let Some(adam) = adam.as_deref_mut() {
                 adam.step_tensor(2 * l, &mut self.params, &self.grads);
