@@ -9,6 +9,7 @@
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
+use tb_agents::nn::{gemm_replay_seconds, record_gemm};
 use tb_agents::rng::{seeded, standard_normal, uniform};
 use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Sac, SacConfig, Td3, Td3Config};
 
@@ -67,6 +68,7 @@ fn main() {
         "(per cpu-s)",
         "ratio"
     );
+    let mut roofline = Vec::new();
     for algo in ["td3", "ddpg", "sac"] {
         for (pname, head) in presets {
             for (ename, obs, act) in envs {
@@ -92,6 +94,15 @@ fn main() {
                     _ => Box::new(Sac::new(obs, &max, SacConfig::default(), 0).unwrap()),
                 };
                 let rust = time(agent.as_mut(), &buf, secs);
+                // The GEMMs of two iterations (the actor's turn and the other), replayed alone
+                // with the same kernel: the fp32 roofline of this code.
+                let (_, calls) = record_gemm(|| {
+                    agent.train(&buf).unwrap();
+                    agent.train(&buf).unwrap();
+                });
+                let gemm_s = gemm_replay_seconds(&calls, secs) / 2.0;
+                let gflop: f64 = calls.iter().map(|c| c.flops()).sum::<f64>() / 2.0 / 1e9;
+                roofline.push((algo, pname, ename, rust.0, 1.0 / gemm_s, gflop / gemm_s));
                 let (hidden, batch) = if head { (256, 256) } else { (400, 100) };
                 let torch_its = torch
                     .exists()
@@ -114,6 +125,17 @@ fn main() {
                 );
             }
         }
+    }
+    println!();
+    println!(
+        "{:<6} {:<13} {:<9} {:>10} {:>16} {:>9} {:>12}",
+        "algo", "net/batch", "env", "it/s", "GEMMs alone it/s", "fraction", "GEMM GFLOP/s"
+    );
+    for (algo, pname, ename, its, roof, gflops) in roofline {
+        println!(
+            "{algo:<6} {pname:<13} {ename:<9} {its:>10.0} {roof:>16.0} {:>8.0}% {gflops:>12.1}",
+            100.0 * its / roof
+        );
     }
 }
 

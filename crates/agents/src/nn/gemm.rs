@@ -5,6 +5,80 @@
 
 thread_local! {
     static IN_GEMM: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    static RECORD: std::cell::RefCell<Option<Vec<GemmCall>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// One GEMM call: `dst[m x n] = a[m x k] * b[k x n]` with the strides of each operand.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GemmCall {
+    /// Rows of `dst` and `a`.
+    pub m: usize,
+    /// Columns of `dst` and `b`.
+    pub n: usize,
+    /// The inner dimension.
+    pub k: usize,
+    /// Row and column strides of `dst`.
+    pub dst: (usize, usize),
+    /// Row and column strides of `a`.
+    pub a: (usize, usize),
+    /// Row and column strides of `b`.
+    pub b: (usize, usize),
+}
+
+impl GemmCall {
+    /// Multiply-adds of the call.
+    pub fn flops(&self) -> f64 {
+        2.0 * (self.m * self.n * self.k) as f64
+    }
+}
+
+/// Runs `f` and returns what it returned with every GEMM call it made on this thread, in order
+/// (the roofline bench replays them).
+pub fn record<R>(f: impl FnOnce() -> R) -> (R, Vec<GemmCall>) {
+    RECORD.with(|r| *r.borrow_mut() = Some(Vec::new()));
+    let out = f();
+    let calls = RECORD.with(|r| r.borrow_mut().take()).unwrap_or_default();
+    (out, calls)
+}
+
+/// Seconds per pass of `calls`, replayed with the same kernel on operands of their shapes and
+/// strides (random values), timed over at least `min_secs`: the time the GEMMs alone take, the
+/// roofline of the code that made them.
+pub fn replay_seconds(calls: &[GemmCall], min_secs: f64) -> f64 {
+    let len = |rows: usize, cols: usize, (rs, cs): (usize, usize)| {
+        if rows == 0 || cols == 0 {
+            1
+        } else {
+            (rows - 1) * rs + (cols - 1) * cs + 1
+        }
+    };
+    let fill = |n: usize| -> Vec<f32> {
+        (0..n).map(|i| ((i * 7919 % 1000) as f32) * 1e-3 - 0.5).collect()
+    };
+    let mut bufs: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)> = calls
+        .iter()
+        .map(|c| {
+            (fill(len(c.m, c.k, c.a)), fill(len(c.k, c.n, c.b)), vec![0.0; len(c.m, c.n, c.dst)])
+        })
+        .collect();
+    let pass = |bufs: &mut [(Vec<f32>, Vec<f32>, Vec<f32>)]| {
+        for (c, (a, b, d)) in calls.iter().zip(bufs.iter_mut()) {
+            let va = View { data: a, rs: c.a.0, cs: c.a.1 };
+            let vb = View { data: b, rs: c.b.0, cs: c.b.1 };
+            matmul(c.m, c.n, c.k, d, c.dst, va, vb);
+        }
+    };
+    for _ in 0..3 {
+        pass(&mut bufs);
+    }
+    let t = std::time::Instant::now();
+    let mut n = 0u64;
+    while n == 0 || t.elapsed().as_secs_f64() < min_secs {
+        pass(&mut bufs);
+        n += 1;
+    }
+    std::hint::black_box(&bufs);
+    t.elapsed().as_secs_f64() / n as f64
 }
 
 /// Whether this thread is inside a `gemm` crate call. That crate allocates its packing buffers
@@ -50,6 +124,11 @@ pub(crate) fn matmul(
     b: View,
 ) {
     let (dst_rs, dst_cs) = dst_strides;
+    RECORD.with(|r| {
+        if let Some(v) = r.borrow_mut().as_mut() {
+            v.push(GemmCall { m, n, k, dst: dst_strides, a: (a.rs, a.cs), b: (b.rs, b.cs) });
+        }
+    });
     a.check(m, k, "lhs");
     b.check(k, n, "rhs");
     if m > 0 && n > 0 {

@@ -9,6 +9,7 @@ pub mod simd;
 pub use adam::{Adam, BETAS, EPS};
 #[doc(hidden)]
 pub use gemm::in_gemm;
+pub use gemm::{record as record_gemm, replay_seconds as gemm_replay_seconds, GemmCall};
 pub use mlp::{Activation, Mlp};
 
 /// `F.mse_loss(pred, target)` (mean); writes dLoss/dPred into `grad` and returns the loss (f64 sum).
