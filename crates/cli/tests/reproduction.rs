@@ -1,0 +1,49 @@
+//! The committed reproduction folders (reproduction/<preset>/, written by full-scale runs and
+//! scripts/keep_results.sh) redraw their own report: `transfer-bench report` on a copy gives
+//! report.md and metrics.csv byte for byte, without training.
+
+mod common;
+
+use std::path::Path;
+
+use common::bin;
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let dest = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_tree(&e.path(), &dest);
+        } else {
+            std::fs::copy(e.path(), dest).unwrap();
+        }
+    }
+}
+
+#[test]
+fn every_committed_reproduction_redraws_its_report_byte_for_byte() {
+    let root = common::root().join("reproduction");
+    let Ok(entries) = std::fs::read_dir(&root) else {
+        eprintln!("no reproduction/ folder");
+        return;
+    };
+    let mut checked = 0;
+    for e in entries {
+        let dir = e.unwrap().path();
+        if !dir.join("plan.json").exists() {
+            continue;
+        }
+        let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let tmp = common::tmp_dir("reproduction", &name);
+        copy_tree(&dir, &tmp);
+        let o = bin().arg("report").arg(&tmp).output().unwrap();
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        for f in ["report.md", "metrics.csv"] {
+            let (want, got) = (std::fs::read(dir.join(f)).unwrap(), std::fs::read(tmp.join(f)).unwrap());
+            assert!(want == got, "{name}/{f}: the committed file differs from a redraw");
+        }
+        checked += 1;
+    }
+    eprintln!("{checked} reproduction folders redrawn");
+}
