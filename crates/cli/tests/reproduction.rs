@@ -40,7 +40,8 @@ fn every_committed_reproduction_redraws_its_report_byte_for_byte() {
         let o = bin().arg("report").arg(&tmp).output().unwrap();
         assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
         for f in ["report.md", "metrics.csv"] {
-            let (want, got) = (std::fs::read(dir.join(f)).unwrap(), std::fs::read(tmp.join(f)).unwrap());
+            let (want, got) =
+                (std::fs::read(dir.join(f)).unwrap(), std::fs::read(tmp.join(f)).unwrap());
             assert!(want == got, "{name}/{f}: the committed file differs from a redraw");
         }
         checked += 1;
