@@ -28,14 +28,8 @@ fn tmp(name: &str) -> PathBuf {
     common::tmp_dir("slurm", name)
 }
 
-/// Figure 4a with 2 seeds: 4 independent trees, so 4 array tasks each have one.
 fn spec(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(common::root().join("experiments/paper/fig4a.toml"))
-        .unwrap()
-        .replace("seeds = 1", "seeds = 2");
-    let p = dir.join("fig4a.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+    common::fig4a_two_seeds(dir)
 }
 
 fn ok(o: &Output) -> String {

@@ -21,3 +21,14 @@ pub fn tmp_dir(file: &str, name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Figure 4a with 2 seeds, written into `dir`: 4 independent trees (2 algorithms x 2 seeds),
+/// what the cluster tests split into shards.
+pub fn fig4a_two_seeds(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("experiments/paper/fig4a.toml"))
+        .unwrap()
+        .replace("seeds = 1", "seeds = 2");
+    let p = dir.join("fig4a.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
