@@ -124,6 +124,13 @@ struct Sample {
     action: Vec<f32>,
     /// `log pi(a | s)` per row, with the tanh correction.
     log_prob: Vec<f32>,
+    /// The actor pass's gradients: Q1's w.r.t. the action, the mean head's and the raw
+    /// log-std head's outputs, and the trunk's output (kept here so that a step allocates
+    /// nothing once they have their size).
+    g1: Vec<f32>,
+    d_mu: Vec<f32>,
+    d_raw: Vec<f32>,
+    d_h: Vec<f32>,
 }
 
 /// A SAC agent.
@@ -398,14 +405,16 @@ impl Sac {
             w2[i] = -y / n;
         }
         let loss = loss / b as f64;
-        let g1 = q1.action_grad(&w1).to_vec();
-        let g2 = q2.action_grad(&w2);
+        s.g1.clear();
+        s.g1.extend_from_slice(q1.action_grad(&w1));
+        let (g1, g2) = (&s.g1, q2.action_grad(&w2));
         // Back through a = scale * y, y = tanh(x), x = mu + std * eps, std = exp(log_std),
         // log_std = lo + 0.5 (hi - lo) (t + 1), t = tanh(raw); with log pi's own terms:
         // -log(std) and -log(scale (1 - y^2) + 1e-6) (the Gaussian term's gradient is 0).
         let half_range = 0.5 * (self.config.log_std_max - self.config.log_std_min) as f32;
-        let mut d_mu = vec![0.0f32; b * na];
-        let mut d_raw = vec![0.0f32; b * na];
+        let (d_mu, d_raw) = (&mut s.d_mu, &mut s.d_raw);
+        d_mu.resize(b * na, 0.0);
+        d_raw.resize(b * na, 0.0);
         let a_n = alpha / n;
         for i in 0..b {
             for j in 0..na {
@@ -422,9 +431,11 @@ impl Sac {
         }
         let p = &mut self.policy;
         let hdim = p.trunk.output_dim();
-        let mut d_h = vec![0.0f32; b * hdim];
+        let d_h = &mut s.d_h;
+        d_h.clear();
+        d_h.resize(b * hdim, 0.0);
         // dL/dh feature by feature, as the trunk's deltas hold it (the same sums as by rows).
-        for (head, grad) in [(&mut p.mean, &d_mu), (&mut p.log_std, &d_raw)] {
+        for (head, grad) in [(&mut p.mean, &s.d_mu), (&mut p.log_std, &s.d_raw)] {
             head.output_grad_mut().copy_from_slice(grad);
             head.backward_to_cols(true, 0..hdim);
             for (d, g) in d_h.iter_mut().zip(head.input_grad_cols(hdim)) {
@@ -432,7 +443,7 @@ impl Sac {
             }
         }
         let grad_sq = p.mean.grad_sq_norm() + p.log_std.grad_sq_norm();
-        p.trunk.output_grad_cols_mut().copy_from_slice(&d_h);
+        p.trunk.output_grad_cols_mut().copy_from_slice(d_h);
         if step {
             for (head, adam) in
                 [(&mut p.mean, &mut p.mean_adam), (&mut p.log_std, &mut p.log_std_adam)]
