@@ -52,6 +52,27 @@ fn results(dir: &Path) -> (Vec<u8>, Vec<u8>) {
     (export(dir), std::fs::read(dir.join("metrics.csv")).unwrap())
 }
 
+/// Runs every shard of `shards` as its own process, all at once, into `out` (scale 0.01).
+fn run_shards_at_once(spec: &Path, out: &Path, shards: &[String]) {
+    let children: Vec<_> = shards
+        .iter()
+        .map(|s| {
+            bin()
+                .arg("run")
+                .arg(spec)
+                .arg("--out")
+                .arg(out)
+                .args(["--scale", "0.01", "--quiet", "--jobs", "1", "--shard", s])
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for c in children {
+        ok(&c.wait_with_output().unwrap());
+    }
+}
+
 /// One runner, one folder: what every split must reproduce (scale 0.01).
 fn reference() -> &'static (Vec<u8>, Vec<u8>) {
     static R: OnceLock<(Vec<u8>, Vec<u8>)> = OnceLock::new();
@@ -71,22 +92,8 @@ fn four_shards_at_once_into_one_folder_equal_one_runner() {
     let text = String::from_utf8_lossy(&plan.unwrap().stdout).into_owned();
     assert!(text.contains("largest useful number of shards is 4"), "{text}");
     assert_eq!(text.matches("  shard ").count(), 4, "{text}");
-    let children: Vec<_> = (0..4)
-        .map(|i| {
-            bin()
-                .arg("run")
-                .arg(&spec)
-                .arg("--out")
-                .arg(&out)
-                .args(["--scale", "0.01", "--quiet", "--jobs", "1", "--shard", &format!("{i}/4")])
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
-        })
-        .collect();
-    for c in children {
-        ok(&c.wait_with_output().unwrap());
-    }
+    let shards: Vec<String> = (0..4).map(|i| format!("{i}/4")).collect();
+    run_shards_at_once(&spec, &out, &shards);
     assert_eq!(&results(&out), reference(), "4 shards differ from one runner");
     let status = bin().arg("status").arg(&out).arg("--json").output().unwrap();
     let v: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
@@ -101,24 +108,8 @@ fn four_shards_at_once_into_one_folder_equal_one_runner() {
 fn two_splits_of_one_folder_at_once_still_equal_one_runner() {
     let dir = tmp("splits");
     let (spec, out) = (spec(&dir), dir.join("out"));
-    let shards = ["0/2", "1/2", "0/4", "1/4", "2/4", "3/4"];
-    let children: Vec<_> = shards
-        .iter()
-        .map(|s| {
-            bin()
-                .arg("run")
-                .arg(&spec)
-                .arg("--out")
-                .arg(&out)
-                .args(["--scale", "0.01", "--quiet", "--jobs", "1", "--shard", s])
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
-        })
-        .collect();
-    for c in children {
-        ok(&c.wait_with_output().unwrap());
-    }
+    let shards = ["0/2", "1/2", "0/4", "1/4", "2/4", "3/4"].map(String::from);
+    run_shards_at_once(&spec, &out, &shards);
     // Whatever ran first, a rerun of either split finds everything done.
     let again = ok(&run(&spec, &out, "0.01", &["--jobs", "1", "--shard", "0/2"]));
     assert!(again.contains("8 of 8 phases done"), "{again}");

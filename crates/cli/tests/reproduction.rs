@@ -24,10 +24,7 @@ fn copy_tree(from: &Path, to: &Path) {
 #[test]
 fn every_committed_reproduction_redraws_its_report_byte_for_byte() {
     let root = common::root().join("reproduction");
-    let Ok(entries) = std::fs::read_dir(&root) else {
-        eprintln!("no reproduction/ folder");
-        return;
-    };
+    let entries = std::fs::read_dir(&root).expect("reproduction/ is committed");
     let mut checked = 0;
     for e in entries {
         let dir = e.unwrap().path();
@@ -46,5 +43,5 @@ fn every_committed_reproduction_redraws_its_report_byte_for_byte() {
         }
         checked += 1;
     }
-    eprintln!("{checked} reproduction folders redrawn");
+    assert!(checked >= 1, "no reproduction folder with a plan.json under {}", root.display());
 }
