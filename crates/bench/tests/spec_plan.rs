@@ -48,6 +48,9 @@ fn presets_parse_and_share_source_training() {
         // 2 algorithms x 1 seed x 3 masses; the 50k before the change is trained once per algorithm.
         ("fig4a.toml", 6, 8, 2 * (50_000 + 3 * 50_000), 6 * 100_000),
         ("fig4b.toml", 6, 8, 2 * (50_000 + 3 * 50_000), 6 * 100_000),
+        // The same with 5 seeds.
+        ("fig4a-5seeds.toml", 30, 40, 10 * (50_000 + 3 * 50_000), 30 * 100_000),
+        ("fig4b-5seeds.toml", 30, 40, 10 * (50_000 + 3 * 50_000), 30 * 100_000),
     ];
     for (file, runs, nodes, shared, unshared) in cases {
         let plan = compile(&preset(file), 1.0).unwrap().plan;
