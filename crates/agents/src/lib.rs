@@ -58,6 +58,7 @@ pub mod agent;
 pub mod checkpoint;
 pub mod config;
 pub mod ddpg;
+pub mod dynamics;
 pub mod error;
 pub mod io;
 pub mod nets;
