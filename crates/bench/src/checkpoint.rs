@@ -16,6 +16,9 @@ pub fn save(trainer: &Trainer, dir: &Path) -> Result<(), BenchError> {
     write_dir_atomic(dir, |tmp| -> Result<(), BenchError> {
         save_training(&tmp.join("agent"), trainer.agent.as_ref(), &trainer.buffer)?;
         write_json(&tmp.join("env.json"), &trainer.env.state())?;
+        if let Some(w) = &trainer.watcher {
+            write_json(&tmp.join(WATCH_FILE), &w.state)?;
+        }
         Ok(write_json(&tmp.join("loop.json"), &trainer.state)?)
     })
 }
@@ -27,5 +30,27 @@ pub fn restore(trainer: &mut Trainer, dir: &Path) -> Result<(), BenchError> {
     let env: EnvState = read_json(&dir.join("env.json"))?;
     trainer.env.set_state(&env)?;
     trainer.state = read_json::<LoopState>(&dir.join("loop.json"))?;
+    if let Some(w) = &mut trainer.watcher {
+        w.restore(read_json(&dir.join(WATCH_FILE))?);
+    }
+    Ok(())
+}
+
+/// The watcher's state in a checkpoint of a watched phase.
+pub const WATCH_FILE: &str = "watch.json";
+
+/// Continues the training saved by [`save`] in `dir` (a parent node's final state) as a new
+/// phase: the agent, buffer, env state (into this phase's env, whose physics may differ) and
+/// episode carry on; the phase's own counters, evaluations and diagnostics start afresh.
+pub fn continue_from(trainer: &mut Trainer, dir: &Path) -> Result<(), BenchError> {
+    let watcher = trainer.watcher.take();
+    restore(trainer, dir)?;
+    trainer.watcher = watcher;
+    let s = &mut trainer.state;
+    s.agent_steps = Some(s.agent_steps.unwrap_or(s.phase_step));
+    s.phase_step = 0;
+    s.evals.clear();
+    s.train_rows.clear();
+    s.window = Default::default();
     Ok(())
 }

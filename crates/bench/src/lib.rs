@@ -37,6 +37,7 @@ pub mod shard;
 pub mod spec;
 mod spec_lines;
 pub mod train;
+pub mod watch;
 
 pub use error::BenchError;
 pub use tb_report as report;

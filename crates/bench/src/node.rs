@@ -9,13 +9,15 @@ use tb_agents::checkpoint::{load_agent, load_replay, REPLAY_FILE};
 use tb_agents::transfer::split_patterns;
 use tb_agents::{transfer_layers, Agent, TransferOptions};
 use tb_envs::{make, Change};
-use tb_results::plan::{BufferMode, EnvRef, Node, OptimizerMode};
+use tb_results::json::read_json;
+use tb_results::plan::{BufferMode, EnvRef, Node, OptimizerMode, TransferSpec, Watch};
 use tb_results::train_log::TrainRow;
 use tb_results::{Status, Store};
 
 use crate::plan::Compiled;
 use crate::progress::Job;
-use crate::train::{max_action, Eval, LoopState, Observer, Outcome, Trainer};
+use crate::train::{max_action, AlarmTransfer, Eval, LoopState, Observer, Outcome, Trainer};
+use crate::watch::Watcher;
 use crate::{checkpoint, BenchError};
 
 /// The changes of a stored env, parsed (they were written in canonical form).
@@ -39,14 +41,80 @@ fn agent_for(
     Ok(c.agent(&node.algo)?.build(obs_dim, max, node.seed)?)
 }
 
-/// A fresh trainer for `node` (new env, new agent, empty buffer), with the parent's layers
-/// copied in when the node has a parent.
-fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, BenchError> {
+/// The transfer of `t` from an agent into a fresh one of `node`'s algorithm.
+fn transfer_into(
+    c: &Compiled,
+    node: &Node,
+    source: &dyn Agent,
+    t: &TransferSpec,
+    obs_dim: usize,
+    max: &[f64],
+) -> Result<Box<dyn Agent>, BenchError> {
+    let mut agent = agent_for(c, node, obs_dim, max)?;
+    let opts = TransferOptions {
+        layers: split_patterns(&t.layers),
+        targets: t.targets,
+        reset_optimizer: t.optimizer == OptimizerMode::Reset,
+    };
+    transfer_layers(source, agent.as_mut(), &opts)?;
+    Ok(agent)
+}
+
+/// A trainer for watched `node`: it continues the parent's final state (unless the node has a
+/// checkpoint of its own, which [`run_node`] restores), with the parent's detector state, or a
+/// new detector fitted on the parent's buffer when the watch starts here.
+fn watched_trainer(
+    c: &Compiled,
+    store: &Store,
+    node: &Node,
+    w: &Watch,
+) -> Result<Trainer, BenchError> {
     let ch = changes(&node.env)?;
     let env = make(&node.env.id, &ch)?;
     let eval_env = make(&node.env.id, &ch)?;
     let max = max_action(env.as_ref())?;
-    let mut agent = agent_for(c, node, env.observation_space().dim(), &max)?;
+    let obs_dim = env.observation_space().dim();
+    let agent = agent_for(c, node, obs_dim, &max)?;
+    let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone());
+    let own = store.checkpoint_dir(&node.id);
+    let parent_id = node.parent.as_ref().ok_or_else(|| {
+        BenchError::invalid(format!("plan: watched node `{}` has no parent", node.id))
+    })?;
+    let parent = store.checkpoint_dir(parent_id);
+    if own.join("loop.json").exists() {
+        let state = read_json(&own.join(checkpoint::WATCH_FILE))?;
+        trainer.watcher = Some(Watcher::resume(w.clone(), state, node.seed, false)?);
+    } else {
+        checkpoint::continue_from(&mut trainer, &parent)?;
+        let saved = parent.join(checkpoint::WATCH_FILE);
+        trainer.watcher = Some(if saved.exists() {
+            Watcher::resume(w.clone(), read_json(&saved)?, node.seed, true)?
+        } else {
+            Watcher::start(w.clone(), &trainer.buffer, node.seed)?
+        });
+    }
+    if let Some(t) = &w.on_alarm {
+        let (c, node, t2) = (c.clone(), node.clone(), t.clone());
+        trainer.alarm_transfer = Some(AlarmTransfer {
+            make: Box::new(move |source| transfer_into(&c, &node, source, &t2, obs_dim, &max)),
+            clear_buffer: t.buffer == BufferMode::Clear,
+        });
+    }
+    Ok(trainer)
+}
+
+/// A fresh trainer for `node` (new env, new agent, empty buffer), with the parent's layers
+/// copied in when the node has a parent.
+fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, BenchError> {
+    if let Some(w) = &node.watch {
+        return watched_trainer(c, store, node, w);
+    }
+    let ch = changes(&node.env)?;
+    let env = make(&node.env.id, &ch)?;
+    let eval_env = make(&node.env.id, &ch)?;
+    let max = max_action(env.as_ref())?;
+    let obs_dim = env.observation_space().dim();
+    let mut agent = agent_for(c, node, obs_dim, &max)?;
     let mut kept_buffer = None;
     if let (Some(parent_id), Some(t)) = (&node.parent, &node.transfer_in) {
         let parent = c
@@ -58,12 +126,7 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
             agent_for(c, parent, penv.observation_space().dim(), &max_action(penv.as_ref())?)?;
         let ckpt = store.checkpoint_dir(parent_id).join("agent");
         load_agent(source.as_mut(), &ckpt)?;
-        let opts = TransferOptions {
-            layers: split_patterns(&t.layers),
-            targets: t.targets,
-            reset_optimizer: t.optimizer == OptimizerMode::Reset,
-        };
-        transfer_layers(source.as_ref(), agent.as_mut(), &opts)?;
+        agent = transfer_into(c, node, source.as_ref(), t, obs_dim, &max)?;
         if t.buffer == BufferMode::Keep {
             let b = load_replay(&ckpt.join(REPLAY_FILE))?;
             if (b.obs_dim(), b.act_dim()) != (agent.obs_dim(), agent.act_dim()) {
@@ -131,6 +194,9 @@ impl Observer for NodeObserver<'_> {
 
     fn checkpoint(&mut self, trainer: &Trainer) -> Result<(), BenchError> {
         checkpoint::save(trainer, &self.store.checkpoint_dir(&self.node.id))?;
+        if let Some(w) = &trainer.watcher {
+            self.store.set_node_detection(&self.node.id, &w.state.record)?;
+        }
         let mut s = self.store.node_status(&self.node.id)?;
         s.phase_step = trainer.state.phase_step;
         self.store.set_node_status(&self.node.id, &s)?;

@@ -10,12 +10,16 @@ use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 use tb_agents::transfer::split_patterns;
 use tb_agents::{check_transfer, AgentConfig, TransferOptions};
-use tb_results::plan::{EnvRef, Kind, Node, PhasePlan, Plan, Role, RunPlan, TransferSpec};
+use tb_results::plan::{
+    DetectionPlan, EnvRef, Kind, Node, PhasePlan, Plan, Role, RunPlan, TransferSpec, Watch,
+};
 use tb_results::LoopConfig;
 
 use crate::spec::{changes_text, ChainPhase, ExperimentKind, Spec};
 use crate::train::max_action;
 use crate::BenchError;
+
+mod detect;
 
 /// A plan with the typed agent config of each algorithm (what runs build agents from).
 #[derive(Debug, Clone)]
@@ -67,16 +71,21 @@ fn slug(s: &str) -> String {
     }
 }
 
-/// A run to add: its phases as (name, env, unscaled steps, transfer in), and its role with
-/// `reference` naming a condition of the same experiment (resolved to the run of the same
-/// algorithm and seed).
+/// A phase to add: name, env, unscaled steps, transfer in, and the detector watching it.
+type PhaseSpec = (String, EnvRef, u64, Option<TransferSpec>, Option<Watch>);
+
+/// A run to add: its phases, and its role with `reference` naming a condition of the same
+/// experiment (resolved to the run of the same algorithm and seed). A `detect_change` run's
+/// `detection` is completed from its phases: the watch starts at the second phase, and a
+/// change run's change comes at the last.
 struct RunSpec<'a> {
     experiment: &'a str,
     kind: Kind,
     condition: String,
     role: Role,
     reference: Option<String>,
-    phases: Vec<(String, EnvRef, u64, Option<TransferSpec>)>,
+    phases: Vec<PhaseSpec>,
+    detection: Option<DetectionPlan>,
 }
 
 struct Builder<'a> {
@@ -95,22 +104,34 @@ fn run_id(experiment: &str, condition: &str, algo: &str, seed: u64) -> String {
 
 impl Builder<'_> {
     fn run(&mut self, r: RunSpec) -> Result<(), BenchError> {
+        let seeds = self.spec.seeds.clone();
+        self.run_seeds(r, &seeds)
+    }
+
+    /// Adds the runs of `r` for every algorithm and each of `seeds`.
+    fn run_seeds(&mut self, r: RunSpec, seeds: &[u64]) -> Result<(), BenchError> {
         // Built-in algorithms with their configs, then external ones (configs of their own).
         let mut algos: Vec<(String, Value)> =
             self.agents.iter().map(|a| (a.algorithm().to_string(), a.to_json())).collect();
         algos.extend(self.spec.external.iter().map(|n| (n.clone(), json!({"external": true}))));
         for (algo, config) in &algos {
             let algo = algo.as_str();
-            for &seed in &self.spec.seeds {
+            for &seed in seeds {
                 let id = run_id(r.experiment, &r.condition, algo, seed);
                 // The loop's training settings only: diagnostics settings keep finished nodes.
                 let mut key = vec![json!({
                     "algo": algo, "seed": seed, "agent": config, "loop": self.loop_config.training_key(),
                 })];
                 let (mut parent, mut offset, mut planned) = (None::<String>, 0, Vec::new());
-                for (name, env, steps, transfer_in) in &r.phases {
+                for (name, env, steps, transfer_in, watch) in &r.phases {
                     let steps = scaled(*steps, self.scale);
-                    key.push(json!({"env": env, "steps": steps, "transfer": transfer_in}));
+                    let watch = watch.clone().map(|w| Watch { run_step: offset, ..w });
+                    let mut k = json!({"env": env, "steps": steps, "transfer": transfer_in});
+                    // Only watched nodes carry the key, so other nodes keep their ids.
+                    if let Some(w) = &watch {
+                        k["watch"] = serde_json::to_value(w).expect("serialises");
+                    }
+                    key.push(k);
                     let digest = hash(&Value::Array(key.clone()));
                     let node_id = format!("{algo}-s{seed}-{}-{}", slug(&env.id), &digest[..12]);
                     let node = self.nodes.entry(node_id.clone()).or_insert_with(|| Node {
@@ -123,6 +144,7 @@ impl Builder<'_> {
                         steps,
                         transfer_in: transfer_in.clone(),
                         runs: Vec::new(),
+                        watch,
                     });
                     if node.runs.is_empty() {
                         self.order.push(node_id.clone());
@@ -154,6 +176,16 @@ impl Builder<'_> {
                     }
                     Role::Solo | Role::Reference => {}
                 }
+                let detection = r.detection.clone().map(|d| {
+                    let last = planned.last().expect("a run has phases");
+                    DetectionPlan {
+                        window_start: planned[1.min(planned.len() - 1)].step_offset,
+                        end: offset,
+                        change_step: d.change_step.map(|_| last.step_offset),
+                        horizon: last.steps,
+                        ..d
+                    }
+                });
                 self.runs.push(RunPlan {
                     id,
                     experiment: r.experiment.to_string(),
@@ -164,6 +196,7 @@ impl Builder<'_> {
                     seed,
                     agent: config.clone(),
                     phases: planned,
+                    detection,
                 });
             }
         }
@@ -203,7 +236,8 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                 condition: "baseline".into(),
                 role: Role::Solo,
                 reference: None,
-                phases: vec![("train".into(), env.clone(), *steps, None)],
+                phases: vec![("train".into(), env.clone(), *steps, None, None)],
+                detection: None,
             })?,
             ExperimentKind::MultiTask {
                 source,
@@ -221,9 +255,16 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                     role: Role::Transfer { phase: 1, reference: None, strong_offset: 0 },
                     reference: has_baseline.then(|| "baseline".into()),
                     phases: vec![
-                        ("source".into(), source.clone(), *source_steps, None),
-                        ("target".into(), target.clone(), *target_steps, Some(transfer.clone())),
+                        ("source".into(), source.clone(), *source_steps, None, None),
+                        (
+                            "target".into(),
+                            target.clone(),
+                            *target_steps,
+                            Some(transfer.clone()),
+                            None,
+                        ),
                     ],
+                    detection: None,
                 })?;
                 if has_baseline {
                     b.run(RunSpec {
@@ -232,7 +273,14 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                         condition: "baseline".into(),
                         role: Role::Reference,
                         reference: None,
-                        phases: vec![("baseline".into(), target.clone(), *baseline_steps, None)],
+                        phases: vec![(
+                            "baseline".into(),
+                            target.clone(),
+                            *baseline_steps,
+                            None,
+                            None,
+                        )],
+                        detection: None,
                     })?;
                 }
             }
@@ -263,9 +311,16 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                         },
                         reference: baseline.then(|| scratch.clone()),
                         phases: vec![
-                            ("pre".into(), env.clone(), *pre_steps, None),
-                            ("post".into(), changed.clone(), *post_steps, Some(transfer.clone())),
+                            ("pre".into(), env.clone(), *pre_steps, None, None),
+                            (
+                                "post".into(),
+                                changed.clone(),
+                                *post_steps,
+                                Some(transfer.clone()),
+                                None,
+                            ),
                         ],
+                        detection: None,
                     })?;
                     if *baseline {
                         b.run(RunSpec {
@@ -274,7 +329,8 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                             condition: scratch,
                             role: Role::Reference,
                             reference: None,
-                            phases: vec![("scratch".into(), changed, *post_steps, None)],
+                            phases: vec![("scratch".into(), changed, *post_steps, None, None)],
+                            detection: None,
                         })?;
                     }
                 }
@@ -285,7 +341,7 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                 for p in phases {
                     match p {
                         ChainPhase::Train { name, env, steps } => {
-                            out.push((name.clone(), env.clone(), *steps, pending.take()))
+                            out.push((name.clone(), env.clone(), *steps, pending.take(), None))
                         }
                         ChainPhase::Transfer(t) => pending = Some(t.clone()),
                     }
@@ -297,8 +353,10 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
                     role: Role::Solo,
                     reference: None,
                     phases: out,
+                    detection: None,
                 })?;
             }
+            ExperimentKind::DetectChange(d) => b.detect_change(n, d)?,
         }
     }
     let nodes: Vec<Node> = b.order.iter().map(|id| b.nodes[id].clone()).collect();

@@ -511,6 +511,7 @@ mod tests {
             steps: 10,
             transfer_in: None,
             runs: vec![],
+            watch: None,
         }
     }
 

@@ -13,7 +13,10 @@ use tb_envs::Change;
 use tb_results::settings::{LOOP_FIELDS, METRICS_FIELDS};
 
 use crate::spec_lines::Lines;
+
+mod detect;
 use crate::BenchError;
+pub use detect::{DetectChange, DETECTORS};
 use tb_results::{LoopConfig, MetricsConfig};
 
 pub use tb_results::plan::{BufferMode, EnvRef, OptimizerMode, TransferSpec};
@@ -86,6 +89,8 @@ pub enum ExperimentKind {
         /// Phases in order; starts with a train phase.
         phases: Vec<ChainPhase>,
     },
+    /// Train, change the physics at a step the agent is not told, detect it, transfer.
+    DetectChange(DetectChange),
 }
 
 /// One experiment of a spec.
@@ -262,6 +267,33 @@ impl Check<'_> {
             }
         }
         ok.then_some(out)
+    }
+
+    /// The `changes` key of a change experiment: alternatives, each a change string or a list
+    /// of them, each checked on `env` with the `base_changes`.
+    fn alternatives(&mut self, t: &Table, path: &str, env: Option<&EnvRef>) -> Vec<Vec<Change>> {
+        let c = self;
+        let mut alternatives = Vec::new();
+        match t.get("changes").and_then(|v| v.as_array()) {
+            Some(items) if !items.is_empty() => {
+                for (i, item) in items.iter().enumerate() {
+                    let p = format!("{path}.changes[{i}]");
+                    let list = match item {
+                        toml::Value::String(_) => c.change_list(Some(&toml::Value::Array(vec![item.clone()])), &p),
+                        _ => c.change_list(Some(item), &p),
+                    };
+                    if let (Some(list), Some(env)) = (list, &env) {
+                        // The base changes are valid (env is Some): parsing them again reports nothing.
+                        let mut all = c.change_list(t.get("base_changes"), &join(path, "base_changes")).unwrap_or_default();
+                        all.extend(list.iter().cloned());
+                        c.check_env(&env.id, &all, &p, &p);
+                        alternatives.push(list);
+                    }
+                }
+            }
+            _ => c.problem(&join(path, "changes"), "missing: a list of alternatives, e.g. [\"pole.mass*=3\", [\"pole.mass*=4\", \"gravity=-4.9\"]]"),
+        }
+        alternatives
     }
 
     fn transfer(
@@ -597,7 +629,7 @@ fn parse_loop(c: &mut Check, v: Option<&toml::Value>) -> LoopConfig {
     }
 }
 
-const KINDS: &str = "baseline, multi_task, dynamics_change, chain";
+const KINDS: &str = "baseline, multi_task, dynamics_change, chain, detect_change";
 
 fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> {
     let name = c.string(t, path, "name", None);
@@ -678,26 +710,7 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
             valid.extend(transfer_keys);
             c.keys(t, path, &valid);
             let env = c.env(t, path, "env", "base_changes");
-            let mut alternatives = Vec::new();
-            match t.get("changes").and_then(|v| v.as_array()) {
-                Some(items) if !items.is_empty() => {
-                    for (i, item) in items.iter().enumerate() {
-                        let p = format!("{path}.changes[{i}]");
-                        let list = match item {
-                            toml::Value::String(_) => c.change_list(Some(&toml::Value::Array(vec![item.clone()])), &p),
-                            _ => c.change_list(Some(item), &p),
-                        };
-                        if let (Some(list), Some(env)) = (list, &env) {
-                            // The base changes are valid (env is Some): parsing them again reports nothing.
-                            let mut all = c.change_list(t.get("base_changes"), &join(path, "base_changes")).unwrap_or_default();
-                            all.extend(list.iter().cloned());
-                            c.check_env(&env.id, &all, &p, &p);
-                            alternatives.push(list);
-                        }
-                    }
-                }
-                _ => c.problem(&join(path, "changes"), "missing: a list of alternatives, e.g. [\"pole.mass*=3\", [\"pole.mass*=4\", \"gravity=-4.9\"]]"),
-            }
+            let alternatives = c.alternatives(t, path, env.as_ref());
             let pre_steps = c.steps(t, path, "pre_steps", None, None);
             let post_steps = c.steps(t, path, "post_steps", None, None);
             let transfer = c.transfer(t, path, "transfer", "l1,l2");
@@ -713,6 +726,7 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
                 baseline,
             }
         }
+        "detect_change" => ExperimentKind::DetectChange(detect::parse(c, t, path)?),
         "chain" => {
             c.keys(t, path, &["name", "kind", "phases"]);
             ExperimentKind::Chain { phases: parse_chain(c, t, path)? }

@@ -9,6 +9,7 @@ use tb_results::train_log::TrainRow;
 pub use tb_results::{Eval, LoopConfig, UpdateSchedule};
 
 use crate::diagnostics::Window;
+use crate::watch::{Signal, Watcher};
 use crate::BenchError;
 
 /// The loop's own state; with the agent, buffer and env state it is a full checkpoint.
@@ -34,6 +35,11 @@ pub struct LoopState {
     /// The diagnostics accumulated since the last row.
     #[serde(default)]
     pub window: Window,
+    /// Env steps of the current agent when they differ from `phase_step` (a watched phase
+    /// continues its parent's agent, and an alarm's transfer starts a new one); they count
+    /// the agent's random start steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent_steps: Option<u64>,
 }
 
 /// How a call to [`Trainer::run`] ended.
@@ -78,6 +84,18 @@ pub trait Observer {
 pub struct Silent;
 impl Observer for Silent {}
 
+/// Builds a new agent from the current one, with the transferred layers.
+pub type MakeAgent = Box<dyn Fn(&dyn Agent) -> Result<Box<dyn Agent>, BenchError> + Send>;
+
+/// The transfer an alarm makes: a new agent from the current one, and whether the buffer is
+/// cleared.
+pub struct AlarmTransfer {
+    /// Builds the new agent with the transferred layers.
+    pub make: MakeAgent,
+    /// Start the new agent with an empty buffer (the paper).
+    pub clear_buffer: bool,
+}
+
 /// An agent training on an env: one phase of a run.
 pub struct Trainer {
     /// The training env.
@@ -94,6 +112,10 @@ pub struct Trainer {
     pub seed: u64,
     /// Loop options.
     pub config: LoopConfig,
+    /// The detector watching this phase (`detect_change`).
+    pub watcher: Option<Watcher>,
+    /// What the watcher's alarm does.
+    pub alarm_transfer: Option<AlarmTransfer>,
 }
 
 /// The symmetric action bound that the agents need, or an error for an asymmetric env.
@@ -129,8 +151,19 @@ impl Trainer {
             evals: Vec::new(),
             train_rows: Vec::new(),
             window: Window::default(),
+            agent_steps: None,
         };
-        Self { env, eval_env, agent, buffer, state, seed, config }
+        Self {
+            env,
+            eval_env,
+            agent,
+            buffer,
+            state,
+            seed,
+            config,
+            watcher: None,
+            alarm_transfer: None,
+        }
     }
 
     /// Runs `eval_episodes` episodes of the deterministic policy on the evaluation env.
@@ -180,24 +213,56 @@ impl Trainer {
         }
     }
 
+    /// The run's env step of the phase's step `phase_step` (watched phases know their offset).
+    fn run_step(&self) -> u64 {
+        self.watcher.as_ref().map_or(0, |w| w.config.run_step) + self.state.phase_step
+    }
+
+    /// An alarm's transfer: a new agent with the transferred layers, the buffer cleared if so
+    /// set, and the agent's step count restarted.
+    fn transfer_on_alarm(&mut self) -> Result<(), BenchError> {
+        let Some(t) = &self.alarm_transfer else { return Ok(()) };
+        self.agent = (t.make)(self.agent.as_ref())?;
+        if t.clear_buffer {
+            self.buffer = self.agent.new_replay_buffer();
+        }
+        self.state.agent_steps = Some(0);
+        Ok(())
+    }
+
     /// One env step, its transition, and the training it triggers.
     fn step(&mut self) -> Result<Option<Outcome>, BenchError> {
+        let run_step = self.run_step();
+        let learning = self.watcher.as_ref().is_none_or(Watcher::learning);
         let s = &mut self.state;
-        let action = self.agent.act(&s.obs, s.phase_step, &mut s.rng);
+        let agent_step = s.agent_steps.unwrap_or(s.phase_step);
+        // A frozen policy acts as deployed: deterministic, without exploration.
+        let action = if learning {
+            self.agent.act(&s.obs, agent_step, &mut s.rng)
+        } else {
+            self.agent.select_action(&s.obs)
+        };
         let step = self.env.step(&action);
         self.buffer.add(&s.obs, &action, step.reward, &step.obs, step.terminated);
+        let mut signal = match &mut self.watcher {
+            Some(w) => w.transition(&s.obs, &action, step.reward, &step.obs, run_step),
+            None => Signal::Continue,
+        };
         s.episode_steps += 1;
         s.episode_return += step.reward;
         s.obs = step.obs;
-        let trained_step = s.phase_step >= self.agent.start_steps();
+        let trained_step = learning && agent_step >= self.agent.start_steps();
         s.phase_step += 1;
+        if let Some(a) = &mut s.agent_steps {
+            *a += 1;
+        }
         if self.config.updates == UpdateSchedule::PerStep && trained_step {
             if let Some(o) = self.train_once()? {
                 return Ok(Some(o));
             }
         }
         if step.terminated || step.truncated {
-            if self.config.updates == UpdateSchedule::EpisodeEnd {
+            if self.config.updates == UpdateSchedule::EpisodeEnd && learning {
                 for _ in 0..self.state.episode_steps {
                     if let Some(o) = self.train_once()? {
                         return Ok(Some(o));
@@ -205,11 +270,19 @@ impl Trainer {
                 }
             }
             let s = &mut self.state;
+            if let Some(w) = &mut self.watcher {
+                if w.episode_end(s.episode_return, run_step) == Signal::Transfer {
+                    signal = Signal::Transfer;
+                }
+            }
             s.window.add_episode(s.episode_return);
             s.episodes += 1;
             s.episode_steps = 0;
             s.episode_return = 0.0;
             s.obs = self.env.reset(None);
+        }
+        if signal == Signal::Transfer {
+            self.transfer_on_alarm()?;
         }
         Ok(None)
     }
@@ -229,6 +302,12 @@ impl Trainer {
         let ckpt_every = self.config.checkpoint_every.max(1);
         let log_every = self.config.log_every.max(1);
         if self.state.phase_step == 0 {
+            let run_step = self.run_step();
+            if let Some(w) = &mut self.watcher {
+                if w.at_start(run_step) == Signal::Transfer {
+                    self.transfer_on_alarm()?;
+                }
+            }
             self.record_eval(observer)?;
         }
         self.state.window.start_clock(self.state.phase_step);

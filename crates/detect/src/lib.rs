@@ -36,4 +36,4 @@ mod special;
 pub use bocpd::Bocpd;
 pub use cusum::Cusum;
 pub use page_hinkley::PageHinkley;
-pub use rule::{alarms, Rule, RuleConfig};
+pub use rule::{alarms, AnyRule, Rule, RuleConfig};

@@ -88,7 +88,7 @@ impl Stream {
     /// The env steps at which `rule` alarms on this stream.
     pub fn alarm_steps(&self, rule: &RuleConfig) -> Vec<u64> {
         let mut r = rule.build();
-        crate::alarms(r.as_mut(), &self.scores).into_iter().map(|i| self.steps[i]).collect()
+        crate::alarms(&mut r, &self.scores).into_iter().map(|i| self.steps[i]).collect()
     }
 
     /// The outcome of `rule` on this stream, with detection `horizon`.

@@ -51,13 +51,57 @@ pub enum RuleConfig {
     },
 }
 
+/// A rule with its state, serialisable (for checkpoints).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnyRule {
+    /// A [`Cusum`].
+    Cusum(Cusum),
+    /// A [`PageHinkley`].
+    PageHinkley(PageHinkley),
+    /// A [`Bocpd`].
+    Bocpd(Bocpd),
+}
+
+impl AnyRule {
+    fn inner(&mut self) -> &mut dyn Rule {
+        match self {
+            AnyRule::Cusum(r) => r,
+            AnyRule::PageHinkley(r) => r,
+            AnyRule::Bocpd(r) => r,
+        }
+    }
+}
+
+impl Rule for AnyRule {
+    fn update(&mut self, x: f64) -> bool {
+        self.inner().update(x)
+    }
+
+    fn statistic(&self) -> f64 {
+        match self {
+            AnyRule::Cusum(r) => r.statistic(),
+            AnyRule::PageHinkley(r) => r.statistic(),
+            AnyRule::Bocpd(r) => r.statistic(),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.inner().reset()
+    }
+}
+
 impl RuleConfig {
     /// A new rule with these settings.
-    pub fn build(&self) -> Box<dyn Rule> {
+    pub fn build(&self) -> AnyRule {
         match *self {
-            RuleConfig::Cusum { k, h } => Box::new(Cusum::new(k, h)),
-            RuleConfig::PageHinkley { delta, lambda } => Box::new(PageHinkley::new(delta, lambda)),
-            RuleConfig::Bocpd { lambda, p, window } => Box::new(Bocpd::new(lambda, p, window)),
+            RuleConfig::Cusum { k, h } => AnyRule::Cusum(Cusum::new(k, h)),
+            RuleConfig::PageHinkley { delta, lambda } => {
+                AnyRule::PageHinkley(PageHinkley::new(delta, lambda))
+            }
+            RuleConfig::Bocpd { lambda, p, window } => {
+                AnyRule::Bocpd(Bocpd::new(lambda, p, window))
+            }
         }
     }
 

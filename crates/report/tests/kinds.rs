@@ -35,6 +35,7 @@ fn node(store: &Store, id: &str, steps: u64, evals: &[(u64, f64)]) -> Node {
         steps,
         transfer_in: None,
         runs: vec![],
+        watch: None,
     }
 }
 
@@ -67,6 +68,7 @@ fn run(
         seed: 0,
         agent: serde_json::json!({"hidden": [1]}),
         phases,
+        detection: None,
     }
 }
 

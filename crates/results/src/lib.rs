@@ -17,6 +17,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod detection;
 mod error;
 pub mod evals;
 pub mod json;

@@ -76,6 +76,9 @@ pub enum Kind {
     DynamicsChange,
     /// Explicit phases.
     Chain,
+    /// Train, change the physics at a step the agent is not told, detect the change from the
+    /// agent's experience, transfer at the alarm.
+    DetectChange,
 }
 
 impl Kind {
@@ -86,6 +89,7 @@ impl Kind {
             Kind::MultiTask => "multi_task",
             Kind::DynamicsChange => "dynamics_change",
             Kind::Chain => "chain",
+            Kind::DetectChange => "detect_change",
         }
     }
 }
@@ -177,6 +181,26 @@ pub struct RunPlan {
     pub agent: serde_json::Value,
     /// Phases in order.
     pub phases: Vec<PhasePlan>,
+    /// What a `detect_change` run's detection is judged by.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detection: Option<DetectionPlan>,
+}
+
+/// The facts a `detect_change` run's detection is judged by (run env steps).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DetectionPlan {
+    /// Detector name.
+    pub detector: String,
+    /// The change, in canonical text (empty for a control run).
+    pub change: String,
+    /// The step at which the physics changes (drawn per seed), `None` on a control run.
+    pub change_step: Option<u64>,
+    /// The first watched step (the models are fitted on what came before).
+    pub window_start: u64,
+    /// The step after the last one watched.
+    pub end: u64,
+    /// An alarm counts as a detection at most this many steps after the change.
+    pub horizon: u64,
 }
 
 impl RunPlan {
@@ -188,6 +212,50 @@ impl RunPlan {
         };
         &self.phases[i.min(self.phases.len() - 1)]
     }
+}
+
+/// What a detector reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScoreSource {
+    /// Nothing: the oracle, which knows the change step.
+    None,
+    /// The dynamics models' standardised NLL of every transition.
+    Transitions,
+    /// The mean of that over each episode.
+    Episodes,
+    /// Each episode's return, standardised by the first episodes of the watch.
+    Returns,
+}
+
+/// A detector watching a node's training (`detect_change` experiments). A node with a watch
+/// continues its parent's training exactly: the same agent, optimizer, buffer, loop and env
+/// state (in this node's env, so a change of physics takes effect mid-episode), with the
+/// parent's detector state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Watch {
+    /// Detector name (`oracle`, `cusum`, `bocpd`, `page_hinkley`).
+    pub detector: String,
+    /// What the rule reads.
+    pub score: ScoreSource,
+    /// The decision rule (none for the oracle).
+    pub rule: Option<tb_detect::RuleConfig>,
+    /// The dynamics models' settings (for model scores; `tb_agents::dynamics::DynamicsConfig`).
+    pub model: Option<serde_json::Value>,
+    /// Episodes of the watch that standardise the returns (Page-Hinkley), scored but not
+    /// judged.
+    pub warmup_episodes: u64,
+    /// After an alarm, env steps collected with the rule paused before the models are refit
+    /// on them (0: no refit).
+    pub refit_after: u64,
+    /// The transfer made at an alarm (`None`: detection only, training goes on unchanged).
+    pub on_alarm: Option<TransferSpec>,
+    /// The policy does not learn from the start of the watch until an alarm's transfer.
+    pub frozen: bool,
+    /// The true change happens at this node's first step (the oracle alarms there).
+    pub change_here: bool,
+    /// Env steps of the run before this node (alarm steps are recorded in run steps).
+    pub run_step: u64,
 }
 
 /// One unit of training: a phase of one or more runs.
@@ -211,6 +279,9 @@ pub struct Node {
     pub transfer_in: Option<TransferSpec>,
     /// The runs that include this node.
     pub runs: Vec<String>,
+    /// The detector watching this node, which then continues its parent's training.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub watch: Option<Watch>,
 }
 
 /// The compiled spec.

@@ -7,6 +7,7 @@
 //!     status.json               pending | running | done | diverged | failed | blocked
 //!     evals.json                the node's evaluations
 //!     train.csv                 training diagnostics every `log_every` steps
+//!     detection.json            a watched node's scores and alarms (detect_change)
 //!     checkpoint/               latest full training state (the final one when done)
 //! DIR/runs/<run>/
 //!     evals.csv                 one row per evaluation episode of the run
@@ -22,6 +23,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
+use crate::detection::NodeDetection;
 use crate::evals::{self, Eval, EvalRow, RowContext};
 use crate::json::{read_json, read_json_if_exists, write_atomic, write_json};
 use crate::plan::{Plan, RunPlan};
@@ -145,6 +147,16 @@ impl Store {
         write_json(&self.node_dir(id).join("evals.json"), &evals)
     }
 
+    /// The detection record of watched node `id` (none before it started).
+    pub fn node_detection(&self, id: &str) -> Result<Option<NodeDetection>, ResultsError> {
+        read_json_if_exists(&self.node_dir(id).join("detection.json"))
+    }
+
+    /// Writes the detection record of node `id`.
+    pub fn set_node_detection(&self, id: &str, d: &NodeDetection) -> Result<(), ResultsError> {
+        write_json(&self.node_dir(id).join("detection.json"), d)
+    }
+
     /// The training diagnostics of node `id`.
     pub fn node_train_rows(&self, id: &str) -> Result<Vec<TrainRow>, ResultsError> {
         train_log::read(&self.node_dir(id).join("train.csv"))
@@ -239,6 +251,10 @@ impl Store {
             "loop": plan.loop_config, "phases": phases, "status": status, "error": error,
             "versions": versions(),
         });
+        let mut manifest = manifest;
+        if let Some(d) = &run.detection {
+            manifest["detection"] = json!(d);
+        }
         write_json(&dir.join("manifest.json"), &manifest)?;
         for p in &run.phases {
             link(&self.checkpoint_dir(&p.node), &dir.join("checkpoints").join(&p.name));

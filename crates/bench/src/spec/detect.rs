@@ -1,0 +1,287 @@
+//! The `detect_change` experiment's keys: when the physics change, which detectors watch,
+//! and what an alarm does.
+
+use serde::{Deserialize, Serialize};
+use tb_agents::dynamics::DynamicsConfig;
+use tb_detect::RuleConfig;
+use tb_results::plan::{ScoreSource, TransferSpec, Watch};
+
+use super::{join, Check, Table};
+use crate::spec::{Change, EnvRef};
+
+/// The detectors, in report order.
+pub const DETECTORS: &[&str] = &["oracle", "cusum", "bocpd", "page_hinkley"];
+
+/// A `detect_change` experiment, validated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DetectChange {
+    /// The env (with base changes) before the change.
+    pub env: EnvRef,
+    /// Alternative change lists, one run each per detector.
+    pub alternatives: Vec<Vec<Change>>,
+    /// The range the change step is drawn from per seed (`lo == hi`: a fixed step). The
+    /// watch starts at `lo`.
+    pub pre_steps: (u64, u64),
+    /// Env steps after the change.
+    pub post_steps: u64,
+    /// One watch template per detector (its `run_step` and `change_here` are the plan's).
+    pub detectors: Vec<Watch>,
+    /// Also run each detector with no change (false alarms).
+    pub controls: bool,
+    /// Threshold = mean of the last k evaluations before the change.
+    pub threshold_k: usize,
+}
+
+const KEYS: &[&str] = &[
+    "name",
+    "kind",
+    "env",
+    "base_changes",
+    "changes",
+    "pre_steps",
+    "post_steps",
+    "detectors",
+    "on_alarm",
+    "training",
+    "controls",
+    "transfer",
+    "targets",
+    "buffer",
+    "optimizer",
+    "threshold_k",
+    "model",
+    "cusum",
+    "bocpd",
+    "page_hinkley",
+];
+
+/// Default rules: CUSUM on per-transition scores (MBCD's), BOCPD on per-episode means, and
+/// Page-Hinkley on standardised returns.
+fn default_rule(detector: &str) -> Option<RuleConfig> {
+    match detector {
+        "cusum" => Some(RuleConfig::Cusum { k: 1.0, h: 100.0 }),
+        "bocpd" => Some(RuleConfig::Bocpd { lambda: 100.0, p: 0.5, window: 3 }),
+        "page_hinkley" => Some(RuleConfig::PageHinkley { delta: 0.5, lambda: 20.0 }),
+        _ => None,
+    }
+}
+
+impl Check<'_> {
+    fn pre_range(&mut self, t: &Table, path: &str) -> Option<(u64, u64)> {
+        let p = join(path, "pre_steps");
+        let bad = "expected a positive integer or a range [lo, hi] of them, e.g. [50_000, 100_000]";
+        match t.get("pre_steps") {
+            None => {
+                self.problem(&p, "missing (required): the env steps before the change");
+                None
+            }
+            Some(toml::Value::Integer(n)) if *n >= 1 => Some((*n as u64, *n as u64)),
+            Some(toml::Value::Array(a)) => match a.as_slice() {
+                [toml::Value::Integer(lo), toml::Value::Integer(hi)] if *lo >= 1 && hi >= lo => {
+                    Some((*lo as u64, *hi as u64))
+                }
+                _ => {
+                    self.problem(&p, bad);
+                    None
+                }
+            },
+            Some(_) => {
+                self.problem(&p, bad);
+                None
+            }
+        }
+    }
+
+    /// `[experiment.NAME]` settings table deserialised over `default`, with unknown fields
+    /// named.
+    fn settings<T: Serialize + for<'de> Deserialize<'de>>(
+        &mut self,
+        t: &Table,
+        path: &str,
+        key: &str,
+        default: T,
+        fields: &str,
+    ) -> T {
+        let Some(v) = t.get(key) else { return default };
+        let p = join(path, key);
+        let Some(table) = v.as_table() else {
+            self.problem(&p, format!("expected a table of settings ({fields})"));
+            return default;
+        };
+        let mut merged = toml::Value::try_from(&default).expect("settings serialise");
+        for (k, v) in table {
+            let known = merged.as_table().is_some_and(|m| m.contains_key(k));
+            if !known {
+                self.problem(&join(&p, k), format!("unknown setting; valid: {fields}"));
+                continue;
+            }
+            merged.as_table_mut().unwrap().insert(k.clone(), v.clone());
+        }
+        match merged.try_into() {
+            Ok(s) => s,
+            Err(e) => {
+                self.problem(&p, format!("{}; settings: {fields}", e.message()));
+                default
+            }
+        }
+    }
+
+    /// The rule of `detector` (none for the oracle): its defaults with the settings of the
+    /// `[experiment.DETECTOR]` table over them.
+    fn rule(&mut self, t: &Table, path: &str, detector: &str) -> Option<RuleConfig> {
+        let default = default_rule(detector)?;
+        let fields = match default {
+            RuleConfig::Cusum { .. } => "k, h",
+            RuleConfig::Bocpd { .. } => "lambda, p, window",
+            RuleConfig::PageHinkley { .. } => "delta, lambda, warmup_episodes",
+        };
+        let p = join(path, detector);
+        let given = match t.get(detector) {
+            None => return Some(default),
+            Some(toml::Value::Table(g)) => g,
+            Some(_) => {
+                self.problem(&p, format!("expected a table of settings ({fields})"));
+                return Some(default);
+            }
+        };
+        let toml::Value::Table(mut merged) = toml::Value::try_from(&default).expect("serialises")
+        else {
+            unreachable!("a rule serialises to a table")
+        };
+        for (k, v) in given {
+            if k != "rule" && merged.contains_key(k) {
+                merged.insert(k.clone(), v.clone());
+            } else if !(detector == "page_hinkley" && k == "warmup_episodes") {
+                self.problem(&join(&p, k), format!("unknown setting; valid: {fields}"));
+            }
+        }
+        let rule = match toml::Value::Table(merged).try_into::<RuleConfig>() {
+            Ok(r) => r,
+            Err(e) => {
+                self.problem(&p, format!("{}; settings: {fields}", e.message()));
+                return Some(default);
+            }
+        };
+        for problem in rule.problems() {
+            self.problem(&p, problem);
+        }
+        Some(rule)
+    }
+}
+
+/// Parses the keys of a `detect_change` experiment.
+pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange> {
+    c.keys(t, path, KEYS);
+    let env = c.env(t, path, "env", "base_changes");
+    let alternatives = c.alternatives(t, path, env.as_ref());
+    let pre_steps = c.pre_range(t, path);
+    let post_steps = c.steps(t, path, "post_steps", None, None);
+    let transfer: TransferSpec = c.transfer(t, path, "transfer", "l1,l2");
+    let threshold_k = c.steps(t, path, "threshold_k", Some(3), None).unwrap_or(3) as usize;
+    let controls = c.boolean(t, path, "controls", true);
+    let on_alarm = match c.string(t, path, "on_alarm", Some("transfer")).as_deref() {
+        Some("none") => None,
+        Some("transfer") | None => Some(transfer),
+        Some(other) => {
+            c.problem(&join(path, "on_alarm"), format!("`{other}`; valid: transfer, none"));
+            None
+        }
+    };
+    let frozen = match c.string(t, path, "training", Some("online")).as_deref() {
+        Some("frozen") => true,
+        Some("online") | None => false,
+        Some(other) => {
+            c.problem(&join(path, "training"), format!("`{other}`; valid: online, frozen"));
+            false
+        }
+    };
+    let names: Vec<String> = match t.get("detectors") {
+        None => DETECTORS.iter().map(|s| s.to_string()).collect(),
+        Some(toml::Value::Array(items)) if !items.is_empty() => {
+            let mut out = Vec::new();
+            for (i, item) in items.iter().enumerate() {
+                let p = format!("{path}.detectors[{i}]");
+                match item.as_str() {
+                    Some(d) if DETECTORS.contains(&d) && !out.iter().any(|o| o == d) => {
+                        out.push(d.to_string())
+                    }
+                    Some(d) if DETECTORS.contains(&d) => {
+                        c.problem(&p, format!("`{d}` is listed twice"))
+                    }
+                    _ => c.problem(&p, format!("`{item}`; valid: {}", DETECTORS.join(", "))),
+                }
+            }
+            out
+        }
+        Some(_) => {
+            c.problem(
+                &join(path, "detectors"),
+                format!("expected a list of detectors from: {}", DETECTORS.join(", ")),
+            );
+            Vec::new()
+        }
+    };
+    #[derive(Serialize, Deserialize)]
+    struct ModelKeys {
+        #[serde(flatten)]
+        model: DynamicsConfig,
+        refit_after: u64,
+    }
+    let model = c.settings(
+        t,
+        path,
+        "model",
+        ModelKeys { model: DynamicsConfig::default(), refit_after: 5000 },
+        "members, hidden, iterations, batch, lr, refit_after",
+    );
+    for p in model.model.problems() {
+        c.problem(&join(path, "model"), p);
+    }
+    let warmup_episodes = t
+        .get("page_hinkley")
+        .and_then(|v| v.get("warmup_episodes"))
+        .map(|v| match v.as_integer() {
+            Some(n) if n >= 2 => n as u64,
+            _ => {
+                c.problem(
+                    &join(&join(path, "page_hinkley"), "warmup_episodes"),
+                    format!("expected an integer >= 2, found {v}"),
+                );
+                10
+            }
+        })
+        .unwrap_or(10);
+    let detectors = names
+        .iter()
+        .map(|d| {
+            let score = match d.as_str() {
+                "oracle" => ScoreSource::None,
+                "cusum" => ScoreSource::Transitions,
+                "bocpd" => ScoreSource::Episodes,
+                _ => ScoreSource::Returns,
+            };
+            let uses_model = matches!(score, ScoreSource::Transitions | ScoreSource::Episodes);
+            Watch {
+                detector: d.clone(),
+                score,
+                rule: c.rule(t, path, d),
+                model: uses_model.then(|| serde_json::to_value(&model.model).expect("serialises")),
+                warmup_episodes: if score == ScoreSource::Returns { warmup_episodes } else { 0 },
+                refit_after: if uses_model { model.refit_after } else { 0 },
+                on_alarm: on_alarm.clone(),
+                frozen,
+                change_here: false,
+                run_step: 0,
+            }
+        })
+        .collect();
+    Some(DetectChange {
+        env: env?,
+        alternatives,
+        pre_steps: pre_steps?,
+        post_steps: post_steps?,
+        detectors,
+        controls,
+        threshold_k,
+    })
+}
