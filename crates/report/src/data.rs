@@ -25,6 +25,8 @@ pub struct RunData {
     pub error: Option<String>,
     /// Env steps done over all phases.
     pub steps_done: u64,
+    /// The scores and alarms of its watched phases, in order (`detect_change`).
+    pub detection: Option<tb_results::detection::NodeDetection>,
 }
 
 impl RunData {
@@ -88,8 +90,12 @@ impl ReportData {
         for r in &plan.runs {
             let (status, error) = store.run_status(r)?;
             let mut steps_done = 0;
+            let mut detection: Option<tb_results::detection::NodeDetection> = None;
             for p in &r.phases {
                 steps_done += store.node_status(&p.node)?.phase_step;
+                if let Some(d) = store.node_detection(&p.node)? {
+                    detection.get_or_insert_with(Default::default).extend(&d);
+                }
             }
             runs.push(RunData {
                 plan: r.clone(),
@@ -98,6 +104,7 @@ impl ReportData {
                 status,
                 error,
                 steps_done,
+                detection,
             });
         }
         let mut wall_s = 0.0;
@@ -156,6 +163,14 @@ impl ReportData {
                     diverged,
                 });
             };
+            if let Some((d, _)) = crate::detection::outcome(run) {
+                row("detection", "delay".into(), d.delay.map(|x| x as f64));
+                row("detection", "false_alarms".into(), Some(d.false_alarms as f64));
+                row("detection", "steps_before_change".into(), Some(d.steps_before_change as f64));
+                if p.detection.as_ref().is_some_and(|d| d.change_step.is_some()) {
+                    row("detection", "missed".into(), Some(if d.missed { 1.0 } else { 0.0 }));
+                }
+            }
             let mut push = |convention: &str, m: &RunMetrics| {
                 for (metric, value) in [
                     ("jumpstart", m.jumpstart),

@@ -226,7 +226,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                 flagged(&mut p.series, &tr, &col, data);
                 flagged(&mut p.series, &bl, "#444444", data);
             }
-            Some(Kind::DynamicsChange) => {
+            Some(Kind::DynamicsChange | Kind::DetectChange) => {
                 let conds: Vec<String> = {
                     let mut v: Vec<String> = Vec::new();
                     for r in runs.iter().filter(|r| {
@@ -367,7 +367,7 @@ fn aggregate_figure(
             ("strong", "asymptotic", "asymptotic (strong)"),
             ("strong", "transfer_ratio", "transfer ratio (strong)"),
         ],
-        Some(Kind::DynamicsChange) => &[
+        Some(Kind::DynamicsChange | Kind::DetectChange) => &[
             ("weak", "jumpstart", "jumpstart vs threshold"),
             ("weak", "asymptotic", "asymptotic vs threshold"),
             ("weak", "time_to_threshold", "steps to threshold"),
@@ -448,6 +448,11 @@ pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
             let (png, svg) = fig.render()?;
             let svg_raw = fig.to_svg();
             out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row."), png, svg, svg_raw });
+        }
+        for (name, caption, fig) in crate::detection::figures(data, &exp) {
+            let (png, svg) = fig.render()?;
+            let svg_raw = fig.to_svg();
+            out.push(RenderedFigure { experiment: exp.clone(), name, caption, png, svg, svg_raw });
         }
         let kind = data.experiment_runs(&exp).next().map(|r| r.plan.kind);
         if let Some(fig) = aggregate_figure(data, &summaries, &exp, kind) {

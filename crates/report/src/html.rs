@@ -24,7 +24,7 @@ fn columns(kind: Option<Kind>) -> Vec<(&'static str, &'static str, &'static str)
             ("weak", "time_to_threshold", "time to threshold (weak)"),
             ("weak", "transfer_ratio", "transfer ratio (weak)"),
         ],
-        Some(Kind::DynamicsChange) => vec![
+        Some(Kind::DynamicsChange | Kind::DetectChange) => vec![
             ("weak", "threshold", "threshold (spec: last k pre-change evals)"),
             ("weak", "jumpstart", "jumpstart"),
             ("weak", "asymptotic", "asymptotic"),
@@ -190,6 +190,9 @@ fn missing(data: &ReportData) -> Vec<String> {
 
 const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal lines are the threshold (the performance before the change: the mean of the last k evaluations, and the paper's definition, the last evaluation, when k > 1). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% bootstrap intervals of the mean across seeds. Stuck runs (never above their first evaluation) and diverged runs are counted in the tables and drawn as thin dotted lines; they are never dropped.";
 
+/// How to read the detection table.
+const DETECTION: &str = "The change happens at a step drawn per seed and not told to the agent; the detector sees only the agent's transitions and returns. Delay: env steps from the change to the first alarm at or after it, within the horizon (the steps after the change); a miss counts as the whole horizon in the median and the 90th percentile. False alarms: alarms before the change, and every alarm of a control run (no change), per million steps watched. The oracle alarms exactly at the change: the paper's informed procedure, the reference of every other row.";
+
 /// What only the HTML page has.
 const HOW_TO_READ_HTML: &str = "Hovering over a point shows its values (run, step, return); \"show each seed\" adds every run's own line beside the mean.";
 
@@ -267,6 +270,23 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
         for p in improvement(data, &exp) {
             let _ = write!(h, "<p>{}</p>", esc(&p));
         }
+        let det = crate::detection::rows(data, &exp);
+        if !det.is_empty() {
+            let (header, rows) = crate::detection::table(&det);
+            let _ = write!(h, "<h3>Detection</h3><p>{}</p><table><tr>", esc(DETECTION));
+            for c in &header {
+                let _ = write!(h, "<th>{}</th>", esc(c));
+            }
+            h.push_str("</tr>");
+            for r in rows {
+                h.push_str("<tr>");
+                for c in r {
+                    let _ = write!(h, "<td>{}</td>", esc(&c));
+                }
+                h.push_str("</tr>");
+            }
+            h.push_str("</table>");
+        }
         let sensitivity = sections::threshold_sensitivity(data, &metric_rows, &exp);
         if !sensitivity.is_empty() {
             h.push_str("<h3>Threshold definitions</h3>");
@@ -312,6 +332,16 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
         }
         for p in improvement(data, &exp) {
             let _ = writeln!(m, "\n{p}");
+        }
+        let det = crate::detection::rows(data, &exp);
+        if !det.is_empty() {
+            let (header, rows) = crate::detection::table(&det);
+            let _ = writeln!(m, "\n### Detection\n\n{DETECTION}\n");
+            let _ = writeln!(m, "| {} |", header.join(" | "));
+            let _ = writeln!(m, "|{}|", vec!["---"; header.len()].join("|"));
+            for r in rows {
+                let _ = writeln!(m, "| {} |", r.join(" | "));
+            }
         }
         for p in sections::threshold_sensitivity(data, &metric_rows, &exp) {
             let _ = writeln!(m, "\n{p}");

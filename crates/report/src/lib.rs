@@ -15,6 +15,7 @@
 
 pub mod curve;
 mod data;
+mod detection;
 mod diagnostics;
 pub mod escape;
 mod figures;

@@ -1,0 +1,285 @@
+//! The detection section of a `detect_change` experiment: per detector, algorithm and change,
+//! the delay from the change to the first alarm after it (median with a 95% bootstrap
+//! interval, and the 90th percentile, a miss counting as the whole horizon), the misses and
+//! the false alarms per million steps watched; the delay-versus-false-alarm curve of each
+//! detector from its threshold replayed on the recorded scores; and the score streams.
+
+use tb_detect::metrics::{false_alarms_per_million, run_detection, sweep, RunDetection, Stream};
+use tb_detect::RuleConfig;
+
+use crate::data::{ReportData, RunData};
+use crate::format::number as num;
+use crate::plot::{color, Figure, Panel, Rule, Series};
+use crate::stats;
+
+/// The detection outcome of a run, with its recorded scores.
+pub fn outcome(run: &RunData) -> Option<(RunDetection, Stream)> {
+    let plan = run.plan.detection.as_ref()?;
+    let rec = run.detection.as_ref()?;
+    let d = run_detection(&rec.alarms, plan.window_start, plan.end, plan.change_step, plan.horizon);
+    let stream = Stream {
+        steps: rec.steps.clone(),
+        scores: rec.scores.clone(),
+        start: plan.window_start,
+        end: plan.end,
+        change: plan.change_step,
+    };
+    Some((d, stream))
+}
+
+/// One row of the detection table.
+#[derive(Debug, Clone)]
+pub struct DetectionRow {
+    /// Detector.
+    pub detector: String,
+    /// Algorithm.
+    pub algorithm: String,
+    /// The change, or `control`.
+    pub change: String,
+    /// Runs.
+    pub runs: usize,
+    /// Median delay with its 95% interval (change runs).
+    pub median: Option<stats::Interval>,
+    /// 90th percentile delay.
+    pub p90: Option<f64>,
+    /// Change runs with no alarm within the horizon.
+    pub missed: usize,
+    /// False alarms (before the change, or anywhere on a control run).
+    pub false_alarms: u64,
+    /// False alarms per million steps watched.
+    pub per_million: f64,
+}
+
+fn groups(data: &ReportData, exp: &str) -> Vec<(String, String, String)> {
+    let mut keys = Vec::new();
+    for r in data.experiment_runs(exp) {
+        if let Some(d) = &r.plan.detection {
+            let change = if d.change_step.is_some() { d.change.clone() } else { "control".into() };
+            let k = (d.detector.clone(), r.plan.algo.clone(), change);
+            if !keys.contains(&k) {
+                keys.push(k);
+            }
+        }
+    }
+    keys
+}
+
+fn in_group<'a>(data: &'a ReportData, exp: &'a str, key: &'a (String, String, String)) -> impl Iterator<Item = &'a RunData> {
+    data.experiment_runs(exp).filter(move |r| {
+        r.plan.algo == key.1
+            && r.plan.detection.as_ref().is_some_and(|d| {
+                d.detector == key.0
+                    && (if d.change_step.is_some() { d.change == key.2 } else { key.2 == "control" })
+            })
+    })
+}
+
+/// The detection table of experiment `exp` (empty when it is not a `detect_change`).
+pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
+    let cfg = &data.metrics_config;
+    groups(data, exp)
+        .iter()
+        .map(|key| {
+            let mut outcomes = Vec::new();
+            let mut horizon = 0;
+            for r in in_group(data, exp, key) {
+                if let Some((d, _)) = outcome(r) {
+                    horizon = r.plan.detection.as_ref().map_or(0, |p| p.horizon);
+                    outcomes.push(d);
+                }
+            }
+            let control = key.2 == "control";
+            let delays: Vec<f64> =
+                outcomes.iter().map(|o| o.delay.unwrap_or(horizon) as f64).collect();
+            let (median, p90) = if control || delays.is_empty() {
+                (None, None)
+            } else {
+                let scores = vec![delays.clone()];
+                let point = stats::median(&delays);
+                let (lo, hi) = stats::stratified_bootstrap_ci(
+                    &scores,
+                    |s| stats::median(&s[0]),
+                    cfg.bootstrap_reps,
+                    cfg.bootstrap_seed,
+                    stats::CONFIDENCE,
+                );
+                (Some(stats::Interval { point, lo, hi }), Some(stats::quantile(&delays, 0.9)))
+            };
+            DetectionRow {
+                detector: key.0.clone(),
+                algorithm: key.1.clone(),
+                change: key.2.clone(),
+                runs: outcomes.len(),
+                median,
+                p90,
+                missed: outcomes.iter().filter(|o| o.missed).count(),
+                false_alarms: outcomes.iter().map(|o| o.false_alarms).sum(),
+                per_million: false_alarms_per_million(&outcomes),
+            }
+        })
+        .collect()
+}
+
+/// The table's header and cells.
+pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
+    let header = [
+        "detector",
+        "algorithm",
+        "change",
+        "runs",
+        "median delay (steps) [95% CI]",
+        "90th pct delay",
+        "missed",
+        "false alarms",
+        "false alarms / 1M steps",
+    ]
+    .map(String::from)
+    .to_vec();
+    let cells = rows
+        .iter()
+        .map(|r| {
+            let median = r.median.as_ref().map_or("–".into(), |m| {
+                format!("{} [{}, {}]", num(m.point), num(m.lo), num(m.hi))
+            });
+            let control = r.change == "control";
+            vec![
+                r.detector.clone(),
+                r.algorithm.clone(),
+                r.change.clone(),
+                r.runs.to_string(),
+                median,
+                r.p90.map_or("–".into(), num),
+                if control { "–".into() } else { format!("{}/{}", r.missed, r.runs) },
+                r.false_alarms.to_string(),
+                num(r.per_million),
+            ]
+        })
+        .collect();
+    (header, cells)
+}
+
+/// Thresholds to replay a rule at: multiples of its own (the probability of BOCPD across its
+/// range).
+fn thresholds(rule: &RuleConfig) -> Vec<f64> {
+    match rule {
+        RuleConfig::Bocpd { .. } => vec![0.1, 0.3, 0.5, 0.7, 0.9, 0.99],
+        _ => [0.25, 0.5, 1.0, 2.0, 4.0, 8.0].iter().map(|f| f * rule.threshold()).collect(),
+    }
+}
+
+/// The rule each detector of `exp` ran with (from its watched nodes).
+fn rules(data: &ReportData, exp: &str) -> Vec<(String, RuleConfig)> {
+    let mut out: Vec<(String, RuleConfig)> = Vec::new();
+    for r in data.experiment_runs(exp) {
+        for p in &r.plan.phases {
+            let Some(w) = data.plan.node(&p.node).and_then(|n| n.watch.as_ref()) else { continue };
+            if let Some(rule) = &w.rule {
+                if !out.iter().any(|(d, _)| d == &w.detector) {
+                    out.push((w.detector.clone(), rule.clone()));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Keeps at most `n` points, the largest of each bucket (spikes stay visible).
+fn thin(points: &[(f64, f64)], n: usize) -> Vec<(f64, f64)> {
+    let size = points.len().div_ceil(n.max(1)).max(1);
+    points
+        .chunks(size)
+        .map(|c| *c.iter().max_by(|a, b| a.1.total_cmp(&b.1)).expect("chunks are not empty"))
+        .collect()
+}
+
+/// The detection figures of `exp`: the threshold sweep, and each detector's scores on one
+/// change run and one control run (the first seed of the first algorithm).
+pub fn figures(data: &ReportData, exp: &str) -> Vec<(String, String, Figure)> {
+    let rules = rules(data, exp);
+    if rules.is_empty() {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    let mut sweep_panels = Vec::new();
+    for (detector, rule) in &rules {
+        let mut p = Panel {
+            title: format!("{detector}: threshold sweep"),
+            x_label: "false alarms per 1M steps".into(),
+            y_label: "median delay (env steps)".into(),
+            ..Default::default()
+        };
+        let mut algos: Vec<String> = Vec::new();
+        for r in data.experiment_runs(exp) {
+            if !algos.contains(&r.plan.algo) {
+                algos.push(r.plan.algo.clone());
+            }
+        }
+        for (ai, algo) in algos.iter().enumerate() {
+            let mut streams = Vec::new();
+            let mut horizon = 0;
+            for r in data.experiment_runs(exp).filter(|r| &r.plan.algo == algo) {
+                let Some(d) = &r.plan.detection else { continue };
+                if &d.detector != detector {
+                    continue;
+                }
+                if let Some((_, s)) = outcome(r) {
+                    horizon = d.horizon;
+                    streams.push(s);
+                }
+            }
+            if streams.is_empty() {
+                continue;
+            }
+            let ts = thresholds(rule);
+            let pts = sweep(&streams, rule, &ts, horizon);
+            p.series.push(Series {
+                label: algo.clone(),
+                color: color(ai),
+                width: 2.0,
+                points: pts.iter().filter_map(|s| Some((s.false_alarms_per_million, s.median_delay?))).collect(),
+                dots: true,
+                titles: pts.iter().filter(|s| s.median_delay.is_some()).map(|s| format!("threshold {}: median delay {}, miss rate {}, {} false alarms / 1M", num(s.threshold), num(s.median_delay.unwrap_or(0.0)), num(s.miss_rate), num(s.false_alarms_per_million))).collect(),
+                ..Default::default()
+            });
+        }
+        sweep_panels.push(p);
+    }
+    out.push((
+        format!("{exp}_detection_sweep"),
+        format!("Detection of `{exp}`: each detector's threshold replayed on the recorded scores (multiples of the spec's; BOCPD's probability from 0.1 to 0.99), median delay over the change runs (a miss counts as the horizon) against false alarms per million steps watched. A replay is detection only: with on_alarm = \"transfer\" another threshold would also have changed the later training."),
+        Figure { title: format!("{}: {exp}, delay against false alarms", data.plan.name), panels: sweep_panels },
+    ));
+    let mut panels = Vec::new();
+    for (detector, _) in &rules {
+        for control in [false, true] {
+            let run = data.experiment_runs(exp).find(|r| {
+                r.plan.detection.as_ref().is_some_and(|d| &d.detector == detector && d.change_step.is_none() == control)
+            });
+            let Some(run) = run else { continue };
+            let (Some(rec), Some(plan)) = (&run.detection, &run.plan.detection) else { continue };
+            let pts: Vec<(f64, f64)> = rec.steps.iter().zip(&rec.scores).map(|(s, v)| (*s as f64, *v)).collect();
+            let mut p = Panel {
+                title: format!("{detector}, {} ({}, seed {})", if control { "control".to_string() } else { plan.change.clone() }, run.plan.algo, run.plan.seed),
+                x_label: "env steps".into(),
+                y_label: "score".into(),
+                ..Default::default()
+            };
+            p.series.push(Series { label: "score".into(), color: color(0), width: 1.0, points: thin(&pts, 1500), ..Default::default() });
+            if let Some(c) = plan.change_step {
+                p.vlines.push(Rule { at: c as f64, label: "change".into(), color: "#000".into() });
+            }
+            for a in &rec.alarms {
+                p.vlines.push(Rule { at: *a as f64, label: "alarm".into(), color: "#D55E00".into() });
+            }
+            panels.push(p);
+        }
+    }
+    if !panels.is_empty() {
+        out.push((
+            format!("{exp}_detection_scores"),
+            format!("Scores of `{exp}`'s detectors on one change run and one control run (first seed of the first algorithm): what each rule read (CUSUM: every transition's standardised NLL under the dynamics models; BOCPD: its mean per episode; Page-Hinkley: standardised episode returns; the largest of each bucket when thinned), with the true change and the alarms."),
+            Figure { title: format!("{}: {exp}, detector scores", data.plan.name), panels },
+        ));
+    }
+    out
+}
