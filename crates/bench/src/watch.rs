@@ -201,7 +201,10 @@ impl Watcher {
             return Signal::Continue;
         }
         let Some(e) = &mut self.ensemble else { return Signal::Continue };
-        let score = e.score(obs, action, reward, next_obs);
+        let mut score = e.score(obs, action, reward, next_obs);
+        if let Some(c) = self.config.clip {
+            score = score.clamp(-c, c);
+        }
         match self.config.score {
             ScoreSource::Transitions => self.judge(score, run_step),
             _ => {

@@ -73,18 +73,6 @@ fn results(out: &Path) -> Vec<(String, Vec<u8>)> {
     v
 }
 
-fn some_node_mid_phase(out: &Path) -> bool {
-    let Ok(nodes) = std::fs::read_dir(out.join("nodes")) else {
-        return false;
-    };
-    nodes.filter_map(|e| std::fs::read_to_string(e.ok()?.path().join("status.json")).ok()).any(
-        |s| {
-            let v: serde_json::Value = serde_json::from_str(&s).unwrap_or_default();
-            v["status"] == "running" && v["phase_step"].as_u64().is_some_and(|n| n >= 300)
-        },
-    )
-}
-
 #[test]
 fn killed_runner_resumes_to_bitwise_identical_results() {
     let dir = tmp("kill");
@@ -95,28 +83,7 @@ fn killed_runner_resumes_to_bitwise_identical_results() {
 
     let mut kills = 0;
     for _ in 0..2 {
-        let mut child = bin()
-            .arg("run")
-            .arg(&spec)
-            .arg("--out")
-            .arg(&b)
-            .args(["--quiet", "--jobs", "2"])
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let start = Instant::now();
-        while !some_node_mid_phase(&b) && start.elapsed() < Duration::from_secs(60) {
-            if child.try_wait().unwrap().is_some() {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        std::thread::sleep(Duration::from_millis(150));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap(); // SIGKILL
-            kills += 1;
-        }
-        child.wait().unwrap();
+        kills += usize::from(common::run_and_kill_mid_phase(&spec, &b, 300));
     }
     assert!(kills >= 1, "the runner finished before it could be killed");
     // Ctrl-C (SIGINT): the jobs write a checkpoint and the runner exits with 75 (rerun to

@@ -64,12 +64,20 @@ fn groups(data: &ReportData, exp: &str) -> Vec<(String, String, String)> {
     keys
 }
 
-fn in_group<'a>(data: &'a ReportData, exp: &'a str, key: &'a (String, String, String)) -> impl Iterator<Item = &'a RunData> {
+fn in_group<'a>(
+    data: &'a ReportData,
+    exp: &'a str,
+    key: &'a (String, String, String),
+) -> impl Iterator<Item = &'a RunData> {
     data.experiment_runs(exp).filter(move |r| {
         r.plan.algo == key.1
             && r.plan.detection.as_ref().is_some_and(|d| {
                 d.detector == key.0
-                    && (if d.change_step.is_some() { d.change == key.2 } else { key.2 == "control" })
+                    && (if d.change_step.is_some() {
+                        d.change == key.2
+                    } else {
+                        key.2 == "control"
+                    })
             })
     })
 }
@@ -236,9 +244,24 @@ pub fn figures(data: &ReportData, exp: &str) -> Vec<(String, String, Figure)> {
                 label: algo.clone(),
                 color: color(ai),
                 width: 2.0,
-                points: pts.iter().filter_map(|s| Some((s.false_alarms_per_million, s.median_delay?))).collect(),
+                points: pts
+                    .iter()
+                    .filter_map(|s| Some((s.false_alarms_per_million, s.median_delay?)))
+                    .collect(),
                 dots: true,
-                titles: pts.iter().filter(|s| s.median_delay.is_some()).map(|s| format!("threshold {}: median delay {}, miss rate {}, {} false alarms / 1M", num(s.threshold), num(s.median_delay.unwrap_or(0.0)), num(s.miss_rate), num(s.false_alarms_per_million))).collect(),
+                titles: pts
+                    .iter()
+                    .filter(|s| s.median_delay.is_some())
+                    .map(|s| {
+                        format!(
+                            "threshold {}: median delay {}, miss rate {}, {} false alarms / 1M",
+                            num(s.threshold),
+                            num(s.median_delay.unwrap_or(0.0)),
+                            num(s.miss_rate),
+                            num(s.false_alarms_per_million)
+                        )
+                    })
+                    .collect(),
                 ..Default::default()
             });
         }
@@ -253,23 +276,42 @@ pub fn figures(data: &ReportData, exp: &str) -> Vec<(String, String, Figure)> {
     for (detector, _) in &rules {
         for control in [false, true] {
             let run = data.experiment_runs(exp).find(|r| {
-                r.plan.detection.as_ref().is_some_and(|d| &d.detector == detector && d.change_step.is_none() == control)
+                r.plan
+                    .detection
+                    .as_ref()
+                    .is_some_and(|d| &d.detector == detector && d.change_step.is_none() == control)
             });
             let Some(run) = run else { continue };
             let (Some(rec), Some(plan)) = (&run.detection, &run.plan.detection) else { continue };
-            let pts: Vec<(f64, f64)> = rec.steps.iter().zip(&rec.scores).map(|(s, v)| (*s as f64, *v)).collect();
+            let pts: Vec<(f64, f64)> =
+                rec.steps.iter().zip(&rec.scores).map(|(s, v)| (*s as f64, *v)).collect();
             let mut p = Panel {
-                title: format!("{detector}, {} ({}, seed {})", if control { "control".to_string() } else { plan.change.clone() }, run.plan.algo, run.plan.seed),
+                title: format!(
+                    "{detector}, {} ({}, seed {})",
+                    if control { "control".to_string() } else { plan.change.clone() },
+                    run.plan.algo,
+                    run.plan.seed
+                ),
                 x_label: "env steps".into(),
                 y_label: "score".into(),
                 ..Default::default()
             };
-            p.series.push(Series { label: "score".into(), color: color(0), width: 1.0, points: thin(&pts, 1500), ..Default::default() });
+            p.series.push(Series {
+                label: "score".into(),
+                color: color(0),
+                width: 1.0,
+                points: thin(&pts, 1500),
+                ..Default::default()
+            });
             if let Some(c) = plan.change_step {
                 p.vlines.push(Rule { at: c as f64, label: "change".into(), color: "#000".into() });
             }
             for a in &rec.alarms {
-                p.vlines.push(Rule { at: *a as f64, label: "alarm".into(), color: "#D55E00".into() });
+                p.vlines.push(Rule {
+                    at: *a as f64,
+                    label: "alarm".into(),
+                    color: "#D55E00".into(),
+                });
             }
             panels.push(p);
         }

@@ -242,6 +242,9 @@ pub struct Watch {
     pub rule: Option<tb_detect::RuleConfig>,
     /// The dynamics models' settings (for model scores; `tb_agents::dynamics::DynamicsConfig`).
     pub model: Option<serde_json::Value>,
+    /// Model scores are clipped to `[-clip, clip]` before the rule reads them: the NLL of a
+    /// rare transition has a heavy tail, and one outlier must not raise an alarm alone.
+    pub clip: Option<f64>,
     /// Episodes of the watch that standardise the returns (Page-Hinkley), scored but not
     /// judged.
     pub warmup_episodes: u64,

@@ -226,14 +226,21 @@ pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange
         #[serde(flatten)]
         model: DynamicsConfig,
         refit_after: u64,
+        clip: f64,
     }
     let model = c.settings(
         t,
         path,
         "model",
-        ModelKeys { model: DynamicsConfig::default(), refit_after: 5000 },
-        "members, hidden, iterations, batch, lr, refit_after",
+        ModelKeys { model: DynamicsConfig::default(), refit_after: 5000, clip: 10.0 },
+        "members, hidden, iterations, batch, lr, refit_after, clip",
     );
+    if !(model.clip.is_finite() && model.clip > 0.0) {
+        c.problem(
+            &join(&join(path, "model"), "clip"),
+            format!("must be a positive number, not {}", model.clip),
+        );
+    }
     for p in model.model.problems() {
         c.problem(&join(path, "model"), p);
     }
@@ -251,6 +258,10 @@ pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange
             }
         })
         .unwrap_or(10);
+    // Settings of a detector that is not listed are still checked: a typo there is a typo.
+    for d in DETECTORS.iter().filter(|d| !names.iter().any(|n| n == *d)) {
+        c.rule(t, path, d);
+    }
     let detectors = names
         .iter()
         .map(|d| {
@@ -268,6 +279,7 @@ pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange
                 model: uses_model.then(|| serde_json::to_value(&model.model).expect("serialises")),
                 warmup_episodes: if score == ScoreSource::Returns { warmup_episodes } else { 0 },
                 refit_after: if uses_model { model.refit_after } else { 0 },
+                clip: uses_model.then_some(model.clip),
                 on_alarm: on_alarm.clone(),
                 frozen,
                 change_here: false,
