@@ -125,7 +125,12 @@ impl Builder<'_> {
                 let (mut parent, mut offset, mut planned) = (None::<String>, 0, Vec::new());
                 for (name, env, steps, transfer_in, watch) in &r.phases {
                     let steps = scaled(*steps, self.scale);
-                    let watch = watch.clone().map(|w| Watch { run_step: offset, ..w });
+                    // The refit's step count scales as every other step count does.
+                    let watch = watch.clone().map(|w| Watch {
+                        run_step: offset,
+                        refit_after: scaled(w.refit_after, self.scale),
+                        ..w
+                    });
                     let mut k = json!({"env": env, "steps": steps, "transfer": transfer_in});
                     // Only watched nodes carry the key, so other nodes keep their ids.
                     if let Some(w) = &watch {
