@@ -227,3 +227,50 @@ fn shards_of_every_preset_hold_whole_trees_once_and_are_balanced() {
         }
     }
 }
+
+#[test]
+fn detect_presets_share_training_up_to_each_branch() {
+    for (file, env) in
+        [("pole_mass.toml", "InvertedPendulum-v5"), ("foot_length.toml", "Hopper-v5")]
+    {
+        let spec = Spec::from_file(&root().join("experiments/detect").join(file)).unwrap();
+        let plan = compile(&spec, 1.0).unwrap().plan;
+        // Per algorithm and seed: the oracle's 3 change runs, and 3 changes + 1 control for
+        // each of the other three detectors.
+        assert_eq!(plan.runs.len(), 2 * 5 * (3 + 3 * 4), "{file} runs");
+        for algo in ["td3", "ddpg"] {
+            for seed in 0..5 {
+                let runs: Vec<_> =
+                    plan.runs.iter().filter(|r| r.algo == algo && r.seed == seed).collect();
+                let d = runs[0].detection.as_ref().unwrap();
+                let c = d.change_step.unwrap();
+                assert!((50_000..=100_000).contains(&c), "{file}: change at {c}");
+                assert!(runs.iter().all(|r| r.detection.as_ref().unwrap().window_start == 50_000));
+                // Every run of the seed starts from one `pre` node and changes at the same step.
+                let pre = &runs[0].phases[0].node;
+                assert!(runs.iter().all(|r| &r.phases[0].node == pre && r.phases[0].env.id == env));
+                for r in &runs {
+                    let d = r.detection.as_ref().unwrap();
+                    let last = r.phases.last().unwrap();
+                    assert_eq!(last.step_offset, c, "{}", r.id);
+                    assert_eq!(d.end, c + 50_000);
+                    assert_eq!(d.change_step.is_some(), last.name == "post");
+                    assert_eq!(last.env.changes.is_empty(), last.name == "control");
+                }
+                // A detector's watch before the change is one node for its changes and control.
+                for det in ["cusum", "bocpd", "page_hinkley"] {
+                    let watches: std::collections::BTreeSet<_> = runs
+                        .iter()
+                        .filter(|r| r.detection.as_ref().unwrap().detector == det)
+                        .map(|r| r.phases[1].node.clone())
+                        .collect();
+                    assert_eq!(watches.len(), 1, "{file} {algo} s{seed} {det}");
+                }
+            }
+        }
+        // The seeds' change steps differ (drawn per seed).
+        let steps: std::collections::BTreeSet<_> =
+            plan.runs.iter().filter_map(|r| r.detection.as_ref()?.change_step).collect();
+        assert!(steps.len() > 1, "{file}: every seed changes at the same step");
+    }
+}
