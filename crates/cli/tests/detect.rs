@@ -191,3 +191,54 @@ on_alarm = "panic""#,
         assert!(err.contains(want), "missing `{want}` in:\n{err}");
     }
 }
+
+#[test]
+fn a_frozen_policy_stops_learning_at_the_watch_and_detection_only_keeps_it() {
+    // A learning agent (start_steps 200) frozen from the watch on; alarms make no transfer.
+    let dir = common::tmp_dir("detect", "frozen");
+    let spec = dir.join("spec.toml");
+    let text = SPEC
+        .replace("start_steps = 100000", "start_steps = 200")
+        .replace(
+            r#"detectors = ["oracle", "cusum", "page_hinkley"]"#,
+            r#"detectors = ["cusum"]
+training = "frozen"
+on_alarm = "none""#,
+        )
+        .replace("eval_every = 1000", "eval_every = 250");
+    std::fs::write(&spec, text).unwrap();
+    let out = dir.join("out");
+    let run = bin()
+        .arg("run")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--jobs", "2"])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    // The evaluation env is reseeded at each evaluation, so an unchanged deterministic policy
+    // scores the same every time: on the control run, every evaluation of the watch equals
+    // the first. Before the watch the policy was learning, so its evaluations differ.
+    let plan = json(&out.join("plan.json"));
+    let control = plan["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["condition"] == "cusum:control")
+        .unwrap();
+    let evals = |phase: usize| -> Vec<Value> {
+        let node = control["phases"][phase]["node"].as_str().unwrap();
+        json(&out.join("nodes").join(node).join("evals.json"))
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["returns"].clone())
+            .collect()
+    };
+    let pre = evals(0);
+    assert!(pre.windows(2).any(|w| w[0] != w[1]), "the policy learned before the watch");
+    let watched: Vec<Value> = [evals(1), evals(2)].concat();
+    assert!(watched.len() >= 8);
+    assert!(watched.iter().all(|e| e == &watched[0]), "a frozen policy changed: {watched:?}");
+}

@@ -200,8 +200,8 @@ fn thin(points: &[(f64, f64)], n: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The detection figures of `exp`: the threshold sweep, and each detector's scores on one
-/// change run and one control run (the first seed of the first algorithm).
+/// The detection figures of `exp`: the threshold sweep, and each detector's scores on one run
+/// per change and on a control run.
 pub fn figures(data: &ReportData, exp: &str) -> Vec<(String, String, Figure)> {
     let rules = rules(data, exp);
     if rules.is_empty() {
@@ -274,24 +274,20 @@ pub fn figures(data: &ReportData, exp: &str) -> Vec<(String, String, Figure)> {
     ));
     let mut panels = Vec::new();
     for (detector, _) in &rules {
-        for control in [false, true] {
-            let run = data.experiment_runs(exp).find(|r| {
-                r.plan
-                    .detection
-                    .as_ref()
-                    .is_some_and(|d| &d.detector == detector && d.change_step.is_none() == control)
-            });
-            let Some(run) = run else { continue };
+        // One panel per change (and the control), each from the first run that has it.
+        let mut shown: Vec<String> = Vec::new();
+        for run in data.experiment_runs(exp) {
             let (Some(rec), Some(plan)) = (&run.detection, &run.plan.detection) else { continue };
+            let label =
+                if plan.change_step.is_some() { plan.change.clone() } else { "control".into() };
+            if &plan.detector != detector || shown.contains(&label) {
+                continue;
+            }
+            shown.push(label.clone());
             let pts: Vec<(f64, f64)> =
                 rec.steps.iter().zip(&rec.scores).map(|(s, v)| (*s as f64, *v)).collect();
             let mut p = Panel {
-                title: format!(
-                    "{detector}, {} ({}, seed {})",
-                    if control { "control".to_string() } else { plan.change.clone() },
-                    run.plan.algo,
-                    run.plan.seed
-                ),
+                title: format!("{detector}, {label} ({}, seed {})", run.plan.algo, run.plan.seed),
                 x_label: "env steps".into(),
                 y_label: "score".into(),
                 ..Default::default()
@@ -319,7 +315,7 @@ pub fn figures(data: &ReportData, exp: &str) -> Vec<(String, String, Figure)> {
     if !panels.is_empty() {
         out.push((
             format!("{exp}_detection_scores"),
-            format!("Scores of `{exp}`'s detectors on one change run and one control run (first seed of the first algorithm): what each rule read (CUSUM: every transition's standardised NLL under the dynamics models; BOCPD: its mean per episode; Page-Hinkley: standardised episode returns; the largest of each bucket when thinned), with the true change and the alarms."),
+            format!("Scores of `{exp}`'s detectors, one run per change and one control run (the first seed and algorithm that has it): what each rule read (CUSUM: every transition's standardised NLL under the dynamics models; BOCPD: its mean per episode; Page-Hinkley: standardised episode returns; the largest of each bucket when thinned), with the true change and the alarms."),
             Figure { title: format!("{}: {exp}, detector scores", data.plan.name), panels },
         ));
     }
