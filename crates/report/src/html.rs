@@ -218,6 +218,33 @@ figure{margin:1em 0}figure svg{max-width:100%;height:auto}figcaption{font-size:1
 pre{background:#f6f6f6;padding:1em;overflow-x:auto;white-space:pre}.warn{color:#b00}\
 svg .seed{display:none}input.seeds:checked+label+figure svg .seed{display:inline}label{font-size:13px}";
 
+/// A table with a header row, cells escaped.
+fn html_table(header: &[String], rows: &[Vec<String>]) -> String {
+    let mut h = String::from("<table><tr>");
+    for c in header {
+        let _ = write!(h, "<th>{}</th>", esc(c));
+    }
+    h.push_str("</tr>");
+    for r in rows {
+        h.push_str("<tr>");
+        for c in r {
+            let _ = write!(h, "<td>{}</td>", esc(c));
+        }
+        h.push_str("</tr>");
+    }
+    h.push_str("</table>");
+    h
+}
+
+/// A Markdown table with a header row.
+fn markdown_table(header: &[String], rows: &[Vec<String>]) -> String {
+    let mut m = format!("| {} |\n|{}|\n", header.join(" | "), vec!["---"; header.len()].join("|"));
+    for r in rows {
+        let _ = writeln!(m, "| {} |", r.join(" | "));
+    }
+    m
+}
+
 /// The HTML report.
 pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> String {
     let metric_rows = data.metric_rows();
@@ -254,38 +281,19 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
             };
             let _ = write!(h, "<div class=\"fig\">{seeds}<figure>{}<figcaption>{} <a href=\"plots/{id}.png\">PNG</a> <a href=\"plots/{id}.svg\">SVG</a></figcaption></figure></div>", f.svg_raw, esc(&f.caption));
         }
-        h.push_str("<table><tr>");
-        for c in &header {
-            let _ = write!(h, "<th>{}</th>", esc(c));
-        }
-        h.push_str("</tr>");
-        for r in rows {
-            h.push_str("<tr>");
-            for c in r {
-                let _ = write!(h, "<td>{}</td>", esc(&c));
-            }
-            h.push_str("</tr>");
-        }
-        h.push_str("</table>");
+        h.push_str(&html_table(&header, &rows));
         for p in improvement(data, &exp) {
             let _ = write!(h, "<p>{}</p>", esc(&p));
         }
         let det = crate::detection::rows(data, &exp);
         if !det.is_empty() {
             let (header, rows) = crate::detection::table(&det);
-            let _ = write!(h, "<h3>Detection</h3><p>{}</p><table><tr>", esc(DETECTION));
-            for c in &header {
-                let _ = write!(h, "<th>{}</th>", esc(c));
-            }
-            h.push_str("</tr>");
-            for r in rows {
-                h.push_str("<tr>");
-                for c in r {
-                    let _ = write!(h, "<td>{}</td>", esc(&c));
-                }
-                h.push_str("</tr>");
-            }
-            h.push_str("</table>");
+            let _ = write!(
+                h,
+                "<h3>Detection</h3><p>{}</p>{}",
+                esc(DETECTION),
+                html_table(&header, &rows)
+            );
         }
         let sensitivity = sections::threshold_sensitivity(data, &metric_rows, &exp);
         if !sensitivity.is_empty() {
@@ -325,23 +333,15 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
         for f in figs.iter().filter(|f| f.experiment == exp) {
             let _ = writeln!(m, "![{}](plots/{}.png)\n\n{}\n", f.name, f.name, f.caption);
         }
-        let _ = writeln!(m, "| {} |", header.join(" | "));
-        let _ = writeln!(m, "|{}|", vec!["---"; header.len()].join("|"));
-        for r in rows {
-            let _ = writeln!(m, "| {} |", r.join(" | "));
-        }
+        m.push_str(&markdown_table(&header, &rows));
         for p in improvement(data, &exp) {
             let _ = writeln!(m, "\n{p}");
         }
         let det = crate::detection::rows(data, &exp);
         if !det.is_empty() {
             let (header, rows) = crate::detection::table(&det);
-            let _ = writeln!(m, "\n### Detection\n\n{DETECTION}\n");
-            let _ = writeln!(m, "| {} |", header.join(" | "));
-            let _ = writeln!(m, "|{}|", vec!["---"; header.len()].join("|"));
-            for r in rows {
-                let _ = writeln!(m, "| {} |", r.join(" | "));
-            }
+            let _ =
+                write!(m, "\n### Detection\n\n{DETECTION}\n\n{}", markdown_table(&header, &rows));
         }
         for p in sections::threshold_sensitivity(data, &metric_rows, &exp) {
             let _ = writeln!(m, "\n{p}");
