@@ -60,7 +60,7 @@ const KEYS: &[&str] = &[
 fn default_rule(detector: &str) -> Option<RuleConfig> {
     match detector {
         "cusum" => Some(RuleConfig::Cusum { k: 1.0, h: 100.0 }),
-        "bocpd" => Some(RuleConfig::Bocpd { lambda: 100.0, p: 0.5, window: 3 }),
+        "bocpd" => Some(RuleConfig::Bocpd { lambda: 100.0, p: 0.5, window: 10 }),
         "page_hinkley" => Some(RuleConfig::PageHinkley { delta: 0.5, lambda: 20.0 }),
         _ => None,
     }
