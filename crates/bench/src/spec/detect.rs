@@ -69,7 +69,7 @@ fn default_rule(detector: &str) -> Option<RuleConfig> {
 impl Check<'_> {
     fn pre_range(&mut self, t: &Table, path: &str) -> Option<(u64, u64)> {
         let p = join(path, "pre_steps");
-        let bad = "expected a positive integer or a range [lo, hi] of them, e.g. [50_000, 100_000]";
+        let bad = "expected a positive integer or a range [lo, hi] of them with lo <= hi, e.g. [50_000, 100_000]";
         match t.get("pre_steps") {
             None => {
                 self.problem(&p, "missing (required): the env steps before the change");
