@@ -63,7 +63,7 @@ impl DynamicsConfig {
 }
 
 /// Transitions as rows: inputs `(s, a)` and targets `(s' - s, r)`, f32.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Transitions {
     /// `[n x (obs + act)]`.
     pub inputs: Vec<f32>,
@@ -96,8 +96,9 @@ impl Transitions {
         self.targets.is_empty()
     }
 
-    /// Appends one transition.
+    /// Appends one transition (an empty, default set takes its widths from it).
     pub fn push(&mut self, obs: &[f64], action: &[f64], reward: f64, next_obs: &[f64]) {
+        (self.in_dim, self.out_dim) = (obs.len() + action.len(), obs.len() + 1);
         self.inputs.extend(obs.iter().chain(action).map(|&x| x as f32));
         self.targets.extend(next_obs.iter().zip(obs).map(|(n, o)| (n - o) as f32));
         self.targets.push(reward as f32);
@@ -315,12 +316,24 @@ impl Ensemble {
 
     /// The standardised score of one transition: about 0 (spread 1) on data like the fitted
     /// data, large when the dynamics differ.
+    /// Called on every transition of a watched phase, so it normalises into buffers kept
+    /// between calls and allocates nothing once they are sized.
     pub fn score(&mut self, obs: &[f64], action: &[f64], reward: f64, next_obs: &[f64]) -> f64 {
-        let mut t = Transitions::new(obs.len(), action.len());
-        t.push(obs, action, reward, next_obs);
         let (mut x, mut y) = (std::mem::take(&mut self.x), std::mem::take(&mut self.y));
-        self.state.inputs.apply(&t.inputs, &mut x);
-        self.state.targets.apply(&t.targets, &mut y);
+        let (i, t) = (&self.state.inputs, &self.state.targets);
+        x.clear();
+        x.extend(
+            obs.iter()
+                .chain(action)
+                .zip(&i.mean)
+                .zip(&i.std)
+                .map(|((v, m), s)| (*v as f32 - m) / s),
+        );
+        let deltas = next_obs.iter().zip(obs).map(|(n, o)| (n - o) as f32);
+        y.clear();
+        y.extend(
+            deltas.chain([reward as f32]).zip(&t.mean).zip(&t.std).map(|((v, m), s)| (v - m) / s),
+        );
         let raw = self.raw_nll(&x, &y);
         (self.x, self.y) = (x, y);
         let (m, s) = self.state.calibration;

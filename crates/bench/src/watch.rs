@@ -12,13 +12,6 @@ use tb_results::plan::{ScoreSource, Watch};
 
 use crate::BenchError;
 
-/// Transitions collected after an alarm, to refit the models on.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct RefitData {
-    inputs: Vec<f32>,
-    targets: Vec<f32>,
-}
-
 /// What a watcher carries from step to step and node to node (checkpointed as `watch.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WatchState {
@@ -27,7 +20,7 @@ pub struct WatchState {
     /// The fitted models (model scores only).
     pub ensemble: Option<EnsembleState>,
     /// Collected transitions while the rule is paused after an alarm, before a refit.
-    pub refit: Option<RefitData>,
+    pub refit: Option<Transitions>,
     /// How many times the models were fitted (seeds each fit).
     pub fits: u64,
     /// Sum and count of the current episode's scores (per-episode scores).
@@ -155,7 +148,7 @@ impl Watcher {
     fn alarm(&mut self, run_step: u64) -> Signal {
         self.state.record.alarms.push(run_step);
         if self.ensemble.is_some() && self.config.refit_after > 0 {
-            self.state.refit = Some(RefitData::default());
+            self.state.refit = Some(Transitions::default());
         }
         self.state.reference.clear();
         self.state.episode = (0.0, 0);
@@ -177,18 +170,9 @@ impl Watcher {
         run_step: u64,
     ) -> Signal {
         if let Some(refit) = &mut self.state.refit {
-            let mut t = Transitions::new(obs.len(), action.len());
-            t.push(obs, action, reward, next_obs);
-            refit.inputs.extend(t.inputs);
-            refit.targets.extend(t.targets);
-            if (refit.targets.len() / t.out_dim) as u64 >= self.config.refit_after {
-                let data = Transitions {
-                    inputs: std::mem::take(&mut refit.inputs),
-                    targets: std::mem::take(&mut refit.targets),
-                    in_dim: t.in_dim,
-                    out_dim: t.out_dim,
-                };
-                self.state.refit = None;
+            refit.push(obs, action, reward, next_obs);
+            if refit.len() as u64 >= self.config.refit_after {
+                let data = self.state.refit.take().expect("collecting for a refit");
                 let m = self.model.as_ref().expect("a refit needs models");
                 let e = Ensemble::fit(&data, m, self.seed.wrapping_add(self.state.fits));
                 self.state.fits += 1;
