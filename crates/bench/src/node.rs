@@ -114,9 +114,9 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
     let eval_env = make(&node.env.id, &ch)?;
     let max = max_action(env.as_ref())?;
     let obs_dim = env.observation_space().dim();
-    let mut agent = agent_for(c, node, obs_dim, &max)?;
     let mut kept_buffer = None;
-    if let (Some(parent_id), Some(t)) = (&node.parent, &node.transfer_in) {
+    // A node with a transfer builds its agent by the transfer, the others from scratch.
+    let agent = if let (Some(parent_id), Some(t)) = (&node.parent, &node.transfer_in) {
         let parent = c
             .plan
             .node(parent_id)
@@ -126,7 +126,7 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
             agent_for(c, parent, penv.observation_space().dim(), &max_action(penv.as_ref())?)?;
         let ckpt = store.checkpoint_dir(parent_id).join("agent");
         load_agent(source.as_mut(), &ckpt)?;
-        agent = transfer_into(c, node, source.as_ref(), t, obs_dim, &max)?;
+        let agent = transfer_into(c, node, source.as_ref(), t, obs_dim, &max)?;
         if t.buffer == BufferMode::Keep {
             let b = load_replay(&ckpt.join(REPLAY_FILE))?;
             if (b.obs_dim(), b.act_dim()) != (agent.obs_dim(), agent.act_dim()) {
@@ -141,7 +141,10 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
             }
             kept_buffer = Some(b);
         }
-    }
+        agent
+    } else {
+        agent_for(c, node, obs_dim, &max)?
+    };
     let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone());
     if let Some(b) = kept_buffer {
         trainer.buffer = b;
