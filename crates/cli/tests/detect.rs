@@ -132,7 +132,9 @@ fn detectors_find_a_large_change_and_a_killed_run_resumes_the_same() {
     assert_eq!(manifest["detection"]["change_step"], cusum["detection"]["change_step"]);
     let report = std::fs::read_to_string(a.join("report.md")).unwrap();
     assert!(
-        report.contains("### Detection") && report.contains("| cusum | td3 | pole.mass*=4 | 1 |"),
+        report.contains("### Detection")
+            && report.contains("| cusum | td3 | pole.mass*=4 | 1 |")
+            && report.contains("| alarms after detection |"),
         "{report}"
     );
     assert!(
@@ -140,7 +142,9 @@ fn detectors_find_a_large_change_and_a_killed_run_resumes_the_same() {
             && a.join("plots/pm_detection_scores.svg").exists()
     );
     let metrics = std::fs::read_to_string(a.join("metrics.csv")).unwrap();
-    assert!(metrics.contains(",detection,delay,") && metrics.contains(",detection,false_alarms,"));
+    for metric in ["delay", "false_alarms", "missed", "later_alarms"] {
+        assert!(metrics.contains(&format!(",detection,{metric},")), "no {metric} in {metrics}");
+    }
 
     // Killed twice mid-phase, then rerun: the same alarms, scores and evaluations.
     let b = dir.join("b");

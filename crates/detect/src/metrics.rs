@@ -16,6 +16,9 @@ pub struct RunDetection {
     pub false_alarms: u64,
     /// A change with no alarm within the horizon.
     pub missed: bool,
+    /// Alarms after the one that found the change. Each makes another transfer, so on a change
+    /// run they cost like false alarms (0 on a control run and on a miss).
+    pub later_alarms: u64,
     /// Env steps watched before the change (the whole watch on a control run): the exposure
     /// that false alarms are counted over.
     pub steps_before_change: u64,
@@ -30,6 +33,7 @@ pub struct RunDetection {
 /// // Watching 50k..150k, the change at 70k, alarms at 60k (false) and 70.9k (found).
 /// let d = run_detection(&[60_000, 70_900, 71_000], 50_000, 150_000, Some(70_000), 50_000);
 /// assert_eq!((d.delay, d.false_alarms, d.missed, d.steps_before_change), (Some(900), 1, false, 20_000));
+/// assert_eq!(d.later_alarms, 1);
 /// ```
 pub fn run_detection(
     alarms: &[u64],
@@ -43,14 +47,17 @@ pub fn run_detection(
             delay: None,
             false_alarms: alarms.len() as u64,
             missed: false,
+            later_alarms: 0,
             steps_before_change: end.saturating_sub(start),
         },
         Some(c) => {
             let delay = alarms.iter().find(|&&a| a >= c).map(|a| a - c).filter(|d| *d <= horizon);
+            let after = alarms.iter().filter(|&&a| a >= c).count() as u64;
             RunDetection {
                 delay,
                 false_alarms: alarms.iter().filter(|&&a| a < c).count() as u64,
                 missed: delay.is_none(),
+                later_alarms: if delay.is_some() { after - 1 } else { 0 },
                 steps_before_change: c.saturating_sub(start),
             }
         }
@@ -166,12 +173,15 @@ mod tests {
     fn delay_false_alarms_and_misses_by_hand() {
         // Alarm at the change step itself: delay 0.
         let d = run_detection(&[100], 0, 1000, Some(100), 50);
-        assert_eq!((d.delay, d.false_alarms, d.missed), (Some(0), 0, false));
+        assert_eq!((d.delay, d.false_alarms, d.missed, d.later_alarms), (Some(0), 0, false, 0));
+        // Found 30 steps late, then two more alarms after it (each another transfer).
+        let d = run_detection(&[130, 400, 900], 0, 1000, Some(100), 50);
+        assert_eq!((d.delay, d.false_alarms, d.later_alarms), (Some(30), 0, 2));
         // The only alarm after the change is 60 steps late, past a horizon of 50: a miss.
         let d = run_detection(&[20, 160], 0, 1000, Some(100), 50);
         assert_eq!(
-            (d.delay, d.false_alarms, d.missed, d.steps_before_change),
-            (None, 1, true, 100)
+            (d.delay, d.false_alarms, d.missed, d.steps_before_change, d.later_alarms),
+            (None, 1, true, 100, 0)
         );
         // No alarm at all.
         let d = run_detection(&[], 10, 1000, Some(100), 50);

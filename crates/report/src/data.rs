@@ -169,6 +169,7 @@ impl ReportData {
                 row("detection", "steps_before_change".into(), Some(d.steps_before_change as f64));
                 if p.detection.as_ref().is_some_and(|d| d.change_step.is_some()) {
                     row("detection", "missed".into(), Some(if d.missed { 1.0 } else { 0.0 }));
+                    row("detection", "later_alarms".into(), Some(d.later_alarms as f64));
                 }
             }
             let mut push = |convention: &str, m: &RunMetrics| {

@@ -1,8 +1,9 @@
 //! The detection section of a `detect_change` experiment: per detector, algorithm and change,
 //! the delay from the change to the first alarm after it (median with a 95% bootstrap
-//! interval, and the 90th percentile, a miss counting as the whole horizon), the misses and
-//! the false alarms per million steps watched; the delay-versus-false-alarm curve of each
-//! detector from its threshold replayed on the recorded scores; and the score streams.
+//! interval, and the 90th percentile, a miss counting as the whole horizon), the misses, the
+//! false alarms per million steps watched, and the alarms after a detection (each a further
+//! transfer); the delay-versus-false-alarm curve of each detector from its threshold replayed
+//! on the recorded scores; and the score streams.
 
 use tb_detect::metrics::{false_alarms_per_million, run_detection, sweep, RunDetection, Stream};
 use tb_detect::RuleConfig;
@@ -48,6 +49,8 @@ pub struct DetectionRow {
     pub false_alarms: u64,
     /// False alarms per million steps watched.
     pub per_million: f64,
+    /// Alarms after the detection, summed over the change runs (each one another transfer).
+    pub later_alarms: u64,
 }
 
 fn groups(data: &ReportData, exp: &str) -> Vec<(String, String, String)> {
@@ -123,6 +126,7 @@ pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
                 missed: outcomes.iter().filter(|o| o.missed).count(),
                 false_alarms: outcomes.iter().map(|o| o.false_alarms).sum(),
                 per_million: false_alarms_per_million(&outcomes),
+                later_alarms: outcomes.iter().map(|o| o.later_alarms).sum(),
             }
         })
         .collect()
@@ -140,6 +144,7 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
         "missed",
         "false alarms",
         "false alarms / 1M steps",
+        "alarms after detection",
     ]
     .map(String::from)
     .to_vec();
@@ -160,6 +165,7 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
                 if control { "–".into() } else { format!("{}/{}", r.missed, r.runs) },
                 r.false_alarms.to_string(),
                 num(r.per_million),
+                if control { "–".into() } else { r.later_alarms.to_string() },
             ]
         })
         .collect();
