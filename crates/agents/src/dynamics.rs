@@ -230,6 +230,8 @@ pub struct EnsembleState {
 pub struct Ensemble {
     members: Vec<Mlp>,
     state: EnsembleState,
+    /// One transition, raw then normalised: buffers kept between scores.
+    row: Transitions,
     x: Vec<f32>,
     y: Vec<f32>,
 }
@@ -278,7 +280,8 @@ impl Ensemble {
             targets,
             calibration: (0.0, 1.0),
         };
-        let mut e = Self { members, state, x: Vec::new(), y: Vec::new() };
+        let mut e =
+            Self { members, state, row: Transitions::default(), x: Vec::new(), y: Vec::new() };
         let held: Vec<f64> = (n_train..data.len())
             .map(|i| e.raw_nll(&xs[i * di..(i + 1) * di], &ys[i * d..(i + 1) * d]))
             .collect();
@@ -299,7 +302,7 @@ impl Ensemble {
                 m
             })
             .collect();
-        Self { members, state, x: Vec::new(), y: Vec::new() }
+        Self { members, state, row: Transitions::default(), x: Vec::new(), y: Vec::new() }
     }
 
     /// The state to save.
@@ -319,21 +322,12 @@ impl Ensemble {
     /// Called on every transition of a watched phase, so it normalises into buffers kept
     /// between calls and allocates nothing once they are sized.
     pub fn score(&mut self, obs: &[f64], action: &[f64], reward: f64, next_obs: &[f64]) -> f64 {
+        self.row.inputs.clear();
+        self.row.targets.clear();
+        self.row.push(obs, action, reward, next_obs);
         let (mut x, mut y) = (std::mem::take(&mut self.x), std::mem::take(&mut self.y));
-        let (i, t) = (&self.state.inputs, &self.state.targets);
-        x.clear();
-        x.extend(
-            obs.iter()
-                .chain(action)
-                .zip(&i.mean)
-                .zip(&i.std)
-                .map(|((v, m), s)| (*v as f32 - m) / s),
-        );
-        let deltas = next_obs.iter().zip(obs).map(|(n, o)| (n - o) as f32);
-        y.clear();
-        y.extend(
-            deltas.chain([reward as f32]).zip(&t.mean).zip(&t.std).map(|((v, m), s)| (v - m) / s),
-        );
+        self.state.inputs.apply(&self.row.inputs, &mut x);
+        self.state.targets.apply(&self.row.targets, &mut y);
         let raw = self.raw_nll(&x, &y);
         (self.x, self.y) = (x, y);
         let (m, s) = self.state.calibration;
