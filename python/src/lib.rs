@@ -435,6 +435,10 @@ impl NativeFolder {
         s.status = st;
         s.error = error;
         s.wall_s += wall_s.max(0.0);
+        if matches!(st, tb_results::Status::Done | tb_results::Status::Diverged) {
+            let dir = self.store.node_dir(id);
+            s.files = Some(tb_results::complete::checksums(&dir).map_err(runtime_error)?);
+        }
         self.store.set_node_status(id, &s).map_err(runtime_error)?;
         self.sync(id)?;
         self.nodes.remove(id);

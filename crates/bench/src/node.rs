@@ -262,6 +262,10 @@ pub fn run_node(
         }
         Outcome::Stopped => status.status = Status::Running,
     }
+    // An ended node's files are sealed in the same write that says it ended.
+    if !matches!(outcome, Outcome::Stopped) {
+        status.files = Some(tb_results::complete::checksums(&store.node_dir(&node.id))?);
+    }
     store.set_node_status(&node.id, &status)?;
     Ok(outcome)
 }

@@ -175,7 +175,16 @@ pub fn prepare(
     force: bool,
     only: Option<&BTreeSet<String>>,
 ) -> Result<(), BenchError> {
-    if let Some(old) = store.read_plan()? {
+    // Runners of several shards may start at once on an empty folder: one at a time checks
+    // it and writes the plan, so none sees another's half-written folder as foreign.
+    let path = store.dir.join(".lock-prepare");
+    let guard = open_lock(&path)?;
+    guard.lock().map_err(|e| BenchError::io(&path, format!("cannot lock ({e})")))?;
+    let old = store.read_plan()?;
+    if old.is_none() {
+        refuse_foreign(&store.dir)?;
+    }
+    if let Some(old) = old {
         if old.hash != plan.hash && !force {
             let hint = if old.external.is_empty() || !plan.external.is_empty() {
                 String::new()
@@ -213,6 +222,59 @@ pub fn prepare(
         store.write_plan(plan, spec_text)?;
     }
     Ok(())
+}
+
+/// An error unless `dir` holds nothing but lock files: a folder without `plan.json` that
+/// holds anything else is not a results folder, and a run would overwrite its files.
+pub fn refuse_foreign(dir: &Path) -> Result<(), BenchError> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(BenchError::io(dir, e)),
+    };
+    let mut foreign: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|name| !name.starts_with(".lock"))
+        .collect();
+    if foreign.is_empty() {
+        return Ok(());
+    }
+    foreign.sort();
+    foreign.truncate(5);
+    Err(BenchError::invalid(format!(
+        "{} is not empty ({}) and holds no plan.json, so it is not a results folder; give --out a new or empty folder",
+        dir.display(),
+        foreign.join(", ")
+    )))
+}
+
+/// Makes a damaged node train again: its results files go, and it resumes from its
+/// checkpoint (the final state, which holds every evaluation, so the files come back as they
+/// were) or, without one, trains from its start. Either way the same numbers come back: a
+/// node's training depends only on the plan and its parent's final state.
+fn reopen(store: &Store, d: &tb_results::Damage) -> Result<(), BenchError> {
+    let dir = store.node_dir(&d.node);
+    let resumable = store.checkpoint_dir(&d.node).join("loop.json").exists();
+    eprintln!(
+        "{d}; {}",
+        if resumable { "rewriting it from its checkpoint" } else { "training it again" }
+    );
+    for name in tb_results::complete::SEALED {
+        match std::fs::remove_file(dir.join(name)) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(BenchError::io(dir.join(name), e)),
+        }
+    }
+    let mut s = store.node_status(&d.node)?;
+    s.status = if resumable { Status::Running } else { Status::Pending };
+    s.files = None;
+    s.error = None;
+    if !resumable {
+        s.phase_step = 0;
+    }
+    Ok(store.set_node_status(&d.node, &s)?)
 }
 
 /// Where a node stands in this invocation.
@@ -273,6 +335,9 @@ impl<'a> Scheduler<'a> {
             if plan.is_external(&n.algo) {
                 state.insert(n.id.as_str(), State::External);
                 continue;
+            }
+            if let Some(d) = store.damage(plan, n)? {
+                reopen(store, &d)?;
             }
             let s = match store.node_status(&n.id)?.status {
                 Status::Done => State::Done,

@@ -172,6 +172,18 @@ impl Check<'_> {
         }
     }
 
+    /// A required string that becomes a path (see [`tb_util::id`]).
+    fn id(&mut self, t: &Table, path: &str, key: &str, default: Option<&str>) -> Option<String> {
+        let name = self.string(t, path, key, default)?;
+        match tb_util::id::check(&name) {
+            Ok(()) => Some(name),
+            Err(e) => {
+                self.problem(&join(path, key), e);
+                None
+            }
+        }
+    }
+
     /// A count of env steps: at least 1 (a phase of 0 steps, e.g. a transfer from an
     /// untrained source, is almost surely a typo), or 0 where `zero_means` says what it means.
     fn steps(
@@ -386,7 +398,7 @@ impl Spec {
         let lines = Lines::new(text);
         let mut c = Check { lines: &lines, problems: Vec::new(), layers: Vec::new() };
         c.keys(&doc, "", TOP_KEYS);
-        let name = c.string(&doc, "", "name", None).unwrap_or_default();
+        let name = c.id(&doc, "", "name", None).unwrap_or_default();
         let algorithms = parse_algorithms(&mut c, doc.get("algorithms"));
         let external = parse_external(&mut c, doc.get("external_algorithms"));
         let seeds = parse_seeds(&mut c, doc.get("seeds"));
@@ -487,8 +499,8 @@ fn parse_algorithms(c: &mut Check, v: Option<&toml::Value>) -> Vec<&'static str>
     out
 }
 
-/// `external_algorithms = ["my_sac"]`: names of the researcher's own algorithms (lowercase
-/// letters, digits, `_`; not a registered algorithm's name).
+/// `external_algorithms = ["my_sac"]`: names of the researcher's own algorithms (up to 64
+/// lowercase letters, digits, `_`; not a registered algorithm's name).
 fn parse_external(c: &mut Check, v: Option<&toml::Value>) -> Vec<String> {
     let Some(v) = v else {
         return Vec::new();
@@ -505,11 +517,16 @@ fn parse_external(c: &mut Check, v: Option<&toml::Value>) -> Vec<String> {
             continue;
         };
         let well_formed = name.starts_with(|ch: char| ch.is_ascii_lowercase())
+            && name.len() <= tb_util::id::MAX_LEN
             && name.chars().all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '_');
         if !well_formed {
             c.problem(
                 &path,
-                format!("`{name}`: use lowercase letters, digits and `_`, starting with a letter"),
+                format!(
+                    "`{}`: use 1 to {} lowercase letters, digits and `_`, starting with a letter",
+                    name.escape_debug(),
+                    tb_util::id::MAX_LEN
+                ),
             );
         } else if registry::find(name).is_ok() {
             c.problem(&path, format!("`{name}` is a built-in algorithm; list it in `algorithms`, or give yours another name"));
@@ -632,18 +649,8 @@ fn parse_loop(c: &mut Check, v: Option<&toml::Value>) -> LoopConfig {
 const KINDS: &str = "baseline, multi_task, dynamics_change, chain, detect_change";
 
 fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> {
-    let name = c.string(t, path, "name", None);
     // Names become file names (plots/NAME_curves.png), run ids and HTML ids.
-    if let Some(n) = &name {
-        let ok =
-            !n.is_empty() && n.chars().all(|ch| ch.is_ascii_alphanumeric() || "_.-".contains(ch));
-        if !ok || n.starts_with('.') {
-            c.problem(
-                &join(path, "name"),
-                format!("`{n}`: use letters, digits, `_`, `.` and `-` only (it names files)"),
-            );
-        }
-    }
+    let name = c.id(t, path, "name", None);
     let kind = c.string(t, path, "kind", None)?;
     let transfer_keys = ["targets", "buffer", "optimizer"];
     let kind = match kind.as_str() {
@@ -760,9 +767,21 @@ fn parse_chain(c: &mut Check, t: &Table, path: &str) -> Option<Vec<ChainPhase>> 
         match c.string(t, &path, "kind", None).as_deref() {
             Some("train") => {
                 c.keys(t, &path, &["kind", "name", "env", "changes", "steps"]);
-                let name = c
-                    .string(t, &path, "name", Some(&format!("train{}", i + 1)))
-                    .unwrap_or_default();
+                // A phase's name is a checkpoint link's (runs/<run>/checkpoints/<phase>) and
+                // tells the phases apart in evals.csv: an id, unique in its chain.
+                let name = c.id(t, &path, "name", Some(&format!("train{}", i + 1)));
+                let taken = phases
+                    .iter()
+                    .any(|p| matches!(p, ChainPhase::Train { name: n, .. } if Some(n) == name.as_ref()));
+                if taken {
+                    let n = name.clone().unwrap_or_default();
+                    c.problem(&join(&path, "name"), format!("`{n}` names another phase of this chain"));
+                    ok = false;
+                }
+                let Some(name) = name else {
+                    ok = false;
+                    continue;
+                };
                 match (c.env(t, &path, "env", "changes"), c.steps(t, &path, "steps", None, None)) {
                     (Some(env), Some(steps)) => phases.push(ChainPhase::Train { name, env, steps }),
                     _ => ok = false,

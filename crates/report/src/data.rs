@@ -88,7 +88,14 @@ impl ReportData {
         let metrics_config = plan.report.clone();
         let mut runs = Vec::new();
         for r in &plan.runs {
-            let (status, error) = store.run_status(r)?;
+            let (mut status, mut error) = store.run_status(r)?;
+            // A damaged phase (shown only with --allow-damaged) makes its run not done.
+            for p in &r.phases {
+                if let Some(d) = plan.node(&p.node).map(|n| store.damage(&plan, n)).transpose()?.flatten() {
+                    (status, error) = (tb_results::Status::Failed, Some(format!("damaged: {}", d.what)));
+                    break;
+                }
+            }
             let mut steps_done = 0;
             let mut detection: Option<tb_results::detection::NodeDetection> = None;
             for p in &r.phases {

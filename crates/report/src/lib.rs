@@ -45,6 +45,20 @@ pub struct ReportFiles {
 
 /// Writes the report of results folder `dir` into it.
 pub fn write_report(dir: &Path) -> Result<ReportFiles, ResultsError> {
+    write_report_with(dir, false)
+}
+
+/// [`write_report`]; with `allow_damaged`, phases whose results are damaged
+/// ([`tb_results::complete`]) make their runs "not done" instead of stopping the report.
+pub fn write_report_with(dir: &Path, allow_damaged: bool) -> Result<ReportFiles, ResultsError> {
+    if !allow_damaged {
+        let store = tb_results::Store::new(dir);
+        let plan = store.plan()?;
+        let damaged = store.damaged(&plan)?;
+        if !damaged.is_empty() {
+            return Err(tb_results::complete::damage_error(dir, &plan, &damaged));
+        }
+    }
     let data = ReportData::load(dir)?;
     let figs = figures::all(&data)?;
     let plots = dir.join("plots");

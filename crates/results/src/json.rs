@@ -19,7 +19,7 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Res
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ResultsError> {
     let text = std::fs::read_to_string(path).map_err(|e| ResultsError::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| {
-        ResultsError::io(path, format!("unreadable ({e}); delete it to start that part again"))
+        ResultsError::io(path, format!("unreadable ({e}); delete it and rerun `transfer-bench run` on this folder (its spec.toml, at its scale) to redo that part"))
     })
 }
 

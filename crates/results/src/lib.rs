@@ -17,6 +17,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod complete;
 pub mod detection;
 mod error;
 pub mod evals;
@@ -28,6 +29,7 @@ pub mod store;
 mod tensorboard;
 pub mod train_log;
 
+pub use complete::Damage;
 pub use error::ResultsError;
 pub use evals::{Eval, EvalRow};
 pub use plan::{Kind, Node, PhasePlan, Plan, Role, RunPlan};

@@ -59,11 +59,14 @@ pub struct NodeStatus {
     pub error: Option<String>,
     /// Wall time spent training, seconds, over all attempts.
     pub wall_s: f64,
+    /// SHA-256 of the node's result files, recorded when it ended ([`crate::complete`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub files: Option<std::collections::BTreeMap<String, String>>,
 }
 
 impl Default for NodeStatus {
     fn default() -> Self {
-        Self { status: Status::Pending, phase_step: 0, error: None, wall_s: 0.0 }
+        Self { status: Status::Pending, phase_step: 0, error: None, wall_s: 0.0, files: None }
     }
 }
 

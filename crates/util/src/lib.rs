@@ -1,9 +1,10 @@
 //! # tb-util
 //!
-//! The two things every transfer-bench crate needs the same way, so that there is one of each:
+//! The few things every transfer-bench crate needs the same way, so that there is one of each:
 //!
 //! - [`fs`]: atomic writes (unique temp file, fsync of file and directory, rename), atomic
 //!   directory replacement, and cleaning the temp files a killed process left behind.
+//! - [`id`]: the one rule for names that become paths (specs, experiments, phases).
 //! - [`rng`]: the seeded, serialisable generator and the few samplers the agents and the
 //!   statistics use, written here so that numbers depend only on this crate and the ChaCha
 //!   stream, never on another crate's version.
@@ -20,4 +21,5 @@
 #![warn(missing_docs)]
 
 pub mod fs;
+pub mod id;
 pub mod rng;

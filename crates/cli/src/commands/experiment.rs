@@ -94,10 +94,14 @@ pub struct PlanArgs {
 pub struct ReportArgs {
     /// Results folder.
     dir: PathBuf,
+    /// Report even if some finished phases' results are damaged (their runs count as not done).
+    #[arg(long)]
+    allow_damaged: bool,
 }
 
 pub fn report(a: ReportArgs) -> anyhow::Result<()> {
-    let r = tb_report::write_report(&a.dir)?;
+    warn_unknown_nodes(&Store::new(&a.dir))?;
+    let r = tb_report::write_report_with(&a.dir, a.allow_damaged)?;
     eprintln!("report of {} runs ({} not done): {}", r.runs, r.unfinished, r.html.display());
     Ok(())
 }
@@ -113,6 +117,43 @@ pub struct ExportArgs {
     /// Output file (default DIR/all_evals.csv).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Export even if some finished phases' results are damaged (their rows are left out).
+    #[arg(long)]
+    allow_damaged: bool,
+}
+
+/// Warns of node folders that the folder's plan does not list (a plan.json swapped in, or
+/// phases of a plan run there before with `--force`): the report covers the plan's alone.
+fn warn_unknown_nodes(store: &Store) -> anyhow::Result<()> {
+    let plan = store.plan()?;
+    let Ok(entries) = std::fs::read_dir(store.dir.join("nodes")) else {
+        return Ok(());
+    };
+    let mut unknown: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !tb_util::fs::is_temp_name(n) && plan.node(n).is_none())
+        .collect();
+    if !unknown.is_empty() {
+        unknown.sort();
+        eprintln!(
+            "note: nodes/ holds {} phase folder(s) that plan.json (plan {} of `{}`) does not list, e.g. {}; they are not in the report (was plan.json replaced, or another spec run here with --force?)",
+            unknown.len(),
+            plan.hash,
+            plan.name,
+            unknown[0]
+        );
+    }
+    Ok(())
+}
+
+/// Whether `path` is one of `names` inside `dir` (compared as canonical paths).
+fn same_file_in(path: &Path, dir: &Path, names: &[&str]) -> bool {
+    let Ok(target) = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).canonicalize() else {
+        return false;
+    };
+    let target = target.join(path.file_name().unwrap_or_default());
+    names.iter().any(|n| dir.join(n).canonicalize().is_ok_and(|p| p == target))
 }
 
 pub fn load_plan(spec: &Path, scale: f64) -> anyhow::Result<(Compiled, String)> {
@@ -320,11 +361,25 @@ pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
 pub fn export(a: ExportArgs) -> anyhow::Result<()> {
     let store = Store::new(&a.dir);
     let plan = store.plan()?;
-    let mut rows = Vec::new();
-    for r in &plan.runs {
-        rows.extend(store.run_rows(r)?);
+    let damaged = store.damaged(&plan)?;
+    if !damaged.is_empty() && !a.allow_damaged {
+        return Err(tb_results::complete::damage_error(&a.dir, &plan, &damaged).into());
     }
     let out = a.output.unwrap_or_else(|| a.dir.join("all_evals.csv"));
+    let protected = ["plan.json", "spec.toml", "metrics.csv", "report.md", "report.html"];
+    if same_file_in(&out, &a.dir, &protected) {
+        bail!(
+            "{}: export would overwrite a file of the results folder; write to another file (default DIR/all_evals.csv)",
+            out.display()
+        );
+    }
+    let mut rows = Vec::new();
+    for r in &plan.runs {
+        rows.extend(store.run_rows(r)?.into_iter().filter(|row| {
+            let node = r.phases.iter().find(|p| p.name == row.phase).map(|p| p.node.as_str());
+            !damaged.iter().any(|d| Some(d.node.as_str()) == node)
+        }));
+    }
     tb_results::evals::write(&out, &rows)?;
     eprintln!("{} rows from {} runs -> {}", rows.len(), plan.runs.len(), out.display());
     Ok(())

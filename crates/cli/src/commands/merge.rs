@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use tb_bench::{runner, shard};
-use tb_results::{NodeStatus, Plan, Status, Store};
+use tb_results::{Damage, NodeStatus, Plan, Status, Store};
 
 /// Join results folders of the same spec and scale into OUT.
 #[derive(clap::Args)]
@@ -24,11 +24,90 @@ pub struct Args {
     /// The folders to join.
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
+    /// Leave out phases whose results are damaged in every folder (listed), instead of
+    /// stopping; `run` on OUT then retrains them.
+    #[arg(long)]
+    allow_damaged: bool,
 }
 
 /// How far a node got: ended (done/diverged), and steps.
 fn progress(s: &NodeStatus) -> (bool, u64) {
     (matches!(s.status, Status::Done | Status::Diverged), s.phase_step)
+}
+
+/// How far node `id` got in folder `s`: a damaged node counts as not started (and is
+/// returned, to be named).
+fn node_progress(s: &Store, plan: &Plan, id: &str) -> anyhow::Result<((bool, u64), Option<Damage>)> {
+    let node = plan.node(id).context("a node of the plan")?;
+    if let Some(d) = s.damage(plan, node)? {
+        return Ok(((false, 0), Some(d)));
+    }
+    Ok((progress(&s.node_status(id)?), None))
+}
+
+/// What [`merge_trees`] did: phases taken from each folder, phases whose evaluations differ
+/// between folders, phases damaged in every folder that has them.
+type Merged = (Vec<usize>, Vec<String>, Vec<Damage>);
+
+/// Copies each tree of `plan` whole into `out` from the folder where it got furthest (a
+/// phase forked from a parent is kept with that parent).
+fn merge_trees(plan: &Plan, plans: &[(Store, Plan)], out: &Store) -> anyhow::Result<Merged> {
+    let mut taken = vec![0usize; plans.len()];
+    let mut differ = Vec::new();
+    let mut damaged: Vec<Damage> = Vec::new();
+    for tree in shard::all_trees(plan) {
+        let mut best: Option<(usize, Vec<(bool, u64)>)> = None;
+        let mut seen: Vec<Damage> = Vec::new();
+        for (i, (s, _)) in plans.iter().enumerate() {
+            let mut p = Vec::new();
+            for id in &tree.nodes {
+                let (prog, d) = node_progress(s, plan, id)?;
+                p.push(prog);
+                seen.extend(d);
+            }
+            let score = |p: &[(bool, u64)]| {
+                (p.iter().filter(|x| x.0).count(), p.iter().map(|x| x.1).sum::<u64>())
+            };
+            match &best {
+                Some((b, bp)) if score(&p) <= score(bp) => {
+                    // The same tree finished in two folders: the same plan and seed should
+                    // give the same numbers.
+                    if score(&p) == score(bp) && p.iter().all(|x| x.0) {
+                        for id in &tree.nodes {
+                            let evals =
+                                |s: &Store| std::fs::read(s.node_dir(id).join("evals.json")).ok();
+                            if evals(s) != evals(&plans[*b].0) {
+                                differ.push(id.clone());
+                            }
+                        }
+                    }
+                }
+                _ => best = Some((i, p)),
+            }
+        }
+        let Some((i, p)) = best else { continue };
+        // A damaged phase is named unless another folder has it whole.
+        damaged.extend(seen.into_iter().filter(|d| {
+            let k = tree.nodes.iter().position(|n| *n == d.node);
+            k.is_some_and(|k| !p[k].0)
+        }));
+        if p.iter().all(|x| *x == (false, 0)) {
+            continue; // nowhere started
+        }
+        let src = &plans[i].0;
+        taken[i] += tree.nodes.len();
+        for (id, prog) in tree.nodes.iter().zip(&p) {
+            let (from, to) = (src.node_dir(id), out.node_dir(id));
+            // A damaged copy is left behind: OUT then has the phase as not started.
+            if !from.exists() || *prog == (false, 0) && src.damage(plan, plan.node(id).unwrap())?.is_some() {
+                continue;
+            }
+            copy_tree(&from, &to)
+                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
+        }
+    }
+    damaged.dedup();
+    Ok((taken, differ, damaged))
 }
 
 /// Copies `from` into the new folder `to`, skipping locks and temp files.
@@ -91,6 +170,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             );
         }
     }
+    if out.read_plan()?.is_none() {
+        runner::refuse_foreign(&a.out)?;
+    }
     // Nobody may be writing into any of them while they are merged.
     let _out_lock = runner::lock(&a.out, None)?;
     let mut locks = Vec::new();
@@ -101,71 +183,43 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let spec = std::fs::read_to_string(plans[0].0.dir.join("spec.toml"))
         .with_context(|| format!("cannot read {}/spec.toml", plans[0].0.dir.display()))?;
-    runner::prepare(&out, &plan, &spec, false, None)?;
     // OUT's own results count too (first, so that they win a tie), unless it is an input.
     if out.read_plan()?.is_some() && !plans.iter().any(|(s, _)| same_dir(&s.dir, &out.dir)) {
         plans.insert(0, (Store::new(&a.out), plan.clone()));
     }
-    // Whole trees from one folder: a phase forked from a parent is kept with that parent.
+    // The merged folder is built beside OUT and renamed into place whole: a merge that fails
+    // or is killed leaves OUT as it was (and a hidden temp folder that the next merge ignores).
     let mut taken = vec![0usize; plans.len()];
     let mut differ = Vec::new();
-    for tree in shard::all_trees(&plan) {
-        let mut best: Option<(usize, Vec<(bool, u64)>)> = None;
-        for (i, (s, _)) in plans.iter().enumerate() {
-            let p: Vec<(bool, u64)> = tree
-                .nodes
-                .iter()
-                .map(|id| s.node_status(id).map(|st| progress(&st)))
-                .collect::<Result<_, _>>()?;
-            let score = |p: &[(bool, u64)]| {
-                (p.iter().filter(|x| x.0).count(), p.iter().map(|x| x.1).sum::<u64>())
-            };
-            match &best {
-                Some((b, bp)) if score(&p) <= score(bp) => {
-                    // The same tree finished in two folders: the same plan and seed should
-                    // give the same numbers.
-                    if score(&p) == score(bp) && p.iter().all(|x| x.0) {
-                        for id in &tree.nodes {
-                            let evals =
-                                |s: &Store| std::fs::read(s.node_dir(id).join("evals.json")).ok();
-                            if evals(s) != evals(&plans[*b].0) {
-                                differ.push(id.clone());
-                            }
-                        }
-                    }
-                }
-                _ => best = Some((i, p)),
+    tb_util::fs::write_dir_atomic(&a.out, |tmp| -> anyhow::Result<()> {
+        let staged = Store::new(tmp);
+        staged.write_plan(&plan, &spec)?;
+        let damaged;
+        (taken, differ, damaged) = merge_trees(&plan, &plans, &staged)?;
+        if !damaged.is_empty() {
+            let list: Vec<String> = damaged.iter().map(|d| format!("  {d}")).collect();
+            if !a.allow_damaged {
+                bail!(
+                    "{} phase(s) are damaged in every folder that has them (ended, but results are missing or changed); nothing was written:\n{}\npass --allow-damaged to merge without them (`run` on OUT then redoes them)",
+                    damaged.len(),
+                    list.join("\n")
+                );
             }
+            eprintln!("left out {} damaged phase(s):\n{}", damaged.len(), list.join("\n"));
         }
-        let Some((i, p)) = best else { continue };
-        if p.iter().all(|x| *x == (false, 0)) {
-            continue; // nowhere started
+        for r in &plan.runs {
+            staged.write_run_logs(r, plan.loop_config.tensorboard)?;
+            staged.write_manifest(&plan, r)?;
         }
-        let src = &plans[i].0;
-        taken[i] += tree.nodes.len();
-        if same_dir(&src.dir, &out.dir) {
-            continue;
-        }
-        for id in &tree.nodes {
-            let (from, to) = (src.node_dir(id), out.node_dir(id));
-            if !from.exists() {
-                continue;
-            }
-            tb_util::fs::write_dir_atomic(&to, |tmp| copy_tree(&from, tmp))
-                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
-        }
-    }
-    for r in &plan.runs {
-        out.write_run_logs(r, plan.loop_config.tensorboard)?;
-        out.write_manifest(&plan, r)?;
-    }
+        Ok(())
+    })?;
     for (i, (s, _)) in plans.iter().enumerate() {
         eprintln!("  {} phases from {}", taken[i], s.dir.display());
     }
     let total: usize = taken.iter().sum();
     eprintln!(
-        "merged {} folders into {}: {total} of {} phases have results; `transfer-bench report {}` draws the report",
-        plans.len(),
+        "merged {} folder(s) into {}: {total} of {} phases have results; `transfer-bench report {}` draws the report",
+        a.dirs.len(),
         a.out.display(),
         plan.nodes.len(),
         a.out.display()

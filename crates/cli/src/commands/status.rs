@@ -28,6 +28,9 @@ pub struct Args {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Exit 0 even if some finished phases' results are damaged (they are listed).
+    #[arg(long)]
+    allow_damaged: bool,
 }
 
 /// Where a phase stands.
@@ -234,9 +237,20 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let store = Store::new(&a.dir);
     let plan = store.plan()?;
     let r = build(&store, &plan, a.shards)?;
+    let damaged = store.damaged(&plan)?;
+    let checked = || -> anyhow::Result<()> {
+        if damaged.is_empty() || a.allow_damaged {
+            for d in &damaged {
+                eprintln!("damaged: {d}");
+            }
+            Ok(())
+        } else {
+            Err(tb_results::complete::damage_error(&a.dir, &plan, &damaged).into())
+        }
+    };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
-        return Ok(());
+        return checked();
     }
     let pct = |d: u64, t: u64| if t == 0 { 100.0 } else { 100.0 * d as f64 / t as f64 };
     println!(
@@ -285,5 +299,5 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "ETA at {:.0} steps/s per job (this folder's finished phases, or the built-in estimate)",
         r.steps_per_s
     );
-    Ok(())
+    checked()
 }

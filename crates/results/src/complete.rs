@@ -1,0 +1,189 @@
+//! Whether a phase that says it ended really has all its results: the evaluations the plan
+//! schedules (step 0, every `eval_every` steps and the last step, each with `eval_episodes`
+//! episodes), a `train.csv` row at every `log_every` steps, and files whose SHA-256 matches
+//! the one recorded in `status.json` when the phase ended. `run` retrains a damaged phase;
+//! `report`, `export`, `status` and `merge` name it and stop unless told to go on.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use sha2::{Digest, Sha256};
+
+use crate::plan::{Node, Plan};
+use crate::store::{Status, Store};
+use crate::ResultsError;
+
+/// The files of a node folder whose checksums `status.json` records when the node ends.
+pub const SEALED: [&str; 3] = ["evals.json", "train.csv", "detection.json"];
+
+/// The phase steps at which a phase of `steps` steps evaluates.
+pub fn eval_steps(steps: u64, eval_every: u64) -> Vec<u64> {
+    let every = eval_every.max(1);
+    let mut v: Vec<u64> = (0..=steps).step_by(every as usize).collect();
+    if v.last() != Some(&steps) {
+        v.push(steps);
+    }
+    v
+}
+
+/// The phase steps at which a phase of `steps` steps writes a `train.csv` row.
+pub fn log_steps(steps: u64, log_every: u64) -> Vec<u64> {
+    let every = log_every.max(1);
+    let mut v: Vec<u64> = (every..=steps).step_by(every as usize).collect();
+    if steps > 0 && v.last() != Some(&steps) {
+        v.push(steps);
+    }
+    v
+}
+
+/// SHA-256 (hex) of each [`SEALED`] file that exists in `dir`.
+pub fn checksums(dir: &Path) -> Result<BTreeMap<String, String>, ResultsError> {
+    let mut out = BTreeMap::new();
+    for name in SEALED {
+        let path = dir.join(name);
+        match std::fs::read(&path) {
+            Ok(bytes) => {
+                let digest = Sha256::digest(&bytes);
+                out.insert(name.to_string(), digest.iter().map(|b| format!("{b:02x}")).collect());
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(ResultsError::io(&path, e)),
+        }
+    }
+    Ok(out)
+}
+
+/// A damaged phase: its node and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Damage {
+    /// Node id.
+    pub node: String,
+    /// What is wrong, in a sentence.
+    pub what: String,
+}
+
+impl std::fmt::Display for Damage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "nodes/{}: {}", self.node, self.what)
+    }
+}
+
+/// "steps 0, 500, ... 5000" for a message, eliding the middle of long lists.
+fn list(steps: &[u64]) -> String {
+    let s: Vec<String> = steps.iter().map(u64::to_string).collect();
+    if s.len() <= 6 {
+        s.join(", ")
+    } else {
+        format!("{}, ... {}", s[..3].join(", "), s[s.len() - 2..].join(", "))
+    }
+}
+
+impl Store {
+    /// What is wrong with node `node` of `plan` if it says it ended (done or diverged) but its
+    /// results do not match the plan or its recorded checksums; `None` when it is whole or has
+    /// not ended (an unfinished phase is resumed, not judged).
+    pub fn damage(&self, plan: &Plan, node: &Node) -> Result<Option<Damage>, ResultsError> {
+        let status = self.node_status(&node.id)?;
+        let done = match status.status {
+            Status::Done => true,
+            Status::Diverged => false,
+            _ => return Ok(None),
+        };
+        let bad = |what: String| Ok(Some(Damage { node: node.id.clone(), what }));
+        let dir = self.node_dir(&node.id);
+        if let Some(recorded) = &status.files {
+            let now = checksums(&dir)?;
+            for (name, sum) in recorded {
+                match now.get(name) {
+                    None => return bad(format!("{name} is missing")),
+                    Some(s) if s != sum => {
+                        return bad(format!("{name} changed after the phase ended (SHA-256 differs from status.json's)"))
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        let evals = match self.node_evals(&node.id) {
+            Ok(e) => e,
+            Err(e) => return bad(format!("evals.json is unreadable ({e})")),
+        };
+        let expected = eval_steps(node.steps, plan.loop_config.eval_every);
+        let got: Vec<u64> = evals.iter().map(|e| e.phase_step).collect();
+        let whole = if done { got == expected } else { expected.starts_with(&got) };
+        if !whole {
+            return bad(format!(
+                "evals.json has {} evaluations at steps {}; the plan has {} at steps {}",
+                got.len(),
+                list(&got),
+                expected.len(),
+                list(&expected)
+            ));
+        }
+        let episodes = plan.loop_config.eval_episodes;
+        if let Some(e) = evals.iter().find(|e| e.returns.len() != episodes || e.lengths.len() != episodes) {
+            return bad(format!(
+                "evals.json's evaluation at step {} has {} episodes; the plan has {episodes}",
+                e.phase_step,
+                e.returns.len()
+            ));
+        }
+        // External algorithms' code may not log training diagnostics.
+        if done && !plan.is_external(&node.algo) {
+            let rows = match self.node_train_rows(&node.id) {
+                Ok(r) => r,
+                Err(e) => return bad(format!("train.csv is unreadable ({e})")),
+            };
+            let got: Vec<u64> = rows.iter().map(|r| r.phase_step).collect();
+            let expected = log_steps(node.steps, plan.loop_config.log_every);
+            if got != expected {
+                return bad(format!(
+                    "train.csv has {} rows at steps {}; the plan has {} at steps {}",
+                    got.len(),
+                    list(&got),
+                    expected.len(),
+                    list(&expected)
+                ));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Every damaged phase of `plan` in this folder, in the plan's order.
+    pub fn damaged(&self, plan: &Plan) -> Result<Vec<Damage>, ResultsError> {
+        let mut out = Vec::new();
+        for n in &plan.nodes {
+            if let Some(d) = self.damage(plan, n)? {
+                out.push(d);
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The error `report`, `export`, `status` and `merge` give for damaged phases of `plan` in
+/// `dir`, with the command that redoes them.
+pub fn damage_error(dir: &Path, plan: &Plan, damaged: &[Damage]) -> ResultsError {
+    let list: Vec<String> = damaged.iter().map(|d| format!("  {d}")).collect();
+    let scale = if plan.scale == 1.0 { String::new() } else { format!(" --scale {}", plan.scale) };
+    ResultsError::invalid(format!(
+        "{} has {} damaged phase(s) (ended, but results are missing or changed):\n{}\nrerun `transfer-bench run {}/spec.toml --out {}{scale}` to redo them (it checks every finished phase), or pass --allow-damaged to go on without them",
+        dir.display(),
+        damaged.len(),
+        list.join("\n"),
+        dir.display(),
+        dir.display()
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schedules_include_step_zero_the_interval_and_the_end() {
+        assert_eq!(eval_steps(5000, 500).len(), 11);
+        assert_eq!(eval_steps(1200, 500), vec![0, 500, 1000, 1200]);
+        assert_eq!(log_steps(2500, 1000), vec![1000, 2000, 2500]);
+        assert_eq!(log_steps(2000, 1000), vec![1000, 2000]);
+    }
+}
