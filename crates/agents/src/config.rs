@@ -119,6 +119,13 @@ hyperparameters! {
     }
 }
 
+/// The widest hidden layer allowed: 16384 units, whose 16384 x 16384 weights take 1 GiB.
+pub const MAX_WIDTH: usize = 16_384;
+/// The most hidden layers allowed.
+pub const MAX_LAYERS: usize = 16;
+/// The largest mini-batch allowed.
+pub const MAX_BATCH: usize = 1 << 20;
+
 impl CommonConfig {
     /// sfujim/TD3 HEAD's sizes: 256-256 nets, lr 3e-4, batch 256, 25k random steps, 1e6 buffer.
     pub fn sfujim_head() -> Self {
@@ -141,6 +148,15 @@ impl CommonConfig {
                 "hidden must be a non-empty list of positive widths, got {:?}",
                 self.hidden
             ));
+        }
+        if self.hidden.len() > MAX_LAYERS || self.hidden.iter().any(|&w| w > MAX_WIDTH) {
+            p.push(format!(
+                "hidden = {:?}: at most {MAX_LAYERS} layers of at most {MAX_WIDTH} units each",
+                self.hidden
+            ));
+        }
+        if self.batch_size > MAX_BATCH {
+            p.push(format!("batch_size = {} is over the limit of {MAX_BATCH}", self.batch_size));
         }
         for (name, lr) in [("actor_lr", self.actor_lr), ("critic_lr", self.critic_lr)] {
             if !(lr > 0.0 && lr.is_finite()) {

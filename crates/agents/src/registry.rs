@@ -215,9 +215,12 @@ impl AgentConfig {
         self.0.build(obs_dim, max_action, seed)
     }
 
-    /// The layer names an agent of this config has (they do not depend on the env's sizes).
+    /// The layer names an agent of this config has. They depend on neither the env's sizes nor
+    /// the layers' widths, so they come from a tiny agent of the same depth: listing them never
+    /// allocates a full-size network.
     pub fn layer_names(&self) -> Result<Vec<String>> {
-        Ok(self.build(1, &[1.0], 0)?.layer_names())
+        let tiny = self.map_common(|c| c.hidden.iter_mut().for_each(|w| *w = 1))?;
+        Ok(tiny.build(1, &[1.0], 0)?.layer_names())
     }
 }
 

@@ -28,10 +28,26 @@ pub fn steps_per_s(algo: &str, env: &str) -> f64 {
     }
 }
 
-/// Estimated wall seconds for the whole plan with `jobs` parallel jobs (a lower bound that
-/// ignores waiting on parents).
+/// An evaluation step (one forward pass of the actor and an env step) against a training step
+/// (a batch's forward and backward passes through actor and critics): an assumed ratio, on
+/// the side of caution, so that an evaluation-heavy spec is not estimated as free.
+const EVAL_STEP_COST: f64 = 1.0 / 30.0;
+
+/// Estimated seconds of a node's evaluations, with every episode at the env's step limit.
+fn eval_seconds(plan: &Plan, n: &tb_results::Node) -> f64 {
+    let limit = tb_envs::EnvConfig::default_for(&n.env.id).map_or(1000, |c| c.max_episode_steps());
+    let evals = tb_results::complete::eval_count(n.steps, plan.loop_config.eval_every);
+    let steps = evals as f64 * plan.loop_config.eval_episodes as f64 * f64::from(limit);
+    steps * EVAL_STEP_COST / steps_per_s(&n.algo, &n.env.id)
+}
+
+/// Estimated wall seconds for the whole plan with `jobs` parallel jobs, evaluations included
+/// (a lower bound that ignores waiting on parents).
 pub fn wall_seconds(plan: &Plan, jobs: usize) -> f64 {
-    let total: f64 =
-        plan.nodes.iter().map(|n| n.steps as f64 / steps_per_s(&n.algo, &n.env.id)).sum();
+    let total: f64 = plan
+        .nodes
+        .iter()
+        .map(|n| n.steps as f64 / steps_per_s(&n.algo, &n.env.id) + eval_seconds(plan, n))
+        .sum();
     total / jobs.max(1) as f64
 }

@@ -28,6 +28,7 @@ pub mod checkpoint;
 pub mod diagnostics;
 mod error;
 pub mod estimate;
+pub mod limits;
 pub mod node;
 pub mod plan;
 mod progress;

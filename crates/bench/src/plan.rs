@@ -15,6 +15,7 @@ use tb_results::plan::{
 };
 use tb_results::LoopConfig;
 
+use crate::limits;
 use crate::spec::{changes_text, ChainPhase, ExperimentKind, Spec};
 use crate::train::max_action;
 use crate::BenchError;
@@ -212,8 +213,12 @@ impl Builder<'_> {
 /// Compiles `spec` with every step count (and evaluation, checkpoint and log interval, and
 /// the agents' random start steps) multiplied by `scale`.
 pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
-    if !(scale > 0.0 && scale.is_finite()) {
-        return Err(BenchError::invalid(format!("--scale {scale}: must be a positive number")));
+    if !(scale > 0.0 && scale <= limits::MAX_SCALE) {
+        let shown = if scale.abs() >= 1e6 { format!("{scale:e}") } else { scale.to_string() };
+        return Err(BenchError::invalid(format!(
+            "--scale {shown}: must be a number in (0, {}]",
+            limits::MAX_SCALE
+        )));
     }
     let mut loop_config = spec.loop_config.clone();
     loop_config.eval_every = scaled(loop_config.eval_every, scale);
@@ -365,6 +370,7 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
         }
     }
     let nodes: Vec<Node> = b.order.iter().map(|id| b.nodes[id].clone()).collect();
+    check_bounds(&nodes, &b.runs, &b.loop_config, scale)?;
     let mut plan = Plan {
         name: spec.name.clone(),
         hash: String::new(),
@@ -397,6 +403,52 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
     Ok(compiled)
 }
 
+/// Every scaled phase within [`limits::MAX_STEPS`], the plan within [`limits::MAX_NODES`]
+/// phases, and every threshold over evaluations that exist.
+fn check_bounds(
+    nodes: &[Node],
+    runs: &[RunPlan],
+    loop_config: &LoopConfig,
+    scale: f64,
+) -> Result<(), BenchError> {
+    let mut problems = Vec::new();
+    if nodes.len() > limits::MAX_NODES {
+        problems.push(format!("{} training phases: at most {}", nodes.len(), limits::MAX_NODES));
+    }
+    if let Some(n) = nodes.iter().find(|n| n.steps > limits::MAX_STEPS) {
+        problems.push(format!(
+            "at --scale {scale} a phase of {} on {} has {} steps, over the limit of {} per phase",
+            n.algo,
+            n.env.label(),
+            n.steps,
+            limits::MAX_STEPS
+        ));
+    }
+    for r in runs {
+        // A detect_change run's threshold phase is cut at a random change step, and its
+        // threshold reads the phases before it too: only the dynamics change's is fixed.
+        if r.kind != Kind::DynamicsChange {
+            continue;
+        }
+        if let Role::Change { threshold_phase, threshold_k, .. } = &r.role {
+            let steps = r.phases[*threshold_phase].steps;
+            let evals = tb_results::complete::eval_count(steps, loop_config.eval_every);
+            if *threshold_k as u64 > evals {
+                problems.push(format!(
+                    "experiment `{}`: threshold_k = {threshold_k}, but the phase before the change has {evals} evaluations ({steps} steps, one every {} and at step 0); give at most {evals}",
+                    r.experiment, loop_config.eval_every
+                ));
+                break;
+            }
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(BenchError::invalid(problems.join("\n")))
+    }
+}
+
 /// Observation width and action bounds of env `id` (sizes do not depend on changes).
 fn env_sizes(id: &str) -> Result<(usize, Vec<f64>), BenchError> {
     let env = tb_envs::make(id, &[])?;
@@ -405,6 +457,47 @@ fn env_sizes(id: &str) -> Result<(usize, Vec<f64>), BenchError> {
 
 /// Every transfer of the plan, tried between freshly built agents of the real sizes: a
 /// layer the source lacks or a shape mismatch is an error now, not after the source trained.
+/// Hidden widths above this are checked on a narrower copy of the agent.
+const WIDE: usize = 1024;
+
+/// `config` with every hidden width above [`WIDE`] replaced by a small stand-in, so that
+/// checking a transfer never allocates a huge network. Shapes then match exactly when they
+/// match at full width: a stand-in equals no other width, no env size (`dims`: observation and
+/// action widths) and no sum or double of them, as tensors' shapes are built from these. The
+/// second value notes the stand-ins for an error message ("" when none).
+fn narrow(config: &AgentConfig, dims: &[usize]) -> Result<(AgentConfig, String), BenchError> {
+    let hidden = &config.common().hidden;
+    if hidden.iter().all(|&w| w <= WIDE) {
+        return Ok((config.clone(), String::new()));
+    }
+    let mut taken: Vec<usize> = hidden.iter().copied().filter(|&w| w <= WIDE).collect();
+    for &a in dims {
+        taken.extend([a, 2 * a, 1]);
+        taken.extend(dims.iter().map(|&b| a + b));
+    }
+    let mut map: Vec<(usize, usize)> = Vec::new();
+    let mut next = WIDE + 1;
+    for &w in hidden.iter().filter(|&&w| w > WIDE) {
+        if map.iter().any(|m| m.0 == w) {
+            continue;
+        }
+        while taken.contains(&next) {
+            next += 1;
+        }
+        map.push((w, next));
+        taken.push(next);
+    }
+    let narrowed = config.map_common(|c| {
+        for w in &mut c.hidden {
+            if let Some(m) = map.iter().find(|m| m.0 == *w) {
+                *w = m.1;
+            }
+        }
+    })?;
+    let note: Vec<String> = map.iter().map(|(w, n)| format!("{n} stands for {w}")).collect();
+    Ok((narrowed, format!(" (checked with narrower hidden layers: {})", note.join(", "))))
+}
+
 fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
     let mut sizes: BTreeMap<String, (usize, Vec<f64>)> = BTreeMap::new();
     let mut checked: Vec<(String, String, String, TransferSpec)> = Vec::new();
@@ -430,9 +523,9 @@ fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
                 sizes.insert(id.clone(), env_sizes(id)?);
             }
         }
-        let config = c.agent(&node.algo)?;
         let (so, sm) = &sizes[&src.env.id];
         let (d_o, dm) = &sizes[&node.env.id];
+        let (config, narrowed) = narrow(c.agent(&node.algo)?, &[*so, *d_o, sm.len(), dm.len()])?;
         let source = config.build(*so, sm, 0)?;
         let dest = config.build(*d_o, dm, 0)?;
         let opts = TransferOptions {
@@ -443,7 +536,7 @@ fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
         if let Err(e) = check_transfer(source.as_ref(), dest.as_ref(), &opts) {
             let run = node.runs.first().map_or("", String::as_str);
             problems.push(format!(
-                "run `{run}`: transfer `{}` from {} to {} ({}): {e}",
+                "run `{run}`: transfer `{}` from {} to {} ({}): {e}{narrowed}",
                 t.layers, src.env.id, node.env.id, node.algo
             ));
         }

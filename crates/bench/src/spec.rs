@@ -12,6 +12,7 @@ use tb_agents::AgentConfig;
 use tb_envs::Change;
 use tb_results::settings::{LOOP_FIELDS, METRICS_FIELDS};
 
+use crate::limits;
 use crate::spec_lines::Lines;
 
 mod detect;
@@ -202,7 +203,13 @@ impl Check<'_> {
                 None
             }
             Some(toml::Value::Integer(0)) if zero_means.is_some() => Some(0),
-            Some(toml::Value::Integer(n)) if *n >= 1 => Some(*n as u64),
+            Some(toml::Value::Integer(n)) if *n >= 1 => match limits::check_steps(key, *n as u64) {
+                Ok(()) => Some(*n as u64),
+                Err(e) => {
+                    self.problem(&p, e);
+                    None
+                }
+            },
             Some(v) => {
                 let zero = zero_means.map_or(String::new(), |m| format!(" (or 0: {m})"));
                 self.problem(&p, format!("expected a positive integer{zero}, found {v}"));
@@ -237,13 +244,22 @@ impl Check<'_> {
         path: &str,
         changes_path: &str,
     ) -> Option<EnvRef> {
-        match tb_envs::validate(id, changes) {
+        // Compiling and stepping the model catches what only MuJoCo can tell (a negative mass,
+        // an empty range, unstable physics) before any training.
+        let checked = tb_envs::validate(id, changes).and_then(|()| physics(id, changes));
+        match checked {
             Ok(()) => Some(EnvRef {
                 id: id.to_string(),
                 changes: changes.iter().map(ToString::to_string).collect(),
             }),
             Err(e) => {
-                let at = if matches!(e, tb_envs::EnvError::InvalidChanges { .. }) {
+                let at = if matches!(
+                    e,
+                    tb_envs::EnvError::InvalidChanges { .. }
+                        | tb_envs::EnvError::Mujoco { .. }
+                        | tb_envs::EnvError::Unstable { .. }
+                ) && !changes.is_empty()
+                {
                     changes_path
                 } else {
                     path
@@ -294,6 +310,14 @@ impl Check<'_> {
                         toml::Value::String(_) => c.change_list(Some(&toml::Value::Array(vec![item.clone()])), &p),
                         _ => c.change_list(Some(item), &p),
                     };
+                    if list.as_ref().is_some_and(Vec::is_empty) {
+                        c.problem(&p, "an empty list of changes: give at least one, e.g. [\"pole.mass*=3\"]");
+                        continue;
+                    }
+                    if let Some(j) = list.as_ref().and_then(|l| alternatives.iter().position(|a| a == l)) {
+                        c.problem(&p, format!("the same changes as `{path}.changes[{j}]`"));
+                        continue;
+                    }
                     if let (Some(list), Some(env)) = (list, &env) {
                         // The base changes are valid (env is Some): parsing them again reports nothing.
                         let mut all = c.change_list(t.get("base_changes"), &join(path, "base_changes")).unwrap_or_default();
@@ -346,6 +370,23 @@ impl Check<'_> {
         };
         TransferSpec { layers, targets: self.boolean(t, path, "targets", true), buffer, optimizer }
     }
+}
+
+/// [`tb_envs::check_physics`], once per env and changes in a process (specs name the same
+/// env many times, and the fuzz test parses thousands of specs).
+fn physics(id: &str, changes: &[Change]) -> Result<(), tb_envs::EnvError> {
+    use std::collections::HashMap;
+    use std::sync::Mutex;
+    static SEEN: Mutex<Option<HashMap<String, Result<(), tb_envs::EnvError>>>> = Mutex::new(None);
+    let key = format!("{id}[{}]", changes_text(changes));
+    if let Some(r) =
+        SEEN.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert_default().get(&key)
+    {
+        return r.clone();
+    }
+    let r = tb_envs::check_physics(id, changes);
+    SEEN.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert_default().insert(key, r.clone());
+    r
 }
 
 fn join(path: &str, key: &str) -> String {
@@ -419,6 +460,28 @@ impl Spec {
             }
         }
         let loop_config = parse_loop(&mut c, doc.get("loop"));
+        // A run's evaluation episodes start from seed + eval_seed_offset: that must not be
+        // another run's training seed, or the evaluation replays that run's first episode.
+        let offset = loop_config.eval_seed_offset;
+        if offset > limits::MAX_SEED {
+            c.problem(
+                "loop.eval_seed_offset",
+                format!("`{offset}`: at most 2^52 = {}", limits::MAX_SEED),
+            );
+        } else if let Some((a, b)) =
+            seeds.iter().find_map(|&a| seeds.iter().find(|&&b| b == a + offset).map(|&b| (a, b)))
+        {
+            let max = seeds.iter().max().copied().unwrap_or(0);
+            let at = if lines.get("loop.eval_seed_offset").is_some() {
+                "loop.eval_seed_offset"
+            } else {
+                "seeds"
+            };
+            c.problem(
+                at,
+                format!("eval_seed_offset = {offset}: seed {a}'s evaluations would use seed {b}, which another run trains with; set `[loop] eval_seed_offset` above {max} (the largest seed)"),
+            );
+        }
         let report = match doc.get("report").cloned().map(toml::Value::try_into::<MetricsConfig>) {
             None => Default::default(),
             Some(Ok(r)) => {
@@ -542,11 +605,26 @@ fn parse_external(c: &mut Check, v: Option<&toml::Value>) -> Vec<String> {
 fn parse_seeds(c: &mut Check, v: Option<&toml::Value>) -> Vec<u64> {
     match v {
         None => vec![0, 1, 2],
+        Some(toml::Value::Integer(n)) if *n > limits::MAX_SEEDS as i64 => {
+            c.problem("seeds", format!("`{n}`: at most {} seeds per spec", limits::MAX_SEEDS));
+            Vec::new()
+        }
+        Some(toml::Value::Array(items)) if items.len() > limits::MAX_SEEDS => {
+            c.problem(
+                "seeds",
+                format!("{} seeds: at most {} per spec", items.len(), limits::MAX_SEEDS),
+            );
+            Vec::new()
+        }
         Some(toml::Value::Integer(n)) if *n > 0 => (0..*n as u64).collect(),
         Some(toml::Value::Array(items)) if !items.is_empty() => {
             let mut out = Vec::new();
             for (i, s) in items.iter().enumerate() {
                 match s.as_integer() {
+                    Some(n) if n as u64 > limits::MAX_SEED => c.problem(
+                        &format!("seeds[{i}]"),
+                        format!("`{n}`: seeds go up to 2^52 = {}", limits::MAX_SEED),
+                    ),
                     Some(n) if n >= 0 && !out.contains(&(n as u64)) => out.push(n as u64),
                     _ => c.problem(
                         &format!("seeds[{i}]"),
@@ -564,6 +642,22 @@ fn parse_seeds(c: &mut Check, v: Option<&toml::Value>) -> Vec<u64> {
             Vec::new()
         }
     }
+}
+
+/// Whether `v` holds no NaN or infinite float (TOML has them, JSON does not, and serde would
+/// then report a null without the field); a problem at `path` when it does.
+fn finite(c: &mut Check, path: &str, v: &toml::Value) -> bool {
+    let ok = match v {
+        toml::Value::Float(f) => f.is_finite(),
+        toml::Value::Array(a) => {
+            a.iter().all(|x| !matches!(x, toml::Value::Float(f) if !f.is_finite()))
+        }
+        _ => true,
+    };
+    if !ok {
+        c.problem(path, format!("`{v}`: give a finite number"));
+    }
+    ok
 }
 
 fn to_json(v: &toml::Value) -> Value {
@@ -586,10 +680,33 @@ fn parse_agent(
         };
         for (k, v) in t {
             match (registry::find(k), v.as_table()) {
-                (Ok(_), Some(sub)) => per
-                    .push((k.clone(), sub.iter().map(|(k, v)| (k.clone(), to_json(v))).collect())),
+                (Ok(_), Some(_)) if !algorithms.contains(&k.as_str()) => c.problem(
+                    &format!("agent.{k}"),
+                    format!(
+                        "`{k}` is not in `algorithms` ({}): add it there, or remove this table",
+                        algorithms.join(", ")
+                    ),
+                ),
+                (Ok(_), Some(sub)) => {
+                    let mut fields = Map::new();
+                    for (f, v) in sub {
+                        if finite(c, &format!("agent.{k}.{f}"), v) {
+                            fields.insert(f.clone(), to_json(v));
+                        }
+                    }
+                    per.push((k.clone(), fields));
+                }
+                (Err(_), Some(_)) => c.problem(
+                    &format!("agent.{k}"),
+                    format!(
+                        "`[agent.{k}]`: `{k}` is not an algorithm; valid: {}",
+                        registry::names().join(", ")
+                    ),
+                ),
                 _ => {
-                    common.insert(k.clone(), to_json(v));
+                    if finite(c, &format!("agent.{k}"), v) {
+                        common.insert(k.clone(), to_json(v));
+                    }
                 }
             }
         }
@@ -770,12 +887,15 @@ fn parse_chain(c: &mut Check, t: &Table, path: &str) -> Option<Vec<ChainPhase>> 
                 // A phase's name is a checkpoint link's (runs/<run>/checkpoints/<phase>) and
                 // tells the phases apart in evals.csv: an id, unique in its chain.
                 let name = c.id(t, &path, "name", Some(&format!("train{}", i + 1)));
-                let taken = phases
-                    .iter()
-                    .any(|p| matches!(p, ChainPhase::Train { name: n, .. } if Some(n) == name.as_ref()));
+                let taken = phases.iter().any(
+                    |p| matches!(p, ChainPhase::Train { name: n, .. } if Some(n) == name.as_ref()),
+                );
                 if taken {
                     let n = name.clone().unwrap_or_default();
-                    c.problem(&join(&path, "name"), format!("`{n}` names another phase of this chain"));
+                    c.problem(
+                        &join(&path, "name"),
+                        format!("`{n}` names another phase of this chain"),
+                    );
                     ok = false;
                 }
                 let Some(name) = name else {

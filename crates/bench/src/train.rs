@@ -243,6 +243,15 @@ impl Trainer {
             self.agent.select_action(&s.obs)
         };
         let step = self.env.step(&action);
+        // Blown-up physics is the env's failure, not the agent's divergence.
+        if let Some(what) = tb_envs::non_finite(&step.obs, step.reward) {
+            return Err(tb_envs::EnvError::Unstable {
+                env: self.env.id().to_string(),
+                what,
+                step: s.episode_steps + 1,
+            }
+            .into());
+        }
         self.buffer.add(&s.obs, &action, step.reward, &step.obs, step.terminated);
         let mut signal = match &mut self.watcher {
             Some(w) => w.transition(&s.obs, &action, step.reward, &step.obs, run_step),

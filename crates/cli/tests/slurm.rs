@@ -162,7 +162,9 @@ fn a_task_sent_sigterm_mid_phase_requeues_and_resumes_bitwise() {
     };
     // Slurm may answer that the job "can not be altered now" while it still signals the step;
     // what matters is the requeue below.
-    let _ = Command::new("scancel").args(["--signal=TERM", &job]).status();
+    // `--full` signals the batch script as well as the step, as a preemption with a grace
+    // time and the time limit do: the script must pass it on and requeue, not die.
+    let _ = Command::new("scancel").args(["--signal=TERM", "--full", &job]).status();
     let reference = single(&spec, &dir, "0.05");
     wait_for(&[&array, &report], &out, Duration::from_secs(900));
     let log = logs(&out);

@@ -1,7 +1,7 @@
 //! The crate's error type.
 
 /// Everything that can go wrong when making or driving an env.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum EnvError {
     /// The env id is not one of [`crate::ENV_IDS`].
     #[error("unknown env `{id}`; valid envs: {}", crate::ENV_IDS.join(", "))]
@@ -44,5 +44,15 @@ pub enum EnvError {
         what: String,
         /// MuJoCo's message.
         message: String,
+    },
+    /// The physics produced a NaN or infinite observation or reward.
+    #[error("{env}: the physics is unstable: {what} at step {step} of an episode; check the dynamics changes (a huge gravity, a long timestep, a tiny mass)")]
+    Unstable {
+        /// The env with its changes.
+        env: String,
+        /// What was not finite.
+        what: String,
+        /// Env step of the episode.
+        step: u64,
     },
 }

@@ -176,6 +176,52 @@ pub fn validate(id: &str, changes: &[Change]) -> Result<(), EnvError> {
     model::read_and_validate(id, &config.xml_path(), changes).map(|_| ())
 }
 
+/// Steps with a zero action before [`check_physics`] accepts a model.
+pub const PHYSICS_CHECK_STEPS: u64 = 100;
+
+/// Compiles env `id` with `changes` (as training would) and steps it with a zero action for
+/// [`PHYSICS_CHECK_STEPS`] steps from a reset: an error when MuJoCo refuses the model or the
+/// state goes non-finite. `plan` calls it so that impossible physics fails before training.
+pub fn check_physics(id: &str, changes: &[Change]) -> Result<(), EnvError> {
+    let mut env = make(id, changes)?;
+    let zero = vec![0.0; env.action_space().low.len()];
+    let mut obs = env.reset(Some(0));
+    let mut step = 0;
+    for _ in 0..PHYSICS_CHECK_STEPS {
+        if let Some(what) = non_finite(&obs, 0.0) {
+            let label = changes.iter().map(ToString::to_string).collect::<Vec<_>>().join(";");
+            return Err(EnvError::Unstable { env: format!("{id}[{label}]"), what, step });
+        }
+        let s = env.step(&zero);
+        step += 1;
+        if let Some(what) = non_finite(&s.obs, s.reward) {
+            let label = changes.iter().map(ToString::to_string).collect::<Vec<_>>().join(";");
+            return Err(EnvError::Unstable { env: format!("{id}[{label}]"), what, step });
+        }
+        obs = if s.terminated || s.truncated {
+            step = 0;
+            env.reset(None)
+        } else {
+            s.obs
+        };
+    }
+    Ok(())
+}
+
+/// Beyond this magnitude a value counts as blown up: MuJoCo's own `mjMAXVAL`, past which it
+/// warns of an unstable simulation and resets the state (so that the values then look fine).
+pub const HUGE: f64 = 1e10;
+
+/// What is NaN, infinite or beyond [`HUGE`] in an observation and reward
+/// ("observation[3] = NaN"), if anything.
+pub fn non_finite(obs: &[f64], reward: f64) -> Option<String> {
+    let bad = |x: f64| x.is_nan() || x.abs() > HUGE;
+    if let Some(i) = obs.iter().position(|&x| bad(x)) {
+        return Some(format!("observation[{i}] = {:e}", obs[i]));
+    }
+    bad(reward).then(|| format!("reward = {reward:e}"))
+}
+
 /// Makes an env from its options and `changes`.
 pub fn make_with(config: &EnvConfig, changes: &[Change]) -> Result<Box<dyn Env>, EnvError> {
     let m = model::compile(config.id(), &config.xml_path(), changes)?;

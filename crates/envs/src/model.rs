@@ -110,6 +110,14 @@ pub(crate) fn route_mujoco_log() {
     });
 }
 
+/// MuJoCo 3.17's deprecation of `settotalmass`, which Gymnasium's own hopper.xml and
+/// walker2d_v5.xml use: the model files must stay as Gymnasium ships them, so the warning says
+/// nothing a user can act on and is not printed (a logger installed by the program still gets
+/// it).
+fn is_model_file_deprecation(subject: &str) -> bool {
+    subject.contains("'settotalmass' is deprecated")
+}
+
 /// The MuJoCo log handler of [`route_mujoco_log`]. It must not unwind into MuJoCo's C frames
 /// (the process would abort), hence `catch_unwind` and no `eprintln!`.
 fn on_mujoco_message(message: &MjLogMessage) {
@@ -138,7 +146,7 @@ fn on_mujoco_message(message: &MjLogMessage) {
         let logger = log::logger();
         if level <= log::max_level() && logger.enabled(&metadata) {
             logger.log(&Record::builder().metadata(metadata).args(text).build());
-        } else if level <= Level::Warn {
+        } else if level <= Level::Warn && !is_model_file_deprecation(subject) {
             let error = if level == Level::Error { "error: " } else { "" };
             // Not `eprintln!`, which panics when stderr fails.
             let _ = writeln!(std::io::stderr().lock(), "mujoco: {error}{text}");

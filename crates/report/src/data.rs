@@ -89,16 +89,23 @@ impl ReportData {
         let mut runs = Vec::new();
         for r in &plan.runs {
             let (mut status, mut error) = store.run_status(r)?;
-            // A damaged phase (shown only with --allow-damaged) makes its run not done.
+            // A damaged phase (shown only with --allow-damaged) makes its run not done, and
+            // its files are not read.
+            let mut damaged = Vec::new();
             for p in &r.phases {
-                if let Some(d) = plan.node(&p.node).map(|n| store.damage(&plan, n)).transpose()?.flatten() {
-                    (status, error) = (tb_results::Status::Failed, Some(format!("damaged: {}", d.what)));
-                    break;
+                if let Some(d) =
+                    plan.node(&p.node).map(|n| store.damage(&plan, n)).transpose()?.flatten()
+                {
+                    if damaged.is_empty() {
+                        (status, error) =
+                            (tb_results::Status::Failed, Some(format!("damaged: {}", d.what)));
+                    }
+                    damaged.push(d.node);
                 }
             }
             let mut steps_done = 0;
             let mut detection: Option<tb_results::detection::NodeDetection> = None;
-            for p in &r.phases {
+            for p in r.phases.iter().filter(|p| !damaged.contains(&p.node)) {
                 steps_done += store.node_status(&p.node)?.phase_step;
                 if let Some(d) = store.node_detection(&p.node)? {
                     detection.get_or_insert_with(Default::default).extend(&d);
@@ -106,8 +113,8 @@ impl ReportData {
             }
             runs.push(RunData {
                 plan: r.clone(),
-                rows: store.run_rows(r)?,
-                train: store.run_train_rows(r)?,
+                rows: store.run_rows_except(r, &damaged)?,
+                train: store.run_train_rows_except(r, &damaged)?,
                 status,
                 error,
                 steps_done,

@@ -76,7 +76,7 @@ fn run(
 fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>> {
     let store = Store::new(dir);
     // Multi-task: source 100 steps, target 100 steps after it; baseline 200 steps.
-    let src = node(&store, "src", 100, &[(0, 0.0), (100, 10.0)]);
+    let src = node(&store, "src", 100, &[(0, 0.0), (50, 5.0), (100, 10.0)]);
     let tgt = node(&store, "tgt", 100, &[(0, 20.0), (50, 30.0), (100, 40.0)]);
     let base =
         node(&store, "base", 200, &[(0, 0.0), (50, 5.0), (100, 10.0), (150, 15.0), (200, 20.0)]);
@@ -142,7 +142,13 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
         name: "handmade".into(),
         hash: "0".into(),
         scale: 1.0,
-        loop_config: Default::default(),
+        // Evaluations every 50 steps of one episode, as the nodes have them; the algorithm is
+        // external (nothing here wrote train.csv), so the folder is complete as it is.
+        loop_config: tb_results::LoopConfig {
+            eval_every: 50,
+            eval_episodes: 1,
+            ..Default::default()
+        },
         report: MetricsConfig {
             asymptote_k: 1,
             threshold_fraction: 0.5,
@@ -150,7 +156,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
             ..Default::default()
         },
         agent_defaults: Default::default(),
-        external: vec![],
+        external: vec!["algo_a".into()],
         runs,
         nodes: vec![src, tgt, base, pre, post, scratch, solo, ca, cb],
     };

@@ -26,14 +26,10 @@ pub fn eval_steps(steps: u64, eval_every: u64) -> Vec<u64> {
     v
 }
 
-/// The phase steps at which a phase of `steps` steps writes a `train.csv` row.
-pub fn log_steps(steps: u64, log_every: u64) -> Vec<u64> {
-    let every = log_every.max(1);
-    let mut v: Vec<u64> = (every..=steps).step_by(every as usize).collect();
-    if steps > 0 && v.last() != Some(&steps) {
-        v.push(steps);
-    }
-    v
+/// How many evaluations [`eval_steps`] has, without listing them.
+pub fn eval_count(steps: u64, eval_every: u64) -> u64 {
+    let every = eval_every.max(1);
+    steps / every + 1 + u64::from(!steps.is_multiple_of(every))
 }
 
 /// SHA-256 (hex) of each [`SEALED`] file that exists in `dir`.
@@ -78,6 +74,20 @@ fn list(steps: &[u64]) -> String {
     }
 }
 
+/// The `count` steps `at(0)`, `at(1)`, ... for a message, eliding the middle.
+fn schedule(count: u64, at: impl Fn(u64) -> u64) -> String {
+    let shown: Vec<u64> = if count <= 6 {
+        (0..count).map(&at).collect()
+    } else {
+        [0, 1, 2, count - 2, count - 1].into_iter().map(&at).collect()
+    };
+    if count <= 6 {
+        list(&shown)
+    } else {
+        format!("{}, {}, {}, ... {}, {}", shown[0], shown[1], shown[2], shown[3], shown[4])
+    }
+}
+
 impl Store {
     /// What is wrong with node `node` of `plan` if it says it ended (done or diverged) but its
     /// results do not match the plan or its recorded checksums; `None` when it is whole or has
@@ -97,7 +107,9 @@ impl Store {
                 match now.get(name) {
                     None => return bad(format!("{name} is missing")),
                     Some(s) if s != sum => {
-                        return bad(format!("{name} changed after the phase ended (SHA-256 differs from status.json's)"))
+                        return bad(format!(
+                        "{name} changed after the phase ended (SHA-256 differs from status.json's)"
+                    ))
                     }
                     Some(_) => {}
                 }
@@ -107,20 +119,25 @@ impl Store {
             Ok(e) => e,
             Err(e) => return bad(format!("evals.json is unreadable ({e})")),
         };
-        let expected = eval_steps(node.steps, plan.loop_config.eval_every);
+        let every = plan.loop_config.eval_every.max(1);
         let got: Vec<u64> = evals.iter().map(|e| e.phase_step).collect();
-        let whole = if done { got == expected } else { expected.starts_with(&got) };
+        let count = eval_count(node.steps, every);
+        let at = |i: u64| (i * every).min(node.steps);
+        let in_order = got.iter().enumerate().all(|(i, &s)| s == at(i as u64));
+        let whole =
+            in_order && if done { got.len() as u64 == count } else { got.len() as u64 <= count };
         if !whole {
             return bad(format!(
-                "evals.json has {} evaluations at steps {}; the plan has {} at steps {}",
+                "evals.json has {} evaluations at steps {}; the plan has {count} at steps {}",
                 got.len(),
                 list(&got),
-                expected.len(),
-                list(&expected)
+                schedule(count, at)
             ));
         }
         let episodes = plan.loop_config.eval_episodes;
-        if let Some(e) = evals.iter().find(|e| e.returns.len() != episodes || e.lengths.len() != episodes) {
+        if let Some(e) =
+            evals.iter().find(|e| e.returns.len() != episodes || e.lengths.len() != episodes)
+        {
             return bad(format!(
                 "evals.json's evaluation at step {} has {} episodes; the plan has {episodes}",
                 e.phase_step,
@@ -134,14 +151,17 @@ impl Store {
                 Err(e) => return bad(format!("train.csv is unreadable ({e})")),
             };
             let got: Vec<u64> = rows.iter().map(|r| r.phase_step).collect();
-            let expected = log_steps(node.steps, plan.loop_config.log_every);
-            if got != expected {
+            let every = plan.loop_config.log_every.max(1);
+            let count = node.steps / every + u64::from(!node.steps.is_multiple_of(every));
+            let at = |i: u64| ((i + 1) * every).min(node.steps);
+            let whole = got.len() as u64 == count
+                && got.iter().enumerate().all(|(i, &s)| s == at(i as u64));
+            if !whole {
                 return bad(format!(
-                    "train.csv has {} rows at steps {}; the plan has {} at steps {}",
+                    "train.csv has {} rows at steps {}; the plan has {count} at steps {}",
                     got.len(),
                     list(&got),
-                    expected.len(),
-                    list(&expected)
+                    schedule(count, at)
                 ));
             }
         }
@@ -183,7 +203,8 @@ mod tests {
     fn schedules_include_step_zero_the_interval_and_the_end() {
         assert_eq!(eval_steps(5000, 500).len(), 11);
         assert_eq!(eval_steps(1200, 500), vec![0, 500, 1000, 1200]);
-        assert_eq!(log_steps(2500, 1000), vec![1000, 2000, 2500]);
-        assert_eq!(log_steps(2000, 1000), vec![1000, 2000]);
+        for (steps, every) in [(5000, 500), (1200, 500), (0, 7), (7, 7), (1, 1000)] {
+            assert_eq!(eval_count(steps, every), eval_steps(steps, every).len() as u64);
+        }
     }
 }

@@ -67,6 +67,12 @@ impl LoopConfig {
                 p.push(format!("{name} must be >= 1"));
             }
         }
+        if self.eval_episodes > MAX_EVAL_EPISODES {
+            p.push(format!(
+                "eval_episodes = {} is over the limit of {MAX_EVAL_EPISODES}",
+                self.eval_episodes
+            ));
+        }
         p
     }
 
@@ -132,8 +138,11 @@ impl MetricsConfig {
                 p.push(format!("{name} must be >= 1"));
             }
         }
-        if !self.threshold_fraction.is_finite() {
-            p.push(format!("threshold_fraction must be a number, got {}", self.threshold_fraction));
+        if !(self.threshold_fraction >= 0.0 && self.threshold_fraction.is_finite()) {
+            p.push(format!(
+                "threshold_fraction must be a number >= 0 (a fraction of the baseline's asymptote), got {}",
+                self.threshold_fraction
+            ));
         }
         if self.threshold.is_some_and(|t| !t.is_finite()) {
             p.push("threshold must be a finite return".into());
@@ -144,6 +153,9 @@ impl MetricsConfig {
         p
     }
 }
+
+/// The most episodes one evaluation may have.
+pub const MAX_EVAL_EPISODES: usize = 10_000;
 
 /// The field names of [`LoopConfig`], for error messages.
 pub const LOOP_FIELDS: &str = "eval_every, eval_episodes, updates (per_step | episode_end), checkpoint_every, eval_seed_offset, log_every, tensorboard";

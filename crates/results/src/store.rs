@@ -172,8 +172,17 @@ impl Store {
 
     /// Every evaluation row of `run`, from its nodes' evaluations.
     pub fn run_rows(&self, run: &RunPlan) -> Result<Vec<EvalRow>, ResultsError> {
+        self.run_rows_except(run, &[])
+    }
+
+    /// [`Store::run_rows`] without the phases of the nodes in `skip` (damaged ones).
+    pub fn run_rows_except(
+        &self,
+        run: &RunPlan,
+        skip: &[String],
+    ) -> Result<Vec<EvalRow>, ResultsError> {
         let mut rows = Vec::new();
-        for p in &run.phases {
+        for p in run.phases.iter().filter(|p| !skip.contains(&p.node)) {
             let ctx = RowContext {
                 run: run.id.clone(),
                 algorithm: run.algo.clone(),
@@ -194,8 +203,17 @@ impl Store {
 
     /// Every training-diagnostics row of `run`, on the run's step axis.
     pub fn run_train_rows(&self, run: &RunPlan) -> Result<Vec<RunTrainRow>, ResultsError> {
+        self.run_train_rows_except(run, &[])
+    }
+
+    /// [`Store::run_train_rows`] without the phases of the nodes in `skip`.
+    pub fn run_train_rows_except(
+        &self,
+        run: &RunPlan,
+        skip: &[String],
+    ) -> Result<Vec<RunTrainRow>, ResultsError> {
         let mut rows = Vec::new();
-        for p in &run.phases {
+        for p in run.phases.iter().filter(|p| !skip.contains(&p.node)) {
             for row in self.node_train_rows(&p.node)? {
                 rows.push(RunTrainRow {
                     phase: p.name.clone(),

@@ -6,7 +6,8 @@
 pub const MAX_LEN: usize = 64;
 
 /// The rule, as error messages state it.
-pub const RULE: &str = "1 to 64 of the characters A-Z a-z 0-9 _ . -, starting with a letter, a digit or `_`";
+pub const RULE: &str =
+    "1 to 64 of the characters A-Z a-z 0-9 _ . -, starting with a letter, a digit or `_`";
 
 /// `Err` with the rule when `name` is not a valid id: empty, too long, a character outside
 /// `[A-Za-z0-9_.-]`, or starting with `.` or `-` (which also rules out `.`, `..` and hidden

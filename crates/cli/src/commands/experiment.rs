@@ -1,5 +1,6 @@
 //! `transfer-bench run`, `plan` and `export`: experiments from a spec.
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
@@ -45,8 +46,9 @@ pub struct RunArgs {
     /// Results folder (default results/<spec name>, with -x<scale> when scaled).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Parallel jobs, one single-threaded training each (default: number of cores).
-    #[arg(long)]
+    /// Parallel jobs, one single-threaded training each (default: number of cores; more than
+    /// the phases to run are not started).
+    #[arg(long, value_parser = at_least_one)]
     jobs: Option<usize>,
     /// Multiply every step count (and evaluation/checkpoint interval, random start steps).
     #[arg(long, default_value_t = 1.0)]
@@ -76,7 +78,7 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = 1.0)]
     scale: f64,
     /// Parallel jobs assumed by the estimate.
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     jobs: Option<usize>,
     /// Print the plan as JSON.
     #[arg(long)]
@@ -149,7 +151,12 @@ fn warn_unknown_nodes(store: &Store) -> anyhow::Result<()> {
 
 /// Whether `path` is one of `names` inside `dir` (compared as canonical paths).
 fn same_file_in(path: &Path, dir: &Path, names: &[&str]) -> bool {
-    let Ok(target) = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).canonicalize() else {
+    let Ok(target) = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .canonicalize()
+    else {
         return false;
     };
     let target = target.join(path.file_name().unwrap_or_default());
@@ -193,7 +200,9 @@ pub fn execute(
         eprintln!("shard {s}: {n} of {} phases", plan.nodes.len());
     }
     let stop = stop_flag();
-    let opts = RunOptions { jobs, progress, stop: stop.clone(), only };
+    // A job per phase at most: more would only sit idle.
+    let phases = only.as_ref().map_or(plan.nodes.len(), BTreeSet::len);
+    let opts = RunOptions { jobs: jobs.min(phases.max(1)), progress, stop: stop.clone(), only };
     let s = runner::run(compiled, &store, &opts)?;
     let label = shard.map_or(plan.name.clone(), |sh| format!("{} shard {sh}", plan.name));
     if shard.is_some() && s.elsewhere + s.external == plan.nodes.len() {
@@ -373,12 +382,10 @@ pub fn export(a: ExportArgs) -> anyhow::Result<()> {
             out.display()
         );
     }
+    let skip: Vec<String> = damaged.into_iter().map(|d| d.node).collect();
     let mut rows = Vec::new();
     for r in &plan.runs {
-        rows.extend(store.run_rows(r)?.into_iter().filter(|row| {
-            let node = r.phases.iter().find(|p| p.name == row.phase).map(|p| p.node.as_str());
-            !damaged.iter().any(|d| Some(d.node.as_str()) == node)
-        }));
+        rows.extend(store.run_rows_except(r, &skip)?);
     }
     tb_results::evals::write(&out, &rows)?;
     eprintln!("{} rows from {} runs -> {}", rows.len(), plan.runs.len(), out.display());

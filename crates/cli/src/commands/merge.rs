@@ -37,7 +37,11 @@ fn progress(s: &NodeStatus) -> (bool, u64) {
 
 /// How far node `id` got in folder `s`: a damaged node counts as not started (and is
 /// returned, to be named).
-fn node_progress(s: &Store, plan: &Plan, id: &str) -> anyhow::Result<((bool, u64), Option<Damage>)> {
+fn node_progress(
+    s: &Store,
+    plan: &Plan,
+    id: &str,
+) -> anyhow::Result<((bool, u64), Option<Damage>)> {
     let node = plan.node(id).context("a node of the plan")?;
     if let Some(d) = s.damage(plan, node)? {
         return Ok(((false, 0), Some(d)));
@@ -99,7 +103,9 @@ fn merge_trees(plan: &Plan, plans: &[(Store, Plan)], out: &Store) -> anyhow::Res
         for (id, prog) in tree.nodes.iter().zip(&p) {
             let (from, to) = (src.node_dir(id), out.node_dir(id));
             // A damaged copy is left behind: OUT then has the phase as not started.
-            if !from.exists() || *prog == (false, 0) && src.damage(plan, plan.node(id).unwrap())?.is_some() {
+            if !from.exists()
+                || *prog == (false, 0) && src.damage(plan, plan.node(id).unwrap())?.is_some()
+            {
                 continue;
             }
             copy_tree(&from, &to)
