@@ -31,7 +31,7 @@ mod cusum;
 pub mod metrics;
 mod page_hinkley;
 mod rule;
-mod special;
+pub mod special;
 
 pub use bocpd::Bocpd;
 pub use cusum::Cusum;

@@ -25,6 +25,7 @@ pub mod metrics;
 pub mod plot;
 mod sections;
 pub mod stats;
+pub mod student;
 
 use std::path::Path;
 
