@@ -16,8 +16,11 @@ fn gamma4(g: &mut Rng) -> f64 {
     (0..4).map(|_| -(1.0 - rng::uniform01(g)).ln()).sum()
 }
 
+/// A sampler of one distribution.
+type Draw<'a> = &'a dyn Fn(&mut Rng) -> f64;
+
 /// Fraction of `DRAWS` samples of `n` whose interval covers `truth`, for (t, bootstrap).
-fn coverage(n: usize, truth: f64, draw: &dyn Fn(&mut Rng) -> f64, seed: u64) -> (f64, f64) {
+fn coverage(n: usize, truth: f64, draw: Draw, seed: u64) -> (f64, f64) {
     let mut g = rng::seeded(seed);
     let (mut t_hits, mut boot_hits) = (0, 0);
     for k in 0..DRAWS {
@@ -33,7 +36,7 @@ fn coverage(n: usize, truth: f64, draw: &dyn Fn(&mut Rng) -> f64, seed: u64) -> 
 #[test]
 fn the_t_interval_covers_at_small_n_where_the_percentile_bootstrap_does_not() {
     let normal = |g: &mut Rng| 10.0 + 2.0 * rng::standard_normal(g);
-    let cases: [(&str, f64, &dyn Fn(&mut Rng) -> f64); 2] =
+    let cases: [(&str, f64, Draw); 2] =
         [("normal(10, 2)", 10.0, &normal), ("gamma(4, 1)", 4.0, &gamma4)];
     println!("| distribution | n | Student-t | percentile bootstrap |");
     println!("|---|---|---|---|");
