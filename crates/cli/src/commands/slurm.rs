@@ -17,8 +17,8 @@ use super::experiment::{at_least_one, load_plan, EXIT_UNFINISHED};
 #[command(after_help = "Examples:
   transfer-bench slurm experiments/paper/fig4a.toml --out /scratch/$USER/fig4a --partition cpu
   transfer-bench slurm experiments/paper/fig2a.toml --out /scratch/fig2a --shards 6 --time 4:00:00 --dry-run
-Each array task runs one shard (`run --shard I/N`); on SIGTERM (preemption, or
-`scancel --signal=TERM`) or SIGUSR1 (sent two minutes before the time limit) it writes a
+Each array task runs one shard (`run --shard I/N`); on SIGTERM (preemption, the time limit,
+`scancel --signal=TERM --full`) or SIGUSR1 (sent two minutes before the time limit) it writes a
 checkpoint, requeues itself and resumes there. A plain `scancel` cancels the task. The report job waits for the whole array (afterany). See docs/cluster.md.")]
 pub struct Args {
     /// The spec (TOML).
@@ -201,26 +201,26 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     array.extend([
         format!("#SBATCH --output={}/%A_%a.out", logs.display()),
         "#SBATCH --open-mode=append".into(),
-        "# Requeued when preempted; SIGUSR1 to the training two minutes before the time limit.".into(),
+        "# Requeued when preempted; SIGUSR1 to this script two minutes before the time limit.".into(),
         "#SBATCH --requeue".into(),
-        "#SBATCH --signal=USR1@120".into(),
+        "#SBATCH --signal=B:USR1@120".into(),
         String::new(),
-        "# On SIGTERM (preemption, scancel) or SIGUSR1 transfer-bench writes a checkpoint and".into(),
-        format!("# exits with status {EXIT_UNFINISHED}; the task then requeues itself and resumes from there."),
-        "# A signal to the whole job (`scancel --full`, a preemption's grace time, the time limit)".into(),
-        "# reaches this script too: it is passed on to the step, and the script waits for the".into(),
-        "# checkpoint instead of dying and taking srun with it.".into(),
-        "trap 'kill -TERM \"$step\" 2>/dev/null' TERM".into(),
-        "trap 'kill -USR1 \"$step\" 2>/dev/null' USR1".into(),
-        "trap 'kill -INT \"$step\" 2>/dev/null' INT".into(),
-        format!("srun --ntasks=1 {b} run {spec} --out {o} --scale {} \\", plan.scale),
+        "# On SIGTERM (preemption, the time limit, `scancel --signal=TERM --full`) or SIGUSR1".into(),
+        format!("# transfer-bench writes a checkpoint and exits with status {EXIT_UNFINISHED}; the task then requeues"),
+        "# itself and resumes from there. It runs in the batch step, not under srun, which turns".into(),
+        "# a SIGTERM it gets into SIGKILL for its step. This script passes on the signals that".into(),
+        "# only it gets and waits for the checkpoint instead of dying.".into(),
+        "trap 'kill -TERM \"$pid\" 2>/dev/null' TERM".into(),
+        "trap 'kill -USR1 \"$pid\" 2>/dev/null' USR1".into(),
+        "trap 'kill -INT \"$pid\" 2>/dev/null' INT".into(),
+        format!("{b} run {spec} --out {o} --scale {} \\", plan.scale),
         format!("    --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" &"),
-        "step=$!".into(),
-        "# `wait` returns early when a trapped signal arrives: wait again until srun has ended.".into(),
+        "pid=$!".into(),
+        "# `wait` returns early when a trapped signal arrives: wait again until the run has ended.".into(),
         "while :; do".into(),
-        "    wait \"$step\"".into(),
+        "    wait \"$pid\"".into(),
         "    status=$?".into(),
-        "    kill -0 \"$step\" 2>/dev/null || break".into(),
+        "    kill -0 \"$pid\" 2>/dev/null || break".into(),
         "done".into(),
         format!("if [ \"$status\" -eq {EXIT_UNFINISHED} ]; then"),
         "    echo \"transfer-bench: stopped at a checkpoint; requeueing job $SLURM_JOB_ID\"".into(),
