@@ -45,3 +45,21 @@ fn every_committed_reproduction_redraws_its_report_byte_for_byte() {
     }
     assert!(checked >= 1, "no reproduction folder with a plan.json under {}", root.display());
 }
+
+#[test]
+fn a_one_seed_report_gives_no_interval_and_no_probability_of_improvement() {
+    // Figure 4a as the paper ran it: one seed per algorithm and pole mass.
+    let dir = common::root().join("reproduction/fig4a");
+    let tmp = common::tmp_dir("reproduction", "one-seed");
+    copy_tree(&dir, &tmp);
+    let o = bin().arg("report").arg(&tmp).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(tmp.join("report.md")).unwrap();
+    assert!(
+        md.contains("P(TD3 > DDPG): not computed, with one run of each per condition (n = 1)"),
+        "{md}"
+    );
+    // The metric tables give the value alone: no `[lo, hi]` after a number.
+    let table = md.lines().find(|l| l.starts_with("| pole.mass*=2.5 | td3 |")).unwrap();
+    assert!(!table.contains(", "), "an interval at n = 1: {table}");
+}

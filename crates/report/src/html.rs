@@ -43,7 +43,8 @@ fn columns(kind: Option<Kind>) -> Vec<(&'static str, &'static str, &'static str)
     }
 }
 
-/// A summary as a table cell: mean [95% interval] (i/n reached).
+/// A summary as a table cell: mean [95% interval] (i/n reached); one run has no interval (the
+/// table's `runs` column gives n).
 pub(crate) fn cell(s: Option<&Summary>) -> String {
     let timed = s.is_some_and(|s| s.metric.contains("time_to_threshold"));
     match s {
@@ -165,13 +166,19 @@ fn improvement_of(data: &ReportData, exp: &str, x: &str, y: &str) -> Option<Stri
     if xs.is_empty() {
         return None;
     }
+    // With one run of each per condition, P(X > Y) is 0, ½ or 1 by construction and its
+    // bootstrap interval a point: neither says anything about the algorithms.
+    if xs.iter().chain(&ys).all(|v| v.len() == 1) {
+        return Some(format!("P({} > {}): not computed, with one run of each per condition (n = 1): a single comparison is not a probability and has no interval", x.to_uppercase(), y.to_uppercase()));
+    }
     let iv = stats::probability_of_improvement_interval(
         &xs,
         &ys,
         data.metrics_config.bootstrap_reps,
         data.metrics_config.bootstrap_seed,
     );
-    Some(format!("P({} > {}) on the final performance (mean of the last {k} evaluations of the last phase), averaged over {} condition(s): {:.2} [{:.2}, {:.2}]", x.to_uppercase(), y.to_uppercase(), xs.len(), iv.point, iv.lo, iv.hi))
+    let runs = |v: &[Vec<f64>]| v.iter().map(Vec::len).sum::<usize>();
+    Some(format!("P({} > {}) on the final performance (mean of the last {k} evaluations of the last phase), averaged over {} condition(s), n = {} and {} runs: {:.2} [{:.2}, {:.2}]", x.to_uppercase(), y.to_uppercase(), xs.len(), runs(&xs), runs(&ys), iv.point, iv.lo, iv.hi))
 }
 
 fn missing(data: &ReportData) -> Vec<String> {
