@@ -274,12 +274,17 @@ fn slurm_dry_run_writes_plain_scripts_and_bad_options_are_refused() {
         "#SBATCH --qos=long",
         "#SBATCH --constraint=avx2",
         "#SBATCH --requeue",
-        "#SBATCH --signal=USR1@120",
+        "#SBATCH --signal=B:USR1@120",
+        "trap 'kill -TERM \"$pid\" 2>/dev/null' TERM",
         "--shard \"$SLURM_ARRAY_TASK_ID/4\"",
         "scontrol requeue \"$SLURM_JOB_ID\"",
     ] {
         assert!(array.contains(line), "{line} missing:\n{array}");
     }
+    // Not under srun, which turns a SIGTERM it gets into SIGKILL for its step.
+    assert!(!array.lines().any(|l| l.starts_with("srun")), "{array}");
+    let syntax = Command::new("bash").arg("-n").arg(out.join("slurm/array.sbatch")).status();
+    assert!(syntax.unwrap().success(), "bash -n:\n{array}");
     let report = std::fs::read_to_string(out.join("slurm/report.sbatch")).unwrap();
     assert!(report.contains("report ") && report.contains("--partition=cpu"), "{report}");
     assert!(out.join("plan.json").exists(), "the folder gets the plan before submission");
