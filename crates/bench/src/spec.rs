@@ -479,7 +479,10 @@ impl Spec {
             };
             c.problem(
                 at,
-                format!("eval_seed_offset = {offset}: seed {a}'s evaluations would use seed {b}, which another run trains with; set `[loop] eval_seed_offset` above {max} (the largest seed)"),
+                format!(
+                    "eval_seed_offset = {offset}: seed {a}'s evaluations would use seed {b}, {}; set `[loop] eval_seed_offset` above {max} (the largest seed)",
+                    if a == b { "its own training seed" } else { "which another run trains with" }
+                ),
             );
         }
         let report = match doc.get("report").cloned().map(toml::Value::try_into::<MetricsConfig>) {
