@@ -1,8 +1,9 @@
 //! Whether a phase that says it ended really has all its results: the evaluations the plan
 //! schedules (step 0, every `eval_every` steps and the last step, each with `eval_episodes`
-//! episodes), a `train.csv` row at every `log_every` steps, and files whose SHA-256 matches
-//! the one recorded in `status.json` when the phase ended. `run` retrains a damaged phase;
-//! `report`, `export`, `status` and `merge` name it and stop unless told to go on.
+//! episodes), and files whose SHA-256 matches the one recorded in `status.json` when the phase
+//! ended (in folders from before that record, a `train.csv` that reaches the phase's end).
+//! `run` retrains a damaged phase; `report`, `export`, `status` and `merge` name it and stop
+//! unless told to go on.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -144,24 +145,23 @@ impl Store {
                 e.returns.len()
             ));
         }
-        // External algorithms' code may not log training diagnostics.
-        if done && !plan.is_external(&node.algo) {
+        // External algorithms' code may not log training diagnostics. A sealed train.csv is
+        // covered by its checksum; an unsealed one (a folder from before the seal) must at
+        // least reach the phase's end. `log_every` is not checked: it is a diagnostics setting
+        // that a finished phase may have been trained with another value of.
+        if done && status.files.is_none() && !plan.is_external(&node.algo) {
             let rows = match self.node_train_rows(&node.id) {
                 Ok(r) => r,
                 Err(e) => return bad(format!("train.csv is unreadable ({e})")),
             };
             let got: Vec<u64> = rows.iter().map(|r| r.phase_step).collect();
-            let every = plan.loop_config.log_every.max(1);
-            let count = node.steps / every + u64::from(!node.steps.is_multiple_of(every));
-            let at = |i: u64| ((i + 1) * every).min(node.steps);
-            let whole = got.len() as u64 == count
-                && got.iter().enumerate().all(|(i, &s)| s == at(i as u64));
-            if !whole {
+            let increasing = got.windows(2).all(|w| w[0] < w[1]);
+            if !increasing || got.last() != Some(&node.steps) {
                 return bad(format!(
-                    "train.csv has {} rows at steps {}; the plan has {count} at steps {}",
+                    "train.csv has {} rows at steps {}; the last must be at the phase's end, step {}",
                     got.len(),
                     list(&got),
-                    schedule(count, at)
+                    node.steps
                 ));
             }
         }
@@ -198,6 +198,99 @@ pub fn damage_error(dir: &Path, plan: &Plan, damaged: &[Damage]) -> ResultsError
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::EnvRef;
+    use crate::train_log::TrainRow;
+    use crate::{Eval, LoopConfig, NodeStatus};
+
+    fn row(phase_step: u64) -> TrainRow {
+        TrainRow {
+            phase_step,
+            wall_time: 0.0,
+            episodes: 0,
+            episode_return: None,
+            iterations: 0,
+            critic_loss: None,
+            actor_loss: None,
+            q_mean: None,
+            q_max: None,
+            target_abs: None,
+            critic_grad_norm: None,
+            actor_grad_norm: None,
+            steps_per_s: 0.0,
+        }
+    }
+
+    /// A folder with one finished node of 100 steps (evaluations every 50, one episode).
+    fn folder(dir: &Path, rows: &[u64], sealed: bool) -> (Store, Plan) {
+        let store = Store::new(dir);
+        let evals: Vec<Eval> = [0, 50, 100]
+            .iter()
+            .map(|&s| Eval { phase_step: s, returns: vec![1.0], lengths: vec![1] })
+            .collect();
+        store.set_node_evals("n", &evals).unwrap();
+        let rows: Vec<TrainRow> = rows.iter().map(|&s| row(s)).collect();
+        store.set_node_train_rows("n", &rows).unwrap();
+        let files = sealed.then(|| checksums(&store.node_dir("n")).unwrap());
+        let status =
+            NodeStatus { status: Status::Done, phase_step: 100, files, ..Default::default() };
+        store.set_node_status("n", &status).unwrap();
+        let node = Node {
+            id: "n".into(),
+            parent: None,
+            algo: "td3".into(),
+            seed: 0,
+            agent: serde_json::json!({}),
+            env: EnvRef { id: "E-v0".into(), changes: vec![] },
+            steps: 100,
+            transfer_in: None,
+            runs: vec![],
+            watch: None,
+        };
+        let plan = Plan {
+            name: "p".into(),
+            hash: "0".into(),
+            scale: 1.0,
+            loop_config: LoopConfig {
+                eval_every: 50,
+                eval_episodes: 1,
+                log_every: 10,
+                ..Default::default()
+            },
+            report: Default::default(),
+            agent_defaults: Default::default(),
+            external: vec![],
+            runs: vec![],
+            nodes: vec![node],
+        };
+        (store, plan)
+    }
+
+    #[test]
+    fn a_whole_node_passes_and_each_damage_is_named() {
+        let d = tempfile::tempdir().unwrap();
+        // Sealed, with train rows of another log_every (a diagnostics setting): whole.
+        let (store, plan) = folder(d.path(), &[25, 50, 75, 100], true);
+        assert_eq!(store.damaged(&plan).unwrap(), vec![]);
+        // The evaluations lose their last entry: the checksum and the schedule both see it.
+        let mut e = store.node_evals("n").unwrap();
+        e.pop();
+        store.set_node_evals("n", &e).unwrap();
+        let what = &store.damaged(&plan).unwrap()[0].what;
+        assert!(what.contains("evals.json changed after the phase ended"), "{what}");
+        // Unsealed (a folder from before the checksums): the schedule alone.
+        let d = tempfile::tempdir().unwrap();
+        let (store, plan) = folder(d.path(), &[25, 50], false);
+        let what = &store.damaged(&plan).unwrap()[0].what;
+        assert!(what.contains("train.csv has 2 rows at steps 25, 50; the last must be at the phase's end, step 100"), "{what}");
+        store.set_node_evals("n", &e).unwrap();
+        let what = &store.damaged(&plan).unwrap()[0].what;
+        assert!(
+            what.contains(
+                "evals.json has 2 evaluations at steps 0, 50; the plan has 3 at steps 0, 50, 100"
+            ),
+            "{what}"
+        );
+    }
 
     #[test]
     fn schedules_include_step_zero_the_interval_and_the_end() {
