@@ -3,6 +3,7 @@
 //! phases one after the other.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use tb_tfevents::{file_name, EventsFile, Scalar};
 
@@ -58,9 +59,18 @@ pub fn write(dir: &Path, evals: &[EvalRow], train: &[RunTrainRow]) -> Result<(),
             }
         }
     }
-    // TensorBoard loads every file whose name contains "tfevents", so the temp file must not:
-    // write `.partial` atomically, then rename it into place.
-    let partial = dir.join(".partial");
+    // TensorBoard loads every file whose name contains "tfevents", so the temp file must not.
+    // Its name is unique to this call: runners of two splits of a folder (and two jobs of one
+    // runner sharing a run) may rewrite one run's events at once, and with a shared temp name
+    // one's rename found the file already moved by the other (the clock's nanoseconds tell
+    // apart equal pids on two hosts). A killed writer's temp is cleaned as every other
+    // (`.….tmp-…`).
+    static CALLS: AtomicU64 = AtomicU64::new(0);
+    let n = CALLS.fetch_add(1, Ordering::Relaxed);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let partial = dir.join(format!(".events.tmp-{}-{n}-{nanos}", std::process::id()));
     write_atomic(&partial, &events.into_bytes())?;
     let path = dir.join(file_name(0, HOST));
     std::fs::rename(&partial, &path).map_err(|e| ResultsError::io(&path, e))
