@@ -185,25 +185,27 @@ pub const PHYSICS_CHECK_STEPS: u64 = 100;
 pub fn check_physics(id: &str, changes: &[Change]) -> Result<(), EnvError> {
     let mut env = make(id, changes)?;
     let zero = vec![0.0; env.action_space().low.len()];
-    let mut obs = env.reset(Some(0));
+    let unstable = |what, step| {
+        let label = changes.iter().map(ToString::to_string).collect::<Vec<_>>().join(";");
+        EnvError::Unstable { env: format!("{id}[{label}]"), what, step }
+    };
+    let obs = env.reset(Some(0));
+    if let Some(what) = non_finite(&obs, 0.0) {
+        return Err(unstable(what, 0));
+    }
     let mut step = 0;
     for _ in 0..PHYSICS_CHECK_STEPS {
-        if let Some(what) = non_finite(&obs, 0.0) {
-            let label = changes.iter().map(ToString::to_string).collect::<Vec<_>>().join(";");
-            return Err(EnvError::Unstable { env: format!("{id}[{label}]"), what, step });
-        }
         let s = env.step(&zero);
         step += 1;
         if let Some(what) = non_finite(&s.obs, s.reward) {
-            let label = changes.iter().map(ToString::to_string).collect::<Vec<_>>().join(";");
-            return Err(EnvError::Unstable { env: format!("{id}[{label}]"), what, step });
+            return Err(unstable(what, step));
         }
-        obs = if s.terminated || s.truncated {
+        if s.terminated || s.truncated {
             step = 0;
-            env.reset(None)
-        } else {
-            s.obs
-        };
+            if let Some(what) = non_finite(&env.reset(None), 0.0) {
+                return Err(unstable(what, 0));
+            }
+        }
     }
     Ok(())
 }

@@ -17,17 +17,8 @@ use crate::ResultsError;
 /// The files of a node folder whose checksums `status.json` records when the node ends.
 pub const SEALED: [&str; 3] = ["evals.json", "train.csv", "detection.json"];
 
-/// The phase steps at which a phase of `steps` steps evaluates.
-pub fn eval_steps(steps: u64, eval_every: u64) -> Vec<u64> {
-    let every = eval_every.max(1);
-    let mut v: Vec<u64> = (0..=steps).step_by(every as usize).collect();
-    if v.last() != Some(&steps) {
-        v.push(steps);
-    }
-    v
-}
-
-/// How many evaluations [`eval_steps`] has, without listing them.
+/// How many evaluations a phase of `steps` steps has (step 0, every `eval_every` steps and
+/// the last step), counted without listing them.
 pub fn eval_count(steps: u64, eval_every: u64) -> u64 {
     let every = eval_every.max(1);
     steps / every + 1 + u64::from(!steps.is_multiple_of(every))
@@ -294,10 +285,11 @@ mod tests {
 
     #[test]
     fn schedules_include_step_zero_the_interval_and_the_end() {
-        assert_eq!(eval_steps(5000, 500).len(), 11);
-        assert_eq!(eval_steps(1200, 500), vec![0, 500, 1000, 1200]);
-        for (steps, every) in [(5000, 500), (1200, 500), (0, 7), (7, 7), (1, 1000)] {
-            assert_eq!(eval_count(steps, every), eval_steps(steps, every).len() as u64);
+        // 0, 500, ... 5000; 0, 500, 1000, 1200; 0; 0, 7; 0, 1.
+        for (steps, every, n) in
+            [(5000, 500, 11), (1200, 500, 4), (0, 7, 1), (7, 7, 2), (1, 1000, 2)]
+        {
+            assert_eq!(eval_count(steps, every), n, "{steps} steps, every {every}");
         }
     }
 }

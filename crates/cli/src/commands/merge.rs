@@ -49,6 +49,9 @@ fn node_progress(
     Ok((progress(&s.node_status(id)?), None))
 }
 
+/// How far each node of a tree got in one folder (ended, steps).
+type Progress = Vec<(bool, u64)>;
+
 /// What [`merge_trees`] did: phases taken from each folder, phases whose evaluations differ
 /// between folders, phases damaged in every folder that has them.
 type Merged = (Vec<usize>, Vec<String>, Vec<Damage>);
@@ -60,20 +63,23 @@ fn merge_trees(plan: &Plan, plans: &[(Store, Plan)], out: &Store) -> anyhow::Res
     let mut differ = Vec::new();
     let mut damaged: Vec<Damage> = Vec::new();
     for tree in shard::all_trees(plan) {
-        let mut best: Option<(usize, Vec<(bool, u64)>)> = None;
+        // The best folder so far: its index, how far each node got, its damaged nodes.
+        let mut best: Option<(usize, Progress, Vec<Damage>)> = None;
         let mut seen: Vec<Damage> = Vec::new();
         for (i, (s, _)) in plans.iter().enumerate() {
             let mut p = Vec::new();
+            let mut bad = Vec::new();
             for id in &tree.nodes {
                 let (prog, d) = node_progress(s, plan, id)?;
                 p.push(prog);
-                seen.extend(d);
+                bad.extend(d);
             }
             let score = |p: &[(bool, u64)]| {
                 (p.iter().filter(|x| x.0).count(), p.iter().map(|x| x.1).sum::<u64>())
             };
+            seen.extend(bad.iter().cloned());
             match &best {
-                Some((b, bp)) if score(&p) <= score(bp) => {
+                Some((b, bp, _)) if score(&p) <= score(bp) => {
                     // The same tree finished in two folders: the same plan and seed should
                     // give the same numbers.
                     if score(&p) == score(bp) && p.iter().all(|x| x.0) {
@@ -86,10 +92,10 @@ fn merge_trees(plan: &Plan, plans: &[(Store, Plan)], out: &Store) -> anyhow::Res
                         }
                     }
                 }
-                _ => best = Some((i, p)),
+                _ => best = Some((i, p, bad)),
             }
         }
-        let Some((i, p)) = best else { continue };
+        let Some((i, p, bad)) = best else { continue };
         // A damaged phase is named unless another folder has it whole.
         damaged.extend(seen.into_iter().filter(|d| {
             let k = tree.nodes.iter().position(|n| *n == d.node);
@@ -100,12 +106,10 @@ fn merge_trees(plan: &Plan, plans: &[(Store, Plan)], out: &Store) -> anyhow::Res
         }
         let src = &plans[i].0;
         taken[i] += tree.nodes.len();
-        for (id, prog) in tree.nodes.iter().zip(&p) {
+        for id in &tree.nodes {
             let (from, to) = (src.node_dir(id), out.node_dir(id));
             // A damaged copy is left behind: OUT then has the phase as not started.
-            if !from.exists()
-                || *prog == (false, 0) && src.damage(plan, plan.node(id).unwrap())?.is_some()
-            {
+            if !from.exists() || bad.iter().any(|d| d.node == *id) {
                 continue;
             }
             copy_tree(&from, &to)
