@@ -7,8 +7,7 @@ use numpy::{PyArray1, PyReadonlyArray1, ToPyArray};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-use tb_envs::changes::params_for;
-use tb_envs::{make_with, Change, Env, EnvConfig, ENV_IDS};
+use tb_envs::{env_ids, make_with, parameters, Change, Env, EnvConfig};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -27,14 +26,11 @@ fn parse_changes(changes: &[String]) -> PyResult<Vec<Change>> {
 }
 
 /// The env's options from Gymnasium's keyword arguments (a JSON object), checked by the same
-/// serde types as the Rust side: an unknown keyword names the valid ones.
+/// registry as the Rust side: an unknown keyword names the valid ones.
 fn env_config(id: &str, kwargs_json: &str) -> PyResult<EnvConfig> {
-    EnvConfig::default_for(id).map_err(value_error)?;
-    let mut v: serde_json::Value = serde_json::from_str(kwargs_json).map_err(value_error)?;
-    let obj =
-        v.as_object_mut().ok_or_else(|| value_error("keyword arguments must be a mapping"))?;
-    obj.insert("env".into(), serde_json::Value::String(id.into()));
-    serde_json::from_value(v).map_err(|e| value_error(format!("{id}: {e}")))
+    let v: serde_json::Value = serde_json::from_str(kwargs_json).map_err(value_error)?;
+    let obj = v.as_object().ok_or_else(|| value_error("keyword arguments must be a mapping"))?;
+    EnvConfig::parse(id, obj).map_err(value_error)
 }
 
 /// One env: a Gymnasium v5 env on MuJoCo 3.17 with dynamics changes applied.
@@ -138,8 +134,7 @@ impl NativeEnv {
     /// Seconds of simulated time per step.
     #[getter]
     fn dt(&self) -> f64 {
-        let m = self.env.model();
-        m.opt().timestep * self.frame_skip() as f64
+        self.env.dt()
     }
 
     /// MuJoCo substeps per env step.
@@ -156,7 +151,7 @@ impl NativeEnv {
 
     /// The changed model as MuJoCo XML (for rendering with the `mujoco` package).
     fn model_xml(&self) -> PyResult<String> {
-        tb_envs::model::changed_xml(self.config.id(), &self.config.xml_path(), &self.changes)
+        tb_envs::model::changed_xml(self.config.id(), &self.config.model_path(), &self.changes)
             .map_err(runtime_error)
     }
 }
@@ -171,14 +166,14 @@ fn max_episode_steps(id: &str) -> PyResult<u32> {
 #[pyfunction]
 fn envs_json() -> PyResult<String> {
     let mut out = Vec::new();
-    for id in ENV_IDS {
+    for id in env_ids() {
         let env = tb_envs::make(id, &[]).map_err(runtime_error)?;
-        let params: Vec<serde_json::Value> = params_for(id)
-            .unwrap_or_default()
+        let params: Vec<serde_json::Value> = parameters(id, &[])
+            .map_err(runtime_error)?
             .iter()
-            .map(|p| {
+            .map(|(p, value)| {
                 serde_json::json!({
-                    "name": p.name, "default": p.current(env.model()), "unit": p.unit(), "doc": p.doc,
+                    "name": p.name, "default": value, "unit": p.unit(), "doc": p.doc,
                 })
             })
             .collect();
@@ -459,14 +454,17 @@ impl NativeFolder {
 }
 
 /// Every evaluation episode of every run in results folder `dir`, as JSON rows (the columns
-/// of `transfer-bench export`).
+/// of `transfer-bench export`, `node` and `duplicate` included).
 #[pyfunction]
 fn evals_json(dir: &str) -> PyResult<String> {
     let store = tb_results::Store::new(dir);
     let plan = store.plan().map_err(value_error)?;
     let mut rows = Vec::new();
-    for r in &plan.runs {
-        rows.extend(store.run_rows(r).map_err(runtime_error)?);
+    for (row, node, duplicate) in store.export_rows(&plan, &[]).map_err(runtime_error)? {
+        let mut v = serde_json::to_value(row).map_err(runtime_error)?;
+        v["node"] = node.into();
+        v["duplicate"] = duplicate.into();
+        rows.push(v);
     }
     serde_json::to_string(&rows).map_err(runtime_error)
 }
@@ -488,6 +486,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_report, m)?)?;
     m.add_function(wrap_pyfunction!(evals_json, m)?)?;
     m.add_function(wrap_pyfunction!(max_episode_steps, m)?)?;
-    m.add("ENV_IDS", ENV_IDS.to_vec())?;
+    m.add("ENV_IDS", env_ids())?;
     Ok(())
 }

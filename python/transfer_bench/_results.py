@@ -19,12 +19,14 @@ def _pandas() -> Any:
 
 def load_evals(dir: str | os.PathLike[str]) -> Any:
     """A pandas DataFrame with one row per evaluation episode of every run in results folder
-    ``dir`` (the columns of ``transfer-bench export``: run, algorithm, seed, experiment,
-    condition, phase, env, changes, phase_step, global_step, episode, return, length)."""
+    ``dir``: the columns of ``transfer-bench export`` (run, algorithm, seed, experiment,
+    condition, phase, env, changes, phase_step, global_step, episode, return, length, node,
+    duplicate). A phase that several runs share is listed under each of them, ``duplicate``
+    under all but the first: ``df[~df.duplicate]`` counts each evaluation once."""
     pd = _pandas()
     rows = json.loads(evals_json(os.fspath(dir)))
     columns = ["run", "algorithm", "seed", "experiment", "condition", "phase", "env", "changes",
-               "phase_step", "global_step", "episode", "return", "length"]
+               "phase_step", "global_step", "episode", "return", "length", "node", "duplicate"]
     return pd.DataFrame(rows, columns=columns)
 
 

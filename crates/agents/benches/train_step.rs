@@ -4,13 +4,15 @@
 //! shorter run). Printed per wall second and per CPU second of this process (the latter is
 //! steadier on a shared machine). When `tools/.venv-torch` exists, `tools/torch_bench.py` runs the same PyTorch
 //! step (torch.set_num_threads(1); SAC: `tools/torch_sac_bench.py`, CleanRL's) and the ratio is
-//! printed.
+//! printed. Last, the cost of the saturation measurement (`tb_agents::saturation`) per
+//! iteration, as a share of the iteration it runs in.
 
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 use tb_agents::nn::{gemm_replay_seconds, record_gemm};
 use tb_agents::rng::{seeded, standard_normal, uniform};
+use tb_agents::saturation::ActionStats;
 use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Sac, SacConfig, Td3, Td3Config};
 
 fn buffer(obs: usize, act: usize) -> ReplayBuffer {
@@ -69,6 +71,7 @@ fn main() {
         "ratio"
     );
     let mut roofline = Vec::new();
+    let mut saturation = Vec::new();
     for algo in ["td3", "ddpg", "sac"] {
         for (pname, head) in presets {
             for (ename, obs, act) in envs {
@@ -94,6 +97,11 @@ fn main() {
                     _ => Box::new(Sac::new(obs, &max, SacConfig::default(), 0).unwrap()),
                 };
                 let rust = time(agent.as_mut(), &buf, secs);
+                let batch = if head { 256 } else { 100 };
+                // TD3 measures on its actor updates, every other iteration.
+                let per_it = if algo == "td3" { 0.5 } else { 1.0 };
+                let call = measure_seconds(batch, act, secs / 4.0);
+                saturation.push((algo, pname, ename, call, per_it * call * rust.0));
                 // The GEMMs of two iterations (the actor's turn and the other), replayed alone
                 // with the same kernel: the fp32 roofline of this code.
                 let (_, calls) = record_gemm(|| {
@@ -137,6 +145,35 @@ fn main() {
             100.0 * its / roof
         );
     }
+    println!();
+    println!(
+        "{:<6} {:<13} {:<9} {:>14} {:>22}",
+        "algo", "net/batch", "env", "saturation ns", "share of an iteration"
+    );
+    for (algo, pname, ename, call, share) in saturation {
+        println!("{algo:<6} {pname:<13} {ename:<9} {:>14.0} {:>21.3}%", call * 1e9, 100.0 * share);
+    }
+}
+
+/// Seconds per `ActionStats::measure` call on a `batch x act` batch.
+fn measure_seconds(batch: usize, act: usize, seconds: f64) -> f64 {
+    let mut rng = seeded(1);
+    let a: Vec<f32> = (0..batch * act).map(|_| uniform(&mut rng, -1.0, 1.0) as f32).collect();
+    let g: Vec<f32> = (0..batch * act).map(|_| standard_normal(&mut rng) as f32).collect();
+    let max = vec![1.0f32; act];
+    let t = Instant::now();
+    let mut n = 0u64;
+    while t.elapsed().as_secs_f64() < seconds {
+        for _ in 0..100 {
+            std::hint::black_box(ActionStats::measure(
+                std::hint::black_box(&a),
+                &max,
+                std::hint::black_box(&g),
+            ));
+        }
+        n += 100;
+    }
+    t.elapsed().as_secs_f64() / n as f64
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -28,6 +28,10 @@ pub struct TrainStats {
     pub critic_grad_norm: f64,
     /// L2 norm of the actor's gradient, on iterations that update the actor.
     pub actor_grad_norm: Option<f64>,
+    /// How saturated the actor's actions are on the batch, on iterations that update the
+    /// actor ([`crate::saturation`]).
+    #[serde(default)]
+    pub action: Option<crate::saturation::ActionStats>,
 }
 
 /// Counters and random state that, with the parameters and optimizer states, make up an

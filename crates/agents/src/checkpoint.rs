@@ -164,12 +164,28 @@ fn take(
     }
 }
 
-/// Restore a state written by [`save_agent`] into an agent of the same algorithm, sizes and config.
-pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
+fn read_meta(dir: &Path) -> Result<(std::path::PathBuf, AgentMeta)> {
     let meta_path = dir.join(AGENT_FILE);
     let meta: AgentMeta = serde_json::from_slice(&read(&meta_path)?).map_err(|e| {
         AgentError::Checkpoint { path: meta_path.clone(), msg: format!("unreadable: {e}") }
     })?;
+    Ok((meta_path, meta))
+}
+
+/// The agent whose state [`save_agent`] wrote into `dir` (a checkpoint's `agent/` folder),
+/// rebuilt from it alone: its algorithm (any registered one), sizes and config come from the
+/// folder, then its weights, optimizer state and RNG.
+pub fn load_saved_agent(dir: &Path) -> Result<Box<dyn Agent>> {
+    let (_, meta) = read_meta(dir)?;
+    let config = crate::registry::AgentConfig::from_json(&meta.algorithm, &meta.config)?;
+    let mut agent = config.build(meta.obs_dim, &meta.max_action, 0)?;
+    load_agent(agent.as_mut(), dir)?;
+    Ok(agent)
+}
+
+/// Restore a state written by [`save_agent`] into an agent of the same algorithm, sizes and config.
+pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
+    let (meta_path, meta) = read_meta(dir)?;
     let mismatch = |what: &str, saved: String, here: String| {
         AgentError::Checkpoint {
         path: meta_path.clone(),

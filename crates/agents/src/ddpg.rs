@@ -9,6 +9,7 @@ use crate::config::CommonConfig;
 use crate::error::{AgentError, Result};
 use crate::registry::Algorithm;
 use crate::replay::Batch;
+use crate::saturation::ActionStats;
 
 crate::hyperparameters! {
     /// DDPG's hyperparameters; defaults are the TD3 paper's "Our DDPG" (it has none of its own).
@@ -109,6 +110,7 @@ impl ActorCriticAlgorithm for Ddpg {
         let (actor_loss, dq_da) = critic.net.neg_mean_action_grad(state, pi);
         finite(it, "actor_loss", actor_loss)?;
         actor.backward_step(dq_da, actor_optimizer);
+        let action_stats = ActionStats::measure(actor.last_actions(b), actor.max_action(), dq_da);
         let actor_grad_norm = actor.net.grad_sq_norm().sqrt();
 
         self.ac.soft_update_targets();
@@ -121,6 +123,7 @@ impl ActorCriticAlgorithm for Ddpg {
             target_abs_mean: target_abs / b as f64,
             critic_grad_norm,
             actor_grad_norm: Some(actor_grad_norm),
+            action: Some(action_stats),
         })
     }
 }

@@ -67,6 +67,7 @@ pub mod params;
 pub mod registry;
 pub mod replay;
 pub mod sac;
+pub mod saturation;
 pub mod td3;
 pub mod transfer;
 

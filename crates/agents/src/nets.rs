@@ -63,6 +63,11 @@ impl Actor {
         &self.action[..batch * na]
     }
 
+    /// The actions of the last [`Actor::forward`] of `batch` rows, `[batch x act_dim]`.
+    pub fn last_actions(&self, batch: usize) -> &[f32] {
+        &self.action[..batch * self.max_action.len()]
+    }
+
     /// Parameter gradients of a loss whose gradient w.r.t. the last forward's actions is
     /// `grad_action` (`[batch x act_dim]`).
     pub fn backward(&mut self, grad_action: &[f32]) {

@@ -20,6 +20,7 @@ use crate::params::{mlp_params, mlp_params_mut, OptimState, OptimStateMut, Param
 use crate::registry::Algorithm;
 use crate::replay::{Batch, ReplayBuffer};
 use crate::rng::{seeded, standard_normal, Rng};
+use crate::saturation::ActionStats;
 
 crate::hyperparameters! {
     /// SAC's hyperparameters; defaults are CleanRL's `sac_continuous_action.py`.
@@ -128,6 +129,8 @@ struct Sample {
     /// log-std head's outputs, and the trunk's output (kept here so that a step allocates
     /// nothing once they have their size).
     g1: Vec<f32>,
+    /// `d(-mean min Q)/da`, Q1's and Q2's parts summed (what the saturation measure reads).
+    dq: Vec<f32>,
     d_mu: Vec<f32>,
     d_raw: Vec<f32>,
     d_h: Vec<f32>,
@@ -304,13 +307,14 @@ impl Sac {
         finite(it, "q1", c1.q_mean)?;
 
         // Every policy_freq iterations, policy_freq actor (and temperature) updates.
-        let (mut actor_loss, mut actor_grad) = (None, None);
+        let (mut actor_loss, mut actor_grad, mut action) = (None, None, None);
         if (it - 1).is_multiple_of(self.config.policy_freq) {
             for (k, eps) in noise.actor.iter().enumerate() {
-                let (loss, g) = self.actor_step(state, b, eps, &mut s);
+                let (loss, g, stats) = self.actor_step(state, b, eps, &mut s);
                 finite(it, "actor_loss", loss)?;
                 actor_loss = Some(loss);
                 actor_grad = Some(g);
+                action = Some(stats);
                 if self.config.autotune {
                     self.sample(state, b, noise.alpha[k], &mut s);
                     let target_entropy = -(na as f32);
@@ -337,6 +341,7 @@ impl Sac {
             target_abs_mean: target_abs / b as f64,
             critic_grad_norm: critic_grad_sq.sqrt(),
             actor_grad_norm: actor_grad,
+            action,
         })
     }
 
@@ -350,7 +355,7 @@ impl Sac {
     ) -> (f64, Vec<(String, Vec<f32>)>) {
         let b = obs.len() / self.obs_dim;
         let mut s = std::mem::take(&mut self.scratch);
-        let (loss, _) = self.actor_pass(obs, b, eps, &mut s, false);
+        let (loss, _, _) = self.actor_pass(obs, b, eps, &mut s, false);
         self.scratch = s;
         let p = &self.policy;
         let mut out = Vec::new();
@@ -368,7 +373,13 @@ impl Sac {
 
     /// One actor step on `(alpha * log pi - min(Q1, Q2)).mean()`; returns the loss and the
     /// gradient norm.
-    fn actor_step(&mut self, state: &[f32], b: usize, eps: &[f32], s: &mut Sample) -> (f64, f64) {
+    fn actor_step(
+        &mut self,
+        state: &[f32],
+        b: usize,
+        eps: &[f32],
+        s: &mut Sample,
+    ) -> (f64, f64, ActionStats) {
         self.actor_pass(state, b, eps, s, true)
     }
 
@@ -380,7 +391,7 @@ impl Sac {
         eps: &[f32],
         s: &mut Sample,
         step: bool,
-    ) -> (f64, f64) {
+    ) -> (f64, f64, ActionStats) {
         let na = self.max32.len();
         let alpha = self.alpha() as f32;
         self.sample(state, b, eps, s);
@@ -408,6 +419,11 @@ impl Sac {
         s.g1.clear();
         s.g1.extend_from_slice(q1.action_grad(&w1));
         let (g1, g2) = (&s.g1, q2.action_grad(&w2));
+        // The squashed action's saturation and d(-mean min Q)/da = g1 + g2 (the entropy term
+        // is left out: dQ/da is what the actor learns from the critic).
+        s.dq.clear();
+        s.dq.extend(g1.iter().zip(g2).map(|(a, c)| a + c));
+        let action_stats = ActionStats::measure(&s.action, &self.max32, &s.dq);
         // Back through a = scale * y, y = tanh(x), x = mu + std * eps, std = exp(log_std),
         // log_std = lo + 0.5 (hi - lo) (t + 1), t = tanh(raw); with log pi's own terms:
         // -log(std) and -log(scale (1 - y^2) + 1e-6) (the Gaussian term's gradient is 0).
@@ -456,7 +472,7 @@ impl Sac {
             p.trunk.backward_from_cols(true);
         }
         let grad_sq = grad_sq + p.trunk.grad_sq_norm();
-        (loss, grad_sq.sqrt())
+        (loss, grad_sq.sqrt(), action_stats)
     }
 
     fn net_params(&self) -> Vec<Param<'_>> {

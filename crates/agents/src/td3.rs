@@ -9,6 +9,7 @@ use crate::error::{AgentError, Result};
 use crate::registry::Algorithm;
 use crate::replay::Batch;
 use crate::rng::standard_normal;
+use crate::saturation::ActionStats;
 
 crate::hyperparameters! {
     /// TD3's hyperparameters; defaults are the TD3 paper's.
@@ -147,12 +148,14 @@ impl ActorCriticAlgorithm for Td3 {
         finite(it, "q1", c1.q_mean)?;
 
         // Delayed policy update: actor loss -Q1(s, pi(s)).mean(), then the soft target updates.
-        let (mut actor_loss, mut actor_grad_norm) = (None, None);
+        let (mut actor_loss, mut actor_grad_norm, mut action_stats) = (None, None, None);
         if it.is_multiple_of(self.config.policy_freq) {
             let pi = actor.forward(state, b);
             let (loss, dq_da) = q1.net.neg_mean_action_grad(state, pi);
             finite(it, "actor_loss", loss)?;
             actor.backward_step(dq_da, actor_optimizer);
+            let acts = actor.last_actions(b);
+            action_stats = Some(ActionStats::measure(acts, actor.max_action(), dq_da));
             actor_loss = Some(loss);
             actor_grad_norm = Some(actor.net.grad_sq_norm().sqrt());
             self.ac.soft_update_targets();
@@ -166,6 +169,7 @@ impl ActorCriticAlgorithm for Td3 {
             target_abs_mean: target_abs / b as f64,
             critic_grad_norm: critic_grad_sq.sqrt(),
             actor_grad_norm,
+            action: action_stats,
         })
     }
 }

@@ -4,7 +4,9 @@ mod common;
 use common::{all_params, synthetic_buffer};
 use tb_agents::rng::seeded;
 use tb_agents::CommonConfig;
-use tb_agents::{Agent, AgentError, Ddpg, DdpgConfig, ReplayBuffer, Td3, Td3Config};
+use tb_agents::{
+    Agent, AgentError, Ddpg, DdpgConfig, ReplayBuffer, Sac, SacConfig, Td3, Td3Config,
+};
 
 fn small_td3() -> Td3Config {
     Td3Config {
@@ -216,4 +218,49 @@ fn bounds_not_exact_in_f32_act_as_before_the_refactor() {
     }
     let e = a.select_action(&[100.0, -100.0, 100.0])[0];
     assert!(e.abs() <= 0.3, "{e}");
+}
+
+/// Sets the actor's output bias (TD3/DDPG `actor.l3.bias`, SAC `actor.mean.bias`) to `v`.
+fn set_output_bias(agent: &mut dyn Agent, v: f32) {
+    for p in agent.params_mut() {
+        if p.name == "actor.l3.bias" || p.name == "actor.mean.bias" {
+            p.data.fill(v);
+        }
+    }
+}
+
+#[test]
+fn every_actor_update_reports_how_saturated_its_actions_are() {
+    let buf = synthetic_buffer(4, 2, 200, 2);
+    let small = CommonConfig { hidden: vec![16, 16], batch_size: 8, ..CommonConfig::default() };
+    let agents: Vec<Box<dyn Agent>> = vec![
+        Box::new(Td3::new(4, &[1.0, 2.0], small_td3(), 0).unwrap()),
+        Box::new(Ddpg::new(4, &[1.0, 2.0], DdpgConfig { common: small.clone() }, 0).unwrap()),
+        Box::new(
+            Sac::new(4, &[1.0, 2.0], SacConfig { common: small, ..SacConfig::default() }, 0)
+                .unwrap(),
+        ),
+    ];
+    for mut agent in agents {
+        let name = agent.algorithm();
+        let stats: Vec<_> = (0..4).map(|_| agent.train(&buf).unwrap()).collect();
+        for s in &stats {
+            // Measured exactly when the actor is updated.
+            assert_eq!(
+                s.action.is_some(),
+                s.actor_loss.is_some(),
+                "{name} iteration {}",
+                s.iteration
+            );
+        }
+        let a = stats.iter().find_map(|s| s.action).unwrap();
+        assert!((0.0..=1.0).contains(&a.saturated) && a.saturated < 0.5, "{name} fresh: {a:?}");
+        assert!(a.action_abs > 0.0 && a.action_abs < 0.9, "{name} fresh: {a:?}");
+        assert!(a.dq_da_norm > 0.0 && a.dq_da_norm.is_finite(), "{name}: {a:?}");
+        // An output bias of 20 puts every action in tanh's flat region.
+        set_output_bias(agent.as_mut(), 20.0);
+        let a = (0..4).find_map(|_| agent.train(&buf).unwrap().action).unwrap();
+        assert_eq!(a.saturated, 1.0, "{name} saturated: {a:?}");
+        assert!(a.action_abs > 0.999, "{name} saturated: {a:?}");
+    }
 }

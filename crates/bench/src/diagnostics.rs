@@ -30,6 +30,15 @@ pub struct Window {
     actor_loss_sum: f64,
     #[serde(with = "tb_results::num::float")]
     actor_grad_sum: f64,
+    /// Actor updates that measured their actions (absent in checkpoints from before).
+    #[serde(default)]
+    action_updates: u64,
+    #[serde(with = "tb_results::num::float", default)]
+    saturated_sum: f64,
+    #[serde(with = "tb_results::num::float", default)]
+    action_abs_sum: f64,
+    #[serde(with = "tb_results::num::float", default)]
+    dq_da_sum: f64,
     /// When and at which phase step the window opened (not saved: speed after a resume
     /// counts from the resume).
     #[serde(skip)]
@@ -54,6 +63,12 @@ impl Window {
             self.actor_updates += 1;
             self.actor_loss_sum += l;
             self.actor_grad_sum += g;
+        }
+        if let Some(a) = s.action {
+            self.action_updates += 1;
+            self.saturated_sum += a.saturated;
+            self.action_abs_sum += a.action_abs;
+            self.dq_da_sum += a.dq_da_norm;
         }
     }
 
@@ -91,6 +106,9 @@ impl Window {
             critic_grad_norm: mean(self.critic_grad_sum, it),
             actor_grad_norm: mean(self.actor_grad_sum, self.actor_updates),
             steps_per_s,
+            action_saturated: mean(self.saturated_sum, self.action_updates),
+            action_abs: mean(self.action_abs_sum, self.action_updates),
+            dq_da_norm: mean(self.dq_da_sum, self.action_updates),
         };
         *self = Window { opened: Some((Instant::now(), phase_step)), ..Window::default() };
         row
@@ -111,6 +129,11 @@ mod tests {
             target_abs_mean: q,
             critic_grad_norm: 1.0,
             actor_grad_norm: actor.then_some(3.0),
+            action: actor.then_some(tb_agents::saturation::ActionStats {
+                saturated: 0.25,
+                action_abs: 0.5,
+                dq_da_norm: 2.0 * q,
+            }),
         }
     }
 
@@ -126,7 +149,12 @@ mod tests {
         assert_eq!((r.iterations, r.critic_loss, r.actor_loss), (2, Some(4.0), Some(-3.0)));
         assert_eq!((r.q_mean, r.q_max, r.actor_grad_norm), (Some(2.0), Some(30.0), Some(3.0)));
         assert_eq!((r.episodes, r.episode_return), (2, Some(15.0)));
+        assert_eq!(
+            (r.action_saturated, r.action_abs, r.dq_da_norm),
+            (Some(0.25), Some(0.5), Some(6.0))
+        );
         let empty = w.row(2000);
+        assert_eq!(empty.action_saturated, None);
         assert_eq!((empty.iterations, empty.critic_loss, empty.q_max), (0, None, None));
     }
 

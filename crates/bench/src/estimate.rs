@@ -1,6 +1,14 @@
-//! Wall-time estimates for a plan, from measured training-loop speed (docs/benchmarks.md).
+//! Wall-time estimates for a plan, from measured training-loop speed (docs/benchmarks.md),
+//! scaled to this machine by a short measurement ([`calibrate`]): machines of one kind differ
+//! up to ~6x.
 
+use std::time::Instant;
+
+use tb_agents::AgentConfig;
 use tb_results::Plan;
+
+use crate::train::{max_action, LoopConfig, Silent, Trainer};
+use crate::BenchError;
 
 pub use tb_report::format::duration as fmt_duration;
 
@@ -35,19 +43,54 @@ const EVAL_STEP_COST: f64 = 1.0 / 30.0;
 
 /// Estimated seconds of a node's evaluations, with every episode at the env's step limit.
 fn eval_seconds(plan: &Plan, n: &tb_results::Node) -> f64 {
-    let limit = tb_envs::EnvConfig::default_for(&n.env.id).map_or(1000, |c| c.max_episode_steps());
+    let limit = tb_envs::registry::find(&n.env.id).map_or(1000, |e| e.max_episode_steps());
     let evals = tb_results::complete::eval_count(n.steps, plan.loop_config.eval_every);
     let steps = evals as f64 * plan.loop_config.eval_episodes as f64 * f64::from(limit);
     steps * EVAL_STEP_COST / steps_per_s(&n.algo, &n.env.id)
 }
 
 /// Estimated wall seconds for the whole plan with `jobs` parallel jobs, evaluations included
-/// (a lower bound that ignores waiting on parents).
-pub fn wall_seconds(plan: &Plan, jobs: usize) -> f64 {
+/// (a lower bound that ignores waiting on parents), on a machine `speed` times as fast as the
+/// reference table's (1 for the table; [`calibrate`] measures it).
+pub fn wall_seconds(plan: &Plan, jobs: usize, speed: f64) -> f64 {
     let total: f64 = plan
         .nodes
         .iter()
         .map(|n| n.steps as f64 / steps_per_s(&n.algo, &n.env.id) + eval_seconds(plan, n))
         .sum();
-    total / jobs.max(1) as f64
+    total / jobs.max(1) as f64 / speed
+}
+
+/// Full-loop env steps per second (env step + one training iteration) of `algo` at its default
+/// config on `env`, measured over `steps` steps after 1000 random start steps (not timed).
+pub fn measure_loop(algo: &str, env: &str, steps: u64, seed: u64) -> Result<f64, BenchError> {
+    let e = tb_envs::make(env, &[])?;
+    let max = max_action(e.as_ref())?;
+    let agent = AgentConfig::parse(algo, &Default::default())?.build(
+        e.observation_space().dim(),
+        &max,
+        seed,
+    )?;
+    let lc = LoopConfig {
+        eval_every: u64::MAX,
+        eval_episodes: 1,
+        checkpoint_every: u64::MAX,
+        ..LoopConfig::default()
+    };
+    let mut t = Trainer::new(e, tb_envs::make(env, &[])?, agent, seed, lc);
+    t.run(1000, &mut Silent)?;
+    let start = Instant::now();
+    t.run(1000 + steps, &mut Silent)?;
+    Ok(steps as f64 / start.elapsed().as_secs_f64())
+}
+
+/// The env and step count [`calibrate`] measures.
+pub const CALIBRATION: (&str, u64) = ("Hopper-v5", 300);
+
+/// This machine's speed against the reference table of [`steps_per_s`]: TD3 on Hopper-v5 over
+/// 300 steps (1-3 s) as (measured steps/s, factor to multiply the table's speeds by).
+pub fn calibrate() -> Result<(f64, f64), BenchError> {
+    let (env, steps) = CALIBRATION;
+    let measured = measure_loop("td3", env, steps, 0)?;
+    Ok((measured, measured / steps_per_s("td3", env)))
 }

@@ -38,6 +38,7 @@ pub mod shard;
 pub mod spec;
 mod spec_lines;
 pub mod train;
+mod transfer;
 pub mod watch;
 
 pub use error::BenchError;

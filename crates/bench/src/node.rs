@@ -6,11 +6,10 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use tb_agents::checkpoint::{load_agent, load_replay, REPLAY_FILE};
-use tb_agents::transfer::split_patterns;
-use tb_agents::{transfer_layers, Agent, TransferOptions};
+use tb_agents::{transfer_layers, Agent};
 use tb_envs::{make, Change};
 use tb_results::json::read_json;
-use tb_results::plan::{BufferMode, EnvRef, Node, OptimizerMode, TransferSpec, Watch};
+use tb_results::plan::{BufferMode, EnvRef, Node, TransferSpec, Watch};
 use tb_results::train_log::TrainRow;
 use tb_results::{Status, Store};
 
@@ -51,13 +50,28 @@ fn transfer_into(
     max: &[f64],
 ) -> Result<Box<dyn Agent>, BenchError> {
     let mut agent = agent_for(c, node, obs_dim, max)?;
-    let opts = TransferOptions {
-        layers: split_patterns(&t.layers),
-        targets: t.targets,
-        reset_optimizer: t.optimizer == OptimizerMode::Reset,
-    };
-    transfer_layers(source, agent.as_mut(), &opts)?;
+    transfer_layers(source, agent.as_mut(), &crate::transfer::options(t))?;
     Ok(agent)
+}
+
+/// A node's training and evaluation envs (its env with its changes), and the sizes its agent
+/// is built for.
+struct NodeEnvs {
+    env: Box<dyn tb_envs::Env>,
+    eval_env: Box<dyn tb_envs::Env>,
+    max: Vec<f64>,
+    obs_dim: usize,
+}
+
+impl NodeEnvs {
+    fn of(node: &Node) -> Result<Self, BenchError> {
+        let ch = changes(&node.env)?;
+        let env = make(&node.env.id, &ch)?;
+        let eval_env = make(&node.env.id, &ch)?;
+        let max = max_action(env.as_ref())?;
+        let obs_dim = env.observation_space().dim();
+        Ok(Self { env, eval_env, max, obs_dim })
+    }
 }
 
 /// A trainer for watched `node`: it continues the parent's final state (unless the node has a
@@ -69,11 +83,7 @@ fn watched_trainer(
     node: &Node,
     w: &Watch,
 ) -> Result<Trainer, BenchError> {
-    let ch = changes(&node.env)?;
-    let env = make(&node.env.id, &ch)?;
-    let eval_env = make(&node.env.id, &ch)?;
-    let max = max_action(env.as_ref())?;
-    let obs_dim = env.observation_space().dim();
+    let NodeEnvs { env, eval_env, max, obs_dim } = NodeEnvs::of(node)?;
     let agent = agent_for(c, node, obs_dim, &max)?;
     let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone());
     let own = store.checkpoint_dir(&node.id);
@@ -109,11 +119,7 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
     if let Some(w) = &node.watch {
         return watched_trainer(c, store, node, w);
     }
-    let ch = changes(&node.env)?;
-    let env = make(&node.env.id, &ch)?;
-    let eval_env = make(&node.env.id, &ch)?;
-    let max = max_action(env.as_ref())?;
-    let obs_dim = env.observation_space().dim();
+    let NodeEnvs { env, eval_env, max, obs_dim } = NodeEnvs::of(node)?;
     let mut kept_buffer = None;
     // A node with a transfer builds its agent by the transfer, the others from scratch.
     let agent = if let (Some(parent_id), Some(t)) = (&node.parent, &node.transfer_in) {

@@ -8,8 +8,7 @@ use std::collections::BTreeMap;
 
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
-use tb_agents::transfer::split_patterns;
-use tb_agents::{check_transfer, AgentConfig, TransferOptions};
+use tb_agents::{check_transfer, AgentConfig};
 use tb_results::plan::{
     DetectionPlan, EnvRef, Kind, Node, PhasePlan, Plan, Role, RunPlan, TransferSpec, Watch,
 };
@@ -38,6 +37,28 @@ impl Compiled {
             .iter()
             .find(|a| a.algorithm() == algo)
             .ok_or_else(|| BenchError::invalid(format!("the plan has no algorithm `{algo}`")))
+    }
+
+    /// What will run but is likely not what was meant, one line each: a phase no longer than
+    /// its algorithm's `start_steps` acts at random throughout and trains nothing.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        // A watched phase continues its parent's agent and step count (no new start steps);
+        // external algorithms (trained from Python) bring their own schedule.
+        for n in self.plan.nodes.iter().filter(|n| n.watch.is_none()) {
+            let Ok(agent) = self.agent(&n.algo) else { continue };
+            let start = agent.common().start_steps;
+            if n.steps <= start {
+                let w = format!(
+                    "a {} phase of {} steps on {} is no longer than its start_steps ({start}): it acts at random throughout and trains nothing (lower start_steps, or give it more steps)",
+                    n.algo, n.steps, n.env.id
+                );
+                if !out.contains(&w) {
+                    out.push(w);
+                }
+            }
+        }
+        out
     }
 }
 
@@ -371,12 +392,14 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
     }
     let nodes: Vec<Node> = b.order.iter().map(|id| b.nodes[id].clone()).collect();
     check_bounds(&nodes, &b.runs, &b.loop_config, scale)?;
+    check_claim_conditions(&spec.claims, &b.runs)?;
     let mut plan = Plan {
         name: spec.name.clone(),
         hash: String::new(),
         scale,
         loop_config: b.loop_config,
         report: spec.report.clone(),
+        claims: spec.claims.clone(),
         agent_defaults: spec
             .agents
             .iter()
@@ -389,11 +412,12 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
         runs: b.runs,
         nodes,
     };
-    // The hash identifies what is trained: the report's settings, the agents' defaults and the
-    // loop's diagnostics settings can change without refusing the folder.
+    // The hash identifies what is trained: the report's settings, the claims, the agents'
+    // defaults and the loop's diagnostics settings can change without refusing the folder.
     let mut identity = serde_json::to_value(&plan).expect("serialises");
     if let Some(o) = identity.as_object_mut() {
         o.remove("report");
+        o.remove("claims");
         o.remove("agent_defaults");
         o.insert("loop_config".into(), plan.loop_config.training_key());
     }
@@ -401,6 +425,42 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
     let compiled = Compiled { plan, agents: b.agents };
     check_transfers(&compiled)?;
     Ok(compiled)
+}
+
+/// Every claim's condition is one the plan has (the conditions are named by the plan, e.g.
+/// `pole.mass*=3`); a claim without one needs an experiment with a single judged condition.
+fn check_claim_conditions(
+    claims: &[tb_results::Claim],
+    runs: &[RunPlan],
+) -> Result<(), BenchError> {
+    let mut problems = Vec::new();
+    for (i, claim) in claims.iter().enumerate() {
+        let mut conditions: Vec<&str> = Vec::new();
+        for r in
+            runs.iter().filter(|r| r.experiment == claim.experiment && r.role != Role::Reference)
+        {
+            if !conditions.contains(&r.condition.as_str()) {
+                conditions.push(&r.condition);
+            }
+        }
+        let valid = conditions.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(", ");
+        match &claim.condition {
+            Some(c) if !conditions.contains(&c.as_str()) => problems.push(format!(
+                "`claim[{i}].condition`: `{c}` is not a condition of experiment `{}`; valid: {valid}",
+                claim.experiment
+            )),
+            None if conditions.len() != 1 => problems.push(format!(
+                "`claim[{i}].condition`: missing; experiment `{}` has these conditions: {valid}",
+                claim.experiment
+            )),
+            _ => {}
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(BenchError::invalid(problems.join("\n")))
+    }
 }
 
 /// Every scaled phase within [`limits::MAX_STEPS`], the plan within [`limits::MAX_NODES`]
@@ -528,12 +588,8 @@ fn check_transfers(c: &Compiled) -> Result<(), BenchError> {
         let (config, narrowed) = narrow(c.agent(&node.algo)?, &[*so, *d_o, sm.len(), dm.len()])?;
         let source = config.build(*so, sm, 0)?;
         let dest = config.build(*d_o, dm, 0)?;
-        let opts = TransferOptions {
-            layers: split_patterns(&t.layers),
-            targets: t.targets,
-            reset_optimizer: true,
-        };
-        if let Err(e) = check_transfer(source.as_ref(), dest.as_ref(), &opts) {
+        if let Err(e) = check_transfer(source.as_ref(), dest.as_ref(), &crate::transfer::options(t))
+        {
             let run = node.runs.first().map_or("", String::as_str);
             problems.push(format!(
                 "run `{run}`: transfer `{}` from {} to {} ({}): {e}{narrowed}",

@@ -587,6 +587,7 @@ mod tests {
             scale: 1.0,
             loop_config: Default::default(),
             report: Default::default(),
+            claims: Vec::new(),
             agent_defaults: Default::default(),
             external: vec![],
             runs: vec![],

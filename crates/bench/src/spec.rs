@@ -15,6 +15,7 @@ use tb_results::settings::{LOOP_FIELDS, METRICS_FIELDS};
 use crate::limits;
 use crate::spec_lines::Lines;
 
+mod claims;
 mod detect;
 use crate::BenchError;
 pub use detect::{DetectChange, DETECTORS};
@@ -122,6 +123,8 @@ pub struct Spec {
     pub experiments: Vec<Experiment>,
     /// Metric options of the report (`[report]`).
     pub report: MetricsConfig,
+    /// What the report is to judge (`[[claim]]`).
+    pub claims: Vec<tb_results::Claim>,
 }
 
 /// Collects problems while walking the document.
@@ -406,6 +409,7 @@ const TOP_KEYS: &[&str] = &[
     "loop",
     "report",
     "experiment",
+    "claim",
 ];
 
 impl Spec {
@@ -526,8 +530,14 @@ impl Spec {
             }
             Some(_) => c.problem("experiment", "expected [[experiment]] tables"),
         }
+        let algorithms: Vec<String> = agents
+            .iter()
+            .map(|a| a.algorithm().to_string())
+            .chain(external.iter().cloned())
+            .collect();
+        let claims = claims::parse(&mut c, doc.get("claim"), &experiments, &algorithms);
         if c.problems.is_empty() {
-            Ok(Spec { name, agents, external, seeds, loop_config, experiments, report })
+            Ok(Spec { name, agents, external, seeds, loop_config, experiments, report, claims })
         } else {
             c.problems.sort_by_key(|(l, _)| *l);
             Err(c.problems.into_iter().map(|(l, m)| format!("{l}: {m}")).collect())

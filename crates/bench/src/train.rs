@@ -130,6 +130,34 @@ pub fn max_action(env: &dyn Env) -> Result<Vec<f64>, BenchError> {
     Ok(a.high.clone())
 }
 
+/// `episodes` episodes of `agent`'s policy without exploration noise on `env`, as every
+/// evaluation runs them: the first reset with `seed`, the others continuing its stream. Returns
+/// each episode's return and length.
+pub fn evaluate_policy(
+    agent: &mut dyn Agent,
+    env: &mut dyn Env,
+    episodes: usize,
+    seed: u64,
+) -> (Vec<f64>, Vec<u32>) {
+    let (mut returns, mut lengths) = (Vec::with_capacity(episodes), Vec::with_capacity(episodes));
+    for i in 0..episodes {
+        let mut obs = env.reset((i == 0).then_some(seed));
+        let (mut ret, mut len) = (0.0, 0u32);
+        loop {
+            let s = env.step(&agent.select_action(&obs));
+            ret += s.reward;
+            len += 1;
+            obs = s.obs;
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+        returns.push(ret);
+        lengths.push(len);
+    }
+    (returns, lengths)
+}
+
 impl Trainer {
     /// Starts a phase: resets `env` with `seed`, with an empty buffer sized for the agent.
     pub fn new(
@@ -168,25 +196,14 @@ impl Trainer {
 
     /// Runs `eval_episodes` episodes of the deterministic policy on the evaluation env.
     pub fn evaluate(&mut self) -> Eval {
-        let mut eval =
-            Eval { phase_step: self.state.phase_step, returns: Vec::new(), lengths: Vec::new() };
-        for i in 0..self.config.eval_episodes {
-            let seed = (i == 0).then_some(self.seed + self.config.eval_seed_offset);
-            let mut obs = self.eval_env.reset(seed);
-            let (mut ret, mut len) = (0.0, 0u32);
-            loop {
-                let s = self.eval_env.step(&self.agent.select_action(&obs));
-                ret += s.reward;
-                len += 1;
-                obs = s.obs;
-                if s.terminated || s.truncated {
-                    break;
-                }
-            }
-            eval.returns.push(ret);
-            eval.lengths.push(len);
-        }
-        eval
+        let seed = self.seed + self.config.eval_seed_offset;
+        let (returns, lengths) = evaluate_policy(
+            self.agent.as_mut(),
+            self.eval_env.as_mut(),
+            self.config.eval_episodes,
+            seed,
+        );
+        Eval { phase_step: self.state.phase_step, returns, lengths }
     }
 
     fn record_eval(&mut self, observer: &mut dyn Observer) -> Result<(), BenchError> {

@@ -160,7 +160,7 @@ fn suite_presets_plan_every_env_and_all_three_algorithms() {
     assert_eq!(dynamics.nodes.len(), 8 * 3 * 3 * (1 + 2));
     let envs: std::collections::BTreeSet<&str> =
         dynamics.nodes.iter().map(|n| n.env.id.as_str()).collect();
-    assert_eq!(envs.len(), tb_envs::ENV_IDS.len());
+    assert_eq!(envs.len(), tb_envs::env_ids().len());
     // 3 pairs x 3 algorithms x 3 seeds, each with its baseline.
     let multitask = compile(&spec("multitask.toml"), 1.0).unwrap().plan;
     assert_eq!(multitask.runs.len(), 3 * 3 * 3 * 2);

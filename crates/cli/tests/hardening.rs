@@ -211,6 +211,25 @@ fn a_failed_or_killed_merge_leaves_nothing_that_reads_as_valid() {
 fn export_never_overwrites_the_folders_own_files_and_a_swapped_plan_is_noted() {
     let d = tmp("export");
     assert!(tiny_run(&d, "out").status.success());
+    // The training before the change is shared by each seed's changed conditions: its rows
+    // are listed under each, and marked `duplicate` under every run after the first.
+    let o = run_cmd(&["export", "out", "-o", "rows.csv"], &d);
+    assert!(stderr(&o).contains("marked `duplicate`"), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(d.join("rows.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",return,length,node,duplicate"));
+    let mut first_run: std::collections::HashMap<String, String> = Default::default();
+    let mut repeats = 0;
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (run, phase, node, dup) = (f[0], f[5], f[13], f[14]);
+        let first = first_run.entry(node.to_string()).or_insert_with(|| run.to_string());
+        assert_eq!(dup == "true", first != run, "{line}");
+        if dup == "true" {
+            assert_eq!(phase, "pre", "only the shared phase repeats: {line}");
+            repeats += 1;
+        }
+    }
+    assert!(repeats > 0, "fig4a's pre-change phase is shared");
     let plan = std::fs::read(d.join("out/plan.json")).unwrap();
     let o = run_cmd(&["export", "out", "-o", "out/plan.json"], &d);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));

@@ -111,6 +111,12 @@ fn plan_refuses_transfers_that_cannot_be_made_before_training() {
     // l2 is 16x16 whatever the env.
     let ok = bin().arg("plan").arg(spec(&dir, "l2")).output().unwrap();
     assert!(ok.status.success(), "{}", stderr(&ok));
+    // The estimate is scaled to this machine by a short measurement, unless told not to.
+    let text = String::from_utf8_lossy(&ok.stdout).into_owned();
+    assert!(text.contains("this machine trains TD3 on Hopper-v5 at"), "{text}");
+    let fixed = bin().arg("plan").arg(spec(&dir, "l2")).arg("--no-calibrate").output().unwrap();
+    let text = String::from_utf8_lossy(&fixed.stdout).into_owned();
+    assert!(text.contains("at docs/benchmarks.md's reference speed (--no-calibrate)"), "{text}");
 }
 
 #[test]

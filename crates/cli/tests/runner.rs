@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::bin;
+use common::{bin, root};
 
 fn tmp(name: &str) -> PathBuf {
     common::tmp_dir("runner", name)
@@ -166,6 +166,16 @@ fn divergence_stops_only_its_own_run() {
     assert_eq!(manifest("mt.transfer.ddpg.s0")["status"], "done");
     let evals = std::fs::read_to_string(out_dir.join("runs/mt.baseline.td3.s0/evals.csv")).unwrap();
     assert!(evals.lines().count() >= 3, "evaluations before the divergence are kept:\n{evals}");
+    // The report reads the step from the node's status, not from the error's words.
+    let step = serde_json::from_str::<serde_json::Value>(
+        &std::fs::read_to_string(out_dir.join("runs/mt.baseline.td3.s0/manifest.json")).unwrap(),
+    )
+    .unwrap()["phases"][0]["phase_step"]
+        .as_u64()
+        .unwrap();
+    let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    let row = md.lines().find(|l| l.starts_with("| `mt.baseline.td3.s0` |")).unwrap();
+    assert!(row.contains(&format!("| diverged in baseline at step {step} |")), "{row}");
 }
 
 #[test]
@@ -217,6 +227,8 @@ fn train_writes_evals_and_checkpoints_and_report_redraws() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("final evaluation at step 600"), "{text}");
+    assert!(text.contains("over 2 episodes (done)"), "the status in words: {text}");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning:"), "600 > 100 start steps");
     let evals = std::fs::read_to_string(out_dir.join("evals.csv")).unwrap();
     assert!(evals.starts_with("run,algorithm,seed,experiment,condition,phase,env,changes,phase_step,global_step,episode,return,length"));
     assert_eq!(
@@ -232,6 +244,73 @@ fn train_writes_evals_and_checkpoints_and_report_redraws() {
     let again = bin().args(args).arg(&out_dir).output().unwrap();
     assert!(again.status.success());
     assert_eq!(std::fs::read_to_string(out_dir.join("evals.csv")).unwrap(), evals);
+    // `evaluate` rebuilds the agent from its final checkpoint alone and, with the run's own
+    // evaluation seed (3 + 100) and its 2 episodes, gives the last recorded evaluation back.
+    let ev = bin().arg("evaluate").arg(&out_dir).args(["--episodes", "2", "--json"]).output();
+    let ev = ev.unwrap();
+    assert!(ev.status.success(), "{}", String::from_utf8_lossy(&ev.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    let recorded: Vec<f64> = evals
+        .lines()
+        .filter(|l| l.contains(",pole.mass*=2,600,600,"))
+        .map(|l| l.split(',').nth(11).unwrap().parse().unwrap())
+        .collect();
+    let got: Vec<f64> =
+        v["episodes"].as_array().unwrap().iter().map(|e| e["return"].as_f64().unwrap()).collect();
+    assert_eq!((got, v["seed"].as_u64()), (recorded, Some(103)), "{v}");
+    assert_eq!(v["changes"], serde_json::json!(["pole.mass*=2"]), "the phase's own changes");
+    // Any other changes, one CSV row per episode.
+    let csv = dir.join("ev.csv");
+    let ev = bin()
+        .arg("evaluate")
+        .arg(&out_dir)
+        .args(["--episodes", "3", "--change", "pole.mass*=4", "--csv"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&ev.stdout);
+    assert!(text.contains("on InvertedPendulum-v5[pole.mass*=4], seed 103"), "{text}");
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    assert!(rows.starts_with("episode,return,length\n") && rows.lines().count() == 4, "{rows}");
+    // An env of other sizes, and a folder without checkpoints, are clear errors.
+    let ev = bin().arg("evaluate").arg(&out_dir).args(["--env", "Hopper-v5"]).output().unwrap();
+    let err = String::from_utf8_lossy(&ev.stderr);
+    assert!(
+        err.contains("acts on observations of 4 and 1 action(s); Hopper-v5 has 11 and 3"),
+        "{err}"
+    );
+    let ev = bin()
+        .arg("evaluate")
+        .arg(root().join("reproduction/fig4a"))
+        .args(["--run", "pole_mass.pole.mass_x2.5.td3.s0", "--phase", "pre"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&ev.stderr);
+    assert!(!ev.status.success() && err.contains("has no checkpoint"), "{err}");
+    // Other settings into the same folder: refused, naming what differs.
+    let mut other: Vec<&str> = args.to_vec();
+    other[12] = "hidden=[16, 16]";
+    let refused = bin().args(&other).arg(&out_dir).output().unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success()
+            && err.contains(
+                "holds a `train` run with other settings (hidden [32,32] there, [16,16] now)"
+            ),
+        "{err}"
+    );
+    // A phase no longer than start_steps trains nothing: said before training.
+    let short = bin()
+        .args(["train", "--env", "InvertedPendulum-v5", "--algo", "sac", "--steps", "300"])
+        .args(["--set", "loop.eval_every=300", "--set", "loop.eval_episodes=1", "--quiet", "--out"])
+        .arg(dir.join("short"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&short.stderr);
+    assert!(
+        short.status.success() && err.contains("warning: a sac phase of 300 steps on InvertedPendulum-v5 is no longer than its start_steps (5000): it acts at random throughout and trains nothing"),
+        "{err}"
+    );
     // Bad input is refused before training.
     let bad = bin()
         .args(["train", "--env", "InvertedPendulum-v5", "--algo", "ppo", "--steps", "10", "--out"])

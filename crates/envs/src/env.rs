@@ -110,8 +110,8 @@ pub trait Env: Send {
     fn state(&self) -> EnvState;
     /// Restores a state taken with [`Env::state`] from an env of the same id and changes.
     fn set_state(&mut self, state: &EnvState) -> Result<(), EnvError>;
-    /// The compiled physics model (after dynamics changes).
-    fn model(&self) -> &mujoco_rs::prelude::MjModel;
+    /// Seconds of simulated time per step (Gymnasium's `dt`).
+    fn dt(&self) -> f64;
     /// Episode step limit (1000 for the v5 envs).
     fn max_episode_steps(&self) -> u32;
 }

@@ -3,8 +3,8 @@
 /// Everything that can go wrong when making or driving an env.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum EnvError {
-    /// The env id is not one of [`crate::ENV_IDS`].
-    #[error("unknown env `{id}`; valid envs: {}", crate::ENV_IDS.join(", "))]
+    /// The env id is not registered (see [`crate::registry`]).
+    #[error("unknown env `{id}`; valid envs: {}", crate::env_ids().join(", "))]
     UnknownEnv {
         /// The id as given.
         id: String,
@@ -18,6 +18,14 @@ pub enum EnvError {
         problems: Vec<String>,
         /// The env's parameters with their defaults.
         valid: String,
+    },
+    /// Constructor arguments that the env does not take, or of the wrong type.
+    #[error("{env}: {message}")]
+    Arguments {
+        /// The env.
+        env: String,
+        /// What is wrong, with the valid arguments.
+        message: String,
     },
     /// A state of the wrong shape was given to the env.
     #[error("{env}: state has the wrong shape: expected {expected}, got {got}")]

@@ -27,16 +27,16 @@ pub mod envs;
 mod error;
 pub mod model;
 mod mujoco_env;
-mod noise;
+pub mod noise;
 mod numpy;
+pub mod registry;
 mod rng;
 pub mod sim;
 
-use std::path::PathBuf;
+pub use mujoco_rs::prelude::MjModel;
+pub use rand_chacha::ChaCha8Rng;
 
-use serde::{Deserialize, Serialize};
-
-pub use changes::{Change, Op, Param, Target};
+pub use changes::{Change, Op, Param, ParamKind, Segment, Target};
 pub use env::{BoxSpace, Env, EnvState, RngState, Step};
 pub use envs::ant::AntConfig;
 pub use envs::half_cheetah::HalfCheetahConfig;
@@ -48,121 +48,11 @@ pub use envs::swimmer::SwimmerConfig;
 pub use envs::walker2d::Walker2dConfig;
 pub use error::EnvError;
 pub use mujoco_env::{MujocoEnv, Task, MAX_EPISODE_STEPS};
+pub use registry::{register, EnvConfig};
 
-/// The env ids this crate provides.
-pub const ENV_IDS: [&str; 8] = [
-    "InvertedPendulum-v5",
-    "InvertedDoublePendulum-v5",
-    "Hopper-v5",
-    "Walker2d-v5",
-    "HalfCheetah-v5",
-    "Ant-v5",
-    "Swimmer-v5",
-    "Reacher-v5",
-];
-
-/// The constructor options of one env (Gymnasium's keyword arguments), tagged by env id.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "env", deny_unknown_fields)]
-pub enum EnvConfig {
-    /// InvertedPendulum-v5.
-    #[serde(rename = "InvertedPendulum-v5")]
-    InvertedPendulum(InvertedPendulumConfig),
-    /// InvertedDoublePendulum-v5.
-    #[serde(rename = "InvertedDoublePendulum-v5")]
-    InvertedDoublePendulum(InvertedDoublePendulumConfig),
-    /// Hopper-v5.
-    #[serde(rename = "Hopper-v5")]
-    Hopper(HopperConfig),
-    /// Walker2d-v5.
-    #[serde(rename = "Walker2d-v5")]
-    Walker2d(Walker2dConfig),
-    /// HalfCheetah-v5.
-    #[serde(rename = "HalfCheetah-v5")]
-    HalfCheetah(HalfCheetahConfig),
-    /// Ant-v5.
-    #[serde(rename = "Ant-v5")]
-    Ant(AntConfig),
-    /// Swimmer-v5.
-    #[serde(rename = "Swimmer-v5")]
-    Swimmer(SwimmerConfig),
-    /// Reacher-v5.
-    #[serde(rename = "Reacher-v5")]
-    Reacher(ReacherConfig),
-}
-
-impl EnvConfig {
-    /// Gymnasium's defaults for env `id`.
-    pub fn default_for(id: &str) -> Result<Self, EnvError> {
-        Ok(match id {
-            "InvertedPendulum-v5" => Self::InvertedPendulum(Default::default()),
-            "InvertedDoublePendulum-v5" => Self::InvertedDoublePendulum(Default::default()),
-            "Hopper-v5" => Self::Hopper(Default::default()),
-            "Walker2d-v5" => Self::Walker2d(Default::default()),
-            "HalfCheetah-v5" => Self::HalfCheetah(Default::default()),
-            "Ant-v5" => Self::Ant(Default::default()),
-            "Swimmer-v5" => Self::Swimmer(Default::default()),
-            "Reacher-v5" => Self::Reacher(Default::default()),
-            _ => return Err(EnvError::UnknownEnv { id: id.to_string() }),
-        })
-    }
-
-    /// The env id.
-    pub fn id(&self) -> &'static str {
-        match self {
-            Self::InvertedPendulum(c) => c.id(),
-            Self::InvertedDoublePendulum(c) => c.id(),
-            Self::Hopper(c) => c.id(),
-            Self::Walker2d(c) => c.id(),
-            Self::HalfCheetah(c) => c.id(),
-            Self::Ant(c) => c.id(),
-            Self::Swimmer(c) => c.id(),
-            Self::Reacher(c) => c.id(),
-        }
-    }
-
-    /// The env's task (its Gymnasium logic), without a model.
-    fn task(&self) -> &dyn Task {
-        match self {
-            Self::InvertedPendulum(c) => c,
-            Self::InvertedDoublePendulum(c) => c,
-            Self::Hopper(c) => c,
-            Self::Walker2d(c) => c,
-            Self::HalfCheetah(c) => c,
-            Self::Ant(c) => c,
-            Self::Swimmer(c) => c,
-            Self::Reacher(c) => c,
-        }
-    }
-
-    /// The episode step limit of Gymnasium's registration (1000; Reacher 50).
-    pub fn max_episode_steps(&self) -> u32 {
-        self.task().max_episode_steps()
-    }
-
-    /// MuJoCo steps per env step.
-    pub fn frame_skip(&self) -> usize {
-        self.task().frame_skip()
-    }
-
-    /// Gymnasium's model file for this env.
-    pub fn xml_file(&self) -> &'static str {
-        match self {
-            Self::InvertedPendulum(_) => "inverted_pendulum.xml",
-            Self::InvertedDoublePendulum(_) => "inverted_double_pendulum.xml",
-            Self::Hopper(_) => "hopper.xml",
-            Self::Walker2d(_) => "walker2d_v5.xml",
-            Self::HalfCheetah(_) => "half_cheetah.xml",
-            Self::Ant(_) => "ant.xml",
-            Self::Swimmer(_) => "swimmer.xml",
-            Self::Reacher(_) => "reacher.xml",
-        }
-    }
-
-    /// Full path of the model file.
-    pub fn xml_path(&self) -> PathBuf {
-        model::assets_dir().join(self.xml_file())
-    }
+/// The ids of every registered env, built-ins first (see [`registry`]).
+pub fn env_ids() -> Vec<&'static str> {
+    registry::ids()
 }
 
 /// Makes env `id` with Gymnasium's default options and `changes` applied to its model.
@@ -172,8 +62,26 @@ pub fn make(id: &str, changes: &[Change]) -> Result<Box<dyn Env>, EnvError> {
 
 /// Checks that env `id` exists and that `changes` are valid for it, without calling MuJoCo.
 pub fn validate(id: &str, changes: &[Change]) -> Result<(), EnvError> {
-    let config = EnvConfig::default_for(id)?;
-    model::read_and_validate(id, &config.xml_path(), changes).map(|_| ())
+    model::read_and_validate(id, &registry::find(id)?.model_path(), changes).map(|_| ())
+}
+
+/// The compiled MuJoCo model of env `id` with `changes` applied.
+pub fn compile_model(id: &str, changes: &[Change]) -> Result<MjModel, EnvError> {
+    model::compile(id, &registry::find(id)?.model_path(), changes)
+}
+
+/// Each named parameter of env `id` with its value once `changes` are applied (the defaults
+/// without changes), as `transfer-bench envs` lists them.
+pub fn parameters(id: &str, changes: &[Change]) -> Result<Vec<(Param, f64)>, EnvError> {
+    let m = compile_model(id, changes)?;
+    Ok(registry::find(id)?
+        .params()
+        .into_iter()
+        .map(|p| {
+            let v = p.current(&m);
+            (p, v)
+        })
+        .collect())
 }
 
 /// Steps with a zero action before [`check_physics`] accepts a model.
@@ -226,15 +134,6 @@ pub fn non_finite(obs: &[f64], reward: f64) -> Option<String> {
 
 /// Makes an env from its options and `changes`.
 pub fn make_with(config: &EnvConfig, changes: &[Change]) -> Result<Box<dyn Env>, EnvError> {
-    let m = model::compile(config.id(), &config.xml_path(), changes)?;
-    Ok(match config.clone() {
-        EnvConfig::InvertedPendulum(c) => Box::new(MujocoEnv::new(c, m)),
-        EnvConfig::InvertedDoublePendulum(c) => Box::new(MujocoEnv::new(c, m)),
-        EnvConfig::Hopper(c) => Box::new(MujocoEnv::new(c, m)),
-        EnvConfig::Walker2d(c) => Box::new(MujocoEnv::new(c, m)),
-        EnvConfig::HalfCheetah(c) => Box::new(MujocoEnv::new(c, m)),
-        EnvConfig::Ant(c) => Box::new(MujocoEnv::new(c, m)),
-        EnvConfig::Swimmer(c) => Box::new(MujocoEnv::new(c, m)),
-        EnvConfig::Reacher(c) => Box::new(MujocoEnv::new(c, m)),
-    })
+    let m = model::compile(config.id(), &config.model_path(), changes)?;
+    Ok(config.build(m))
 }

@@ -1,9 +1,15 @@
 //! [`MujocoEnv`]: one generic env built from a [`Task`] (observation, reward, termination,
-//! reset noise) and a compiled model. Each Gymnasium env is a `Task` in its own file.
+//! reset noise, and its registration: id, model file, time limit, parameters) and a compiled
+//! model. Each Gymnasium env is a `Task` in its own file, listed once in [`crate::registry`].
+
+use std::fmt::Debug;
 
 use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 
+use crate::changes::Param;
 use crate::env::{BoxSpace, Env, EnvState, Step};
 use crate::sim::Sim;
 use crate::{rng, EnvError};
@@ -11,10 +17,21 @@ use crate::{rng, EnvError};
 /// Gymnasium's `max_episode_steps` for every v5 env here but Reacher (50).
 pub const MAX_EPISODE_STEPS: u32 = 1000;
 
-/// What distinguishes one Gymnasium MuJoCo env from another.
-pub trait Task: Send + 'static {
+/// What distinguishes one Gymnasium MuJoCo env from another. The implementing type is the
+/// env's constructor options (Gymnasium's keyword arguments), a serde struct with
+/// `#[serde(default)]`, so that arguments left out keep their defaults.
+pub trait Task:
+    Clone + Debug + Default + PartialEq + Serialize + DeserializeOwned + Send + Sync + 'static
+{
     /// Gymnasium id, e.g. `Hopper-v5`.
-    fn id(&self) -> &'static str;
+    const ID: &'static str;
+    /// The MJCF model file: relative to [`crate::model::assets_dir`] (Gymnasium's assets), or
+    /// an absolute path.
+    const MODEL_FILE: &'static str;
+    /// The time limit `gym.make` wraps the env in (`max_episode_steps` of its registration).
+    const MAX_EPISODE_STEPS: u32 = MAX_EPISODE_STEPS;
+    /// The named parameters that changes may target (`pole.mass`), with what each edits.
+    fn params() -> Vec<Param>;
     /// MuJoCo steps per env step.
     fn frame_skip(&self) -> usize;
     /// Observation size for `model`.
@@ -25,10 +42,6 @@ pub trait Task: Send + 'static {
     fn reset_state(&self, sim: &Sim, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>);
     /// Applies `action` (calls [`Sim::do_simulation`]) and returns reward and `terminated`.
     fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool);
-    /// The time limit `gym.make` wraps the env in (`max_episode_steps` of its registration).
-    fn max_episode_steps(&self) -> u32 {
-        MAX_EPISODE_STEPS
-    }
 }
 
 /// A Gymnasium-v5 MuJoCo env with the 1000-step time limit of `gym.make`.
@@ -70,11 +83,16 @@ impl<T: Task> MujocoEnv<T> {
     pub fn task(&self) -> &T {
         &self.task
     }
+
+    /// The compiled physics model (after dynamics changes).
+    pub fn model(&self) -> &MjModel {
+        self.sim.model()
+    }
 }
 
 impl<T: Task> Env for MujocoEnv<T> {
     fn id(&self) -> &str {
-        self.task.id()
+        T::ID
     }
 
     fn observation_space(&self) -> &BoxSpace {
@@ -102,7 +120,7 @@ impl<T: Task> Env for MujocoEnv<T> {
             action.len(),
             self.action_space.dim(),
             "{}: action has {} values, the action space {}",
-            self.task.id(),
+            T::ID,
             action.len(),
             self.action_space.dim()
         );
@@ -113,7 +131,7 @@ impl<T: Task> Env for MujocoEnv<T> {
             obs: self.obs.clone(),
             reward,
             terminated,
-            truncated: self.elapsed_steps >= self.task.max_episode_steps(),
+            truncated: self.elapsed_steps >= T::MAX_EPISODE_STEPS,
         }
     }
 
@@ -121,7 +139,7 @@ impl<T: Task> Env for MujocoEnv<T> {
         let (nq, nv) = (self.sim.init_qpos.len(), self.sim.init_qvel.len());
         if qpos.len() != nq || qvel.len() != nv {
             return Err(EnvError::StateShape {
-                env: self.task.id().to_string(),
+                env: T::ID.to_string(),
                 expected: format!("qpos {nq}, qvel {nv}"),
                 got: format!("qpos {}, qvel {}", qpos.len(), qvel.len()),
             });
@@ -153,7 +171,7 @@ impl<T: Task> Env for MujocoEnv<T> {
         let xpos_ok = state.xpos.is_empty() || state.xpos.len() == 3 * d.xpos().len();
         if shapes != got || state.qacc_warmstart.len() != shapes.1 || !xpos_ok {
             return Err(EnvError::StateShape {
-                env: self.task.id().to_string(),
+                env: T::ID.to_string(),
                 expected: format!("qpos/qvel/act/obs {shapes:?}"),
                 got: format!("{got:?}"),
             });
@@ -178,11 +196,11 @@ impl<T: Task> Env for MujocoEnv<T> {
         Ok(())
     }
 
-    fn model(&self) -> &MjModel {
-        self.sim.model()
+    fn dt(&self) -> f64 {
+        self.sim.dt()
     }
 
     fn max_episode_steps(&self) -> u32 {
-        self.task.max_episode_steps()
+        T::MAX_EPISODE_STEPS
     }
 }

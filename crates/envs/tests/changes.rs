@@ -2,14 +2,14 @@
 //! generic form, canonical forms.
 
 use mujoco_rs::prelude::{MjModel, MjtObjBase};
-use tb_envs::{make, Change, Env};
+use tb_envs::{compile_model, make, Change};
 
 fn changes(texts: &[&str]) -> Vec<Change> {
     texts.iter().map(|t| t.parse().unwrap()).collect()
 }
 
-fn env_with(id: &str, texts: &[&str]) -> Box<dyn Env> {
-    make(id, &changes(texts)).unwrap()
+fn model_with(id: &str, texts: &[&str]) -> MjModel {
+    compile_model(id, &changes(texts)).unwrap()
 }
 
 fn gid(m: &MjModel, name: &str) -> usize {
@@ -73,9 +73,11 @@ fn errors_list_every_problem_and_the_valid_parameters() {
 
 #[test]
 fn pole_mass_scales_mass_and_inertia_of_that_body_only() {
-    let (a, b) =
-        (env_with("InvertedPendulum-v5", &[]), env_with("InvertedPendulum-v5", &["pole.mass*=3"]));
-    let (m0, m1) = (a.model(), b.model());
+    let (a, b) = (
+        model_with("InvertedPendulum-v5", &[]),
+        model_with("InvertedPendulum-v5", &["pole.mass*=3"]),
+    );
+    let (m0, m1) = (&a, &b);
     let pole = bid(m0, "pole");
     for i in 0..m0.body_mass().len() {
         let k = if i == pole { 3.0 } else { 1.0 };
@@ -94,19 +96,19 @@ fn pole_mass_scales_mass_and_inertia_of_that_body_only() {
 
 #[test]
 fn mass_set_and_add_reach_the_target() {
-    let b = env_with("Hopper-v5", &["torso.mass=5", "foot.mass+=1"]);
-    let a = env_with("Hopper-v5", &[]);
-    let m = b.model();
+    let b = model_with("Hopper-v5", &["torso.mass=5", "foot.mass+=1"]);
+    let a = model_with("Hopper-v5", &[]);
+    let m = &b;
     assert!((m.body_mass()[bid(m, "torso")] - 5.0).abs() < 1e-12);
-    let foot0 = a.model().body_mass()[bid(m, "foot")];
+    let foot0 = a.body_mass()[bid(m, "foot")];
     assert!((m.body_mass()[bid(m, "foot")] - (foot0 + 1.0)).abs() < 1e-12);
 }
 
 #[test]
 fn foot_length_keeps_the_heel_fixed() {
     for k in [0.875, 0.75, 0.5] {
-        let e = env_with("Hopper-v5", &[&format!("foot.length*={k}")]);
-        let m = e.model();
+        let e = model_with("Hopper-v5", &[&format!("foot.length*={k}")]);
+        let m = &e;
         let g = gid(m, "foot_geom");
         let (h, x) = (m.geom_size()[g][1], m.geom_pos()[g][0]);
         assert!((h - 0.195 * k).abs() < 1e-15);
@@ -117,8 +119,8 @@ fn foot_length_keeps_the_heel_fixed() {
 
 #[test]
 fn thigh_length_moves_what_hangs_below() {
-    let (a, b) = (env_with("Hopper-v5", &[]), env_with("Hopper-v5", &["thigh.length*=1.2"]));
-    let (m0, m1) = (a.model(), b.model());
+    let (a, b) = (model_with("Hopper-v5", &[]), model_with("Hopper-v5", &["thigh.length*=1.2"]));
+    let (m0, m1) = (&a, &b);
     let leg = bid(m0, "leg");
     let dz = m1.body_pos()[leg][2] - m0.body_pos()[leg][2];
     assert!((dz - (-2.0 * 0.225 * 0.2)).abs() < 1e-12, "leg moved by {dz}");
@@ -132,26 +134,26 @@ fn thigh_length_moves_what_hangs_below() {
 #[test]
 fn pole_length_moves_the_second_pole_and_tip() {
     let (a, b) = (
-        env_with("InvertedDoublePendulum-v5", &[]),
-        env_with("InvertedDoublePendulum-v5", &["pole2.length*=2"]),
+        model_with("InvertedDoublePendulum-v5", &[]),
+        model_with("InvertedDoublePendulum-v5", &["pole2.length*=2"]),
     );
-    let (m0, m1) = (a.model(), b.model());
+    let (m0, m1) = (&a, &b);
     assert!((m1.site_pos()[0][2] - 2.0 * m0.site_pos()[0][2]).abs() < 1e-12);
 }
 
 #[test]
 fn generic_form_writes_exactly_one_attribute() {
     let (a, b) =
-        (env_with("Hopper-v5", &[]), env_with("Hopper-v5", &["geom:foot_geom.size[1]*=0.5"]));
-    let (m0, m1) = (a.model(), b.model());
+        (model_with("Hopper-v5", &[]), model_with("Hopper-v5", &["geom:foot_geom.size[1]*=0.5"]));
+    let (m0, m1) = (&a, &b);
     let g = gid(m0, "foot_geom");
     assert_eq!(m1.geom_size()[g][1], m0.geom_size()[g][1] * 0.5);
     assert_eq!(m1.geom_pos()[g], m0.geom_pos()[g], "the generic form does not move the geom");
-    let c = env_with(
+    let c = model_with(
         "Walker2d-v5",
         &["actuator:thigh_joint.gear[0]*=2", "joint:leg_joint.damping=3", "option.gravity[2]=-4.9"],
     );
-    let m = c.model();
+    let m = &c;
     assert_eq!(m.actuator_gear()[0][0], 200.0);
     assert_eq!(m.actuator_gear()[1][0], 100.0);
     assert_eq!(m.opt().gravity, [0.0, 0.0, -4.9]);
@@ -161,16 +163,16 @@ fn generic_form_writes_exactly_one_attribute() {
 
 #[test]
 fn changes_apply_in_order() {
-    let ab = env_with("Hopper-v5", &["gravity=-4.9", "gravity*=2"]);
-    let ba = env_with("Hopper-v5", &["gravity*=2", "gravity=-4.9"]);
-    assert_eq!(ab.model().opt().gravity[2], -9.8);
-    assert_eq!(ba.model().opt().gravity[2], -4.9);
+    let ab = model_with("Hopper-v5", &["gravity=-4.9", "gravity*=2"]);
+    let ba = model_with("Hopper-v5", &["gravity*=2", "gravity=-4.9"]);
+    assert_eq!(ab.opt().gravity[2], -9.8);
+    assert_eq!(ba.opt().gravity[2], -4.9);
 }
 
 #[test]
 fn friction_scales_every_geom() {
-    let (a, b) = (env_with("Walker2d-v5", &[]), env_with("Walker2d-v5", &["friction*=0.5"]));
-    for (f0, f1) in a.model().geom_friction().iter().zip(b.model().geom_friction()) {
+    let (a, b) = (model_with("Walker2d-v5", &[]), model_with("Walker2d-v5", &["friction*=0.5"]));
+    for (f0, f1) in a.geom_friction().iter().zip(b.geom_friction()) {
         assert_eq!(f1[0], f0[0] * 0.5);
         assert_eq!(f1[1..], f0[1..]);
     }

@@ -82,7 +82,7 @@ fn trajectories_match_gymnasium_bit_for_bit() {
         files.len(),
         failures.join("\n")
     );
-    assert_eq!(envs_seen.len(), tb_envs::ENV_IDS.len(), "cases for every env");
+    assert_eq!(envs_seen.len(), tb_envs::env_ids().len(), "cases for every env");
     assert!(with_changes >= 10, "cases with dynamics changes: {with_changes}");
     for (env, n) in changes_per_env {
         assert!(n >= 2, "{env}: {n} case(s) with dynamics changes, want 2 or more");

@@ -3,7 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use tb_envs::{make, Env, ENV_IDS};
+use tb_envs::{env_ids, make, Env};
 
 /// Runs `steps` random steps (resetting at episode end) and returns every observation's bits.
 fn run(env: &mut dyn Env, rng: &mut ChaCha8Rng, steps: usize) -> Vec<u64> {
@@ -23,7 +23,7 @@ fn run(env: &mut dyn Env, rng: &mut ChaCha8Rng, steps: usize) -> Vec<u64> {
 
 #[test]
 fn same_seed_same_numbers() {
-    for id in ENV_IDS {
+    for id in env_ids() {
         let mut a = make(id, &[]).unwrap();
         let mut b = make(id, &[]).unwrap();
         assert_eq!(a.reset(Some(7)), b.reset(Some(7)), "{id}");
@@ -50,7 +50,7 @@ fn reset_noise_has_gymnasiums_scale() {
 
 #[test]
 fn restored_state_continues_bitwise() {
-    for id in ENV_IDS {
+    for id in env_ids() {
         let changes =
             if id == "Hopper-v5" { vec!["foot.length*=0.75".parse().unwrap()] } else { vec![] };
         let mut a = make(id, &changes).unwrap();

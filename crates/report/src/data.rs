@@ -5,11 +5,12 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use tb_results::train_log::RunTrainRow;
-use tb_results::{EvalRow, Plan, ResultsError, Role, RunPlan, Status, Store};
+use tb_results::{Convention, EvalRow, Plan, ResultsError, Role, RunPlan, Status, Store};
 
 use crate::curve::Curve;
-use crate::metrics::{dynamics_change, is_stuck, multi_task, MetricsConfig, RunMetrics};
+use crate::metrics::{dynamics_change, multi_task, MetricsConfig, RunMetrics};
 use crate::stats;
+use crate::stuck::{self, Stuck};
 
 /// One run as stored.
 pub struct RunData {
@@ -25,8 +26,12 @@ pub struct RunData {
     pub error: Option<String>,
     /// Env steps done over all phases.
     pub steps_done: u64,
+    /// The phase that diverged and its step, if one did.
+    pub diverged_at: Option<(String, u64)>,
     /// The scores and alarms of its watched phases, in order (`detect_change`).
     pub detection: Option<tb_results::detection::NodeDetection>,
+    /// Its stuck phases, in phase order ([`crate::stuck`]).
+    pub stuck: Vec<(String, Stuck)>,
 }
 
 impl RunData {
@@ -38,6 +43,11 @@ impl RunData {
     /// The phase the run's result is read from (the target / post / only phase).
     pub fn last_phase(&self) -> &str {
         &self.plan.evaluated_phase().name
+    }
+
+    /// Whether phase `name` ended stuck, and how.
+    pub fn stuck_in(&self, name: &str) -> Option<Stuck> {
+        self.stuck.iter().find(|(p, _)| p == name).map(|(_, s)| *s)
     }
 }
 
@@ -66,14 +76,19 @@ pub struct MetricRow {
     pub algorithm: String,
     /// Seed.
     pub seed: u64,
-    /// `weak` (phase steps, source steps free), `strong` (source steps counted).
-    pub convention: String,
+    /// `weak` (phase steps, source steps free), `strong` (source steps counted), `final` (a
+    /// run's own curve), `detection`.
+    pub convention: Convention,
     /// Metric name.
     pub metric: String,
     /// Value; empty: not defined (e.g. threshold not reached).
     pub value: Option<f64>,
-    /// The run learned nothing (its evaluations never rose above the first).
-    pub stuck: bool,
+    /// What ended stuck, joined with `;`: the run's phases ([`crate::stuck`]), and `baseline`
+    /// when its multi-task baseline did.
+    pub stuck: String,
+    /// Why the row is left out of the aggregates (empty: counted), e.g. `stuck before the
+    /// change`: its reference is degenerate, so its value compares with nothing.
+    pub excluded: String,
     /// The run diverged.
     pub diverged: bool,
 }
@@ -103,22 +118,39 @@ impl ReportData {
                     damaged.push(d.node);
                 }
             }
-            let mut steps_done = 0;
+            let rows = store.run_rows_except(r, &damaged)?;
+            let train = store.run_train_rows_except(r, &damaged)?;
+            let stuck = r
+                .phases
+                .iter()
+                .filter_map(|p| {
+                    stuck::phase(&rows, &train, &p.name, metrics_config.stuck_evals)
+                        .map(|s| (p.name.clone(), s))
+                })
+                .collect();
+            let (mut steps_done, mut diverged_at) = (0, None);
             let mut detection: Option<tb_results::detection::NodeDetection> = None;
             for p in r.phases.iter().filter(|p| !damaged.contains(&p.node)) {
-                steps_done += store.node_status(&p.node)?.phase_step;
+                let s = store.node_status(&p.node)?;
+                steps_done += s.phase_step;
+                // A diverged node stops at the step of its divergence.
+                if s.status == Status::Diverged && diverged_at.is_none() {
+                    diverged_at = Some((p.name.clone(), s.phase_step));
+                }
                 if let Some(d) = store.node_detection(&p.node)? {
                     detection.get_or_insert_with(Default::default).extend(&d);
                 }
             }
             runs.push(RunData {
                 plan: r.clone(),
-                rows: store.run_rows_except(r, &damaged)?,
-                train: store.run_train_rows_except(r, &damaged)?,
+                rows,
+                train,
                 status,
                 error,
                 steps_done,
+                diverged_at,
                 detection,
+                stuck,
             });
         }
         let mut wall_s = 0.0;
@@ -155,6 +187,32 @@ impl ReportData {
         run.plan.role == Role::Reference
     }
 
+    /// Why none of `run`'s metrics is counted, if so: the training before its change ended
+    /// stuck, so it has no threshold ("the performance before the change" is a broken policy's).
+    pub fn exclusion(&self, run: &RunData) -> Option<String> {
+        let Role::Change { threshold_phase, .. } = &run.plan.role else {
+            return None;
+        };
+        let pre = &run.plan.phases.get(*threshold_phase)?.name;
+        run.stuck_in(pre).map(|_| "stuck before the change".to_string())
+    }
+
+    /// Whether the multi-task baseline `run` is compared with ended stuck.
+    pub fn baseline_stuck(&self, run: &RunData) -> bool {
+        matches!(run.plan.role, Role::Transfer { .. })
+            && self.reference_of(run).is_some_and(|b| b.stuck_in(b.last_phase()).is_some())
+    }
+
+    /// What ended stuck for `run`: its own phases, and `baseline` when its multi-task
+    /// baseline did.
+    pub fn stuck_labels(&self, run: &RunData) -> Vec<String> {
+        let mut v: Vec<String> = run.stuck.iter().map(|(p, _)| p.clone()).collect();
+        if self.baseline_stuck(run) {
+            v.push("baseline".into());
+        }
+        v
+    }
+
     /// Every metric of every run.
     pub fn metric_rows(&self) -> Vec<MetricRow> {
         let cfg = &self.metrics_config;
@@ -162,31 +220,53 @@ impl ReportData {
         for run in &self.runs {
             let p = &run.plan;
             let last = run.curve(run.last_phase());
-            let stuck = is_stuck(&last, cfg.stuck_tolerance);
+            let stuck = self.stuck_labels(run).join(";");
+            let excluded = self.exclusion(run).unwrap_or_default();
+            // A stuck baseline's threshold (0.9 of a broken policy's return) is no threshold;
+            // the differences to the baseline stay (a from-scratch run that fails is a result).
+            let baseline_stuck = self.baseline_stuck(run);
             let diverged = run.status == Status::Diverged;
-            let mut row = |convention: &str, metric: String, value: Option<f64>| {
+            let mut row = |convention: Convention, metric: String, value: Option<f64>| {
+                let thresholded = matches!(
+                    metric.as_str(),
+                    "threshold" | "time_to_threshold" | "reference_time_to_threshold"
+                );
+                let excluded = if excluded.is_empty() && baseline_stuck && thresholded {
+                    "baseline stuck, so no threshold".to_string()
+                } else {
+                    excluded.clone()
+                };
                 out.push(MetricRow {
                     experiment: p.experiment.clone(),
                     condition: p.condition.clone(),
                     algorithm: p.algo.clone(),
                     seed: p.seed,
-                    convention: convention.into(),
+                    convention,
                     metric,
                     value,
-                    stuck,
+                    stuck: stuck.clone(),
+                    excluded,
                     diverged,
                 });
             };
             if let Some((d, _)) = crate::detection::outcome(run) {
-                row("detection", "delay".into(), d.delay.map(|x| x as f64));
-                row("detection", "false_alarms".into(), Some(d.false_alarms as f64));
-                row("detection", "steps_before_change".into(), Some(d.steps_before_change as f64));
+                row(Convention::Detection, "delay".into(), d.delay.map(|x| x as f64));
+                row(Convention::Detection, "false_alarms".into(), Some(d.false_alarms as f64));
+                row(
+                    Convention::Detection,
+                    "steps_before_change".into(),
+                    Some(d.steps_before_change as f64),
+                );
                 if p.detection.as_ref().is_some_and(|d| d.change_step.is_some()) {
-                    row("detection", "missed".into(), Some(if d.missed { 1.0 } else { 0.0 }));
-                    row("detection", "later_alarms".into(), Some(d.later_alarms as f64));
+                    row(
+                        Convention::Detection,
+                        "missed".into(),
+                        Some(if d.missed { 1.0 } else { 0.0 }),
+                    );
+                    row(Convention::Detection, "later_alarms".into(), Some(d.later_alarms as f64));
                 }
             }
-            let mut push = |convention: &str, m: &RunMetrics| {
+            let mut push = |convention: Convention, m: &RunMetrics| {
                 for (metric, value) in [
                     ("jumpstart", m.jumpstart),
                     ("asymptotic", m.asymptotic),
@@ -207,8 +287,8 @@ impl ReportData {
                         let base = b.curve(b.last_phase());
                         let s = *strong_offset as f64;
                         if !target.is_empty() && !base.is_empty() {
-                            push("weak", &multi_task(&target, &base, s, false, cfg));
-                            push("strong", &multi_task(&target, &base, s, true, cfg));
+                            push(Convention::Weak, &multi_task(&target, &base, s, false, cfg));
+                            push(Convention::Strong, &multi_task(&target, &base, s, true, cfg));
                         }
                     }
                 }
@@ -218,11 +298,19 @@ impl ReportData {
                     if let (Some(th), false) = (pre.last_mean(*threshold_k), post.is_empty()) {
                         let scratch = self.reference_of(run).map(|s| s.curve(s.last_phase()));
                         let s = *strong_offset as f64;
-                        push("weak", &dynamics_change(&post, th, scratch.as_ref(), s, false, cfg));
-                        push("strong", &dynamics_change(&post, th, scratch.as_ref(), s, true, cfg));
+                        push(
+                            Convention::Weak,
+                            &dynamics_change(&post, th, scratch.as_ref(), s, false, cfg),
+                        );
+                        push(
+                            Convention::Strong,
+                            &dynamics_change(&post, th, scratch.as_ref(), s, true, cfg),
+                        );
                         // The paper's threshold: the last evaluation before the change.
                         if let Some(paper) = pre.last_mean(1) {
-                            for (conv, strong) in [("weak", false), ("strong", true)] {
+                            for (conv, strong) in
+                                [(Convention::Weak, false), (Convention::Strong, true)]
+                            {
                                 let m = dynamics_change(&post, paper, None, s, strong, cfg);
                                 for (metric, value) in [
                                     ("threshold_paper", m.threshold),
@@ -247,7 +335,7 @@ impl ReportData {
                         .points
                         .last()
                         .and_then(|l| crate::metrics::area(&last, 0.0, l.phase_step, 0.0, false));
-                    push("final", &m);
+                    push(Convention::Final, &m);
                 }
             }
         }
@@ -265,11 +353,13 @@ pub struct Summary {
     /// Algorithm.
     pub algorithm: String,
     /// Convention.
-    pub convention: String,
+    pub convention: Convention,
     /// Metric.
     pub metric: String,
-    /// Runs.
+    /// Runs counted (those not excluded).
     pub n: usize,
+    /// Runs left out, by reason (`stuck before the change`: 3), in name order.
+    pub excluded: Vec<(String, usize)>,
     /// Runs where the metric is defined.
     pub defined: usize,
     /// Mean, standard deviation, IQM of the defined values.
@@ -278,17 +368,17 @@ pub struct Summary {
     pub std: f64,
     /// Interquartile mean.
     pub iqm: f64,
-    /// 95% bootstrap interval of the mean (over seeds).
+    /// 95% Student-t interval of the mean over seeds (NaN with fewer than two values).
     pub ci: (f64, f64),
-    /// Stuck runs.
-    pub stuck: usize,
+    /// Runs with something stuck, counted or not, by what (`pre`: 1, `baseline`: 2).
+    pub stuck: Vec<(String, usize)>,
     /// Diverged runs.
     pub diverged: usize,
 }
 
 /// Groups metric rows and summarises each group across seeds.
-pub fn summarize(rows: &[MetricRow], cfg: &MetricsConfig) -> Vec<Summary> {
-    let mut groups: BTreeMap<(String, String, String, String, String), Vec<&MetricRow>> =
+pub fn summarize(rows: &[MetricRow]) -> Vec<Summary> {
+    let mut groups: BTreeMap<(String, String, String, Convention, String), Vec<&MetricRow>> =
         BTreeMap::new();
     for r in rows {
         groups
@@ -296,7 +386,7 @@ pub fn summarize(rows: &[MetricRow], cfg: &MetricsConfig) -> Vec<Summary> {
                 r.experiment.clone(),
                 r.condition.clone(),
                 r.algorithm.clone(),
-                r.convention.clone(),
+                r.convention,
                 r.metric.clone(),
             ))
             .or_default()
@@ -304,20 +394,22 @@ pub fn summarize(rows: &[MetricRow], cfg: &MetricsConfig) -> Vec<Summary> {
     }
     groups
         .into_iter()
-        .map(|((experiment, condition, algorithm, convention, metric), rs)| {
+        .map(|((experiment, condition, algorithm, convention, metric), all)| {
+            let labels = |f: fn(&MetricRow) -> &str| {
+                crate::format::counts(all.iter().map(|r| f(r)).filter(|l| !l.is_empty()))
+            };
+            let (excluded, stuck) = (labels(|r| &r.excluded), labels(|r| &r.stuck));
+            let rs: Vec<&MetricRow> = all.into_iter().filter(|r| r.excluded.is_empty()).collect();
             let vals: Vec<f64> =
                 rs.iter().filter_map(|r| r.value).filter(|v| v.is_finite()).collect();
-            let (mean, std, iqm, ci) = if vals.is_empty() {
-                (f64::NAN, f64::NAN, f64::NAN, (f64::NAN, f64::NAN))
+            let (mean, std, iqm) = if vals.is_empty() {
+                (f64::NAN, f64::NAN, f64::NAN)
             } else {
-                let iv = stats::aggregate(
-                    std::slice::from_ref(&vals),
-                    stats::aggregate_mean,
-                    cfg.bootstrap_reps,
-                    cfg.bootstrap_seed,
-                );
-                (stats::mean(&vals), stats::std_dev(&vals), stats::iqm(&vals), (iv.lo, iv.hi))
+                (stats::mean(&vals), stats::std_dev(&vals), stats::iqm(&vals))
             };
+            // Student-t: its coverage holds at n = 3 (docs/metrics.md).
+            let ci = crate::student::mean_t_interval(&vals, stats::CONFIDENCE)
+                .map_or((f64::NAN, f64::NAN), |i| (i.lo, i.hi));
             Summary {
                 experiment,
                 condition,
@@ -325,12 +417,13 @@ pub fn summarize(rows: &[MetricRow], cfg: &MetricsConfig) -> Vec<Summary> {
                 convention,
                 metric,
                 n: rs.len(),
+                excluded,
                 defined: vals.len(),
                 mean,
                 std,
                 iqm,
                 ci,
-                stuck: rs.iter().filter(|r| r.stuck).count(),
+                stuck,
                 diverged: rs.iter().filter(|r| r.diverged).count(),
             }
         })

@@ -5,10 +5,9 @@ use std::collections::BTreeMap;
 
 use crate::data::{ReportData, RunData, Summary};
 use crate::format::number as num;
-use crate::metrics::is_stuck;
 use crate::plot::{color, Figure, Panel, Rule, Series};
 use crate::stats;
-use tb_results::{Kind, ResultsError, Role, Status};
+use tb_results::{Convention, Kind, ResultsError, Role, Status};
 
 /// A rendered figure.
 pub struct RenderedFigure {
@@ -26,11 +25,11 @@ pub struct RenderedFigure {
     pub svg_raw: String,
 }
 
-/// Mean curve across runs at each x, with a 95% interval of the mean (normal approximation
-/// with the sample standard deviation; a single run has no band).
 /// A line and its band.
 pub(crate) type LineBand = (Vec<(f64, f64)>, Vec<(f64, f64, f64)>);
 
+/// Mean curve across runs at each x, with a 95% Student-t interval of the mean (a single run
+/// has no band).
 pub(crate) fn mean_band(curves: &[Vec<(f64, f64)>]) -> LineBand {
     let mut by_x: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
     for c in curves {
@@ -43,9 +42,8 @@ pub(crate) fn mean_band(curves: &[Vec<(f64, f64)>]) -> LineBand {
     for (x, ys) in by_x {
         let m = stats::mean(&ys);
         line.push((x as f64, m));
-        if ys.len() > 1 {
-            let half = 1.96 * stats::std_dev(&ys) / (ys.len() as f64).sqrt();
-            band.push((x as f64, m - half, m + half));
+        if let Some(i) = crate::student::mean_t_interval(&ys, stats::CONFIDENCE) {
+            band.push((x as f64, i.lo, i.hi));
         }
     }
     (line, band)
@@ -106,22 +104,16 @@ fn references<'a>(data: &'a ReportData, runs: &[&RunData]) -> Vec<&'a RunData> {
 }
 
 /// Thin lines for the stuck and diverged runs among `runs`, on their evaluated phase.
-fn flagged(series: &mut Vec<Series>, runs: &[&RunData], col: &str, data: &ReportData) {
+fn flagged(series: &mut Vec<Series>, runs: &[&RunData], col: &str) {
     for r in runs {
-        flagged_phase(series, std::slice::from_ref(r), r.last_phase(), col, data);
+        flagged_phase(series, std::slice::from_ref(r), r.last_phase(), col);
     }
 }
 
 /// Thin lines for the stuck and diverged runs among `runs`, on phase `phase`.
-fn flagged_phase(
-    series: &mut Vec<Series>,
-    runs: &[&RunData],
-    phase: &str,
-    col: &str,
-    data: &ReportData,
-) {
+fn flagged_phase(series: &mut Vec<Series>, runs: &[&RunData], phase: &str, col: &str) {
     for r in runs {
-        let stuck = is_stuck(&r.curve(phase), data.metrics_config.stuck_tolerance);
+        let stuck = r.stuck_in(phase).is_some();
         let diverged = r.status == Status::Diverged;
         if stuck || diverged {
             series.push(Series {
@@ -152,8 +144,38 @@ fn algorithms(runs: &[&RunData]) -> Vec<String> {
     v
 }
 
+/// Each condition's colour index, the same in every figure of an experiment: the changed
+/// conditions in plan order, then the others; a from-scratch reference takes the colour of the
+/// condition it is the reference of (its line is dashed).
+pub fn condition_colors(data: &ReportData, runs: &[&RunData]) -> BTreeMap<String, usize> {
+    let mut order: Vec<&str> = Vec::new();
+    let changed = runs.iter().filter(|r| matches!(r.plan.role, Role::Change { .. }));
+    for r in changed.chain(runs.iter().filter(|r| !data.is_reference(r))) {
+        if !order.contains(&r.plan.condition.as_str()) {
+            order.push(&r.plan.condition);
+        }
+    }
+    let mut colors: BTreeMap<String, usize> =
+        order.iter().enumerate().map(|(i, c)| (c.to_string(), i)).collect();
+    for r in runs {
+        if let Some(reference) = data.reference_of(r) {
+            let i = colors[&r.plan.condition];
+            colors.entry(reference.plan.condition.clone()).or_insert(i);
+        }
+    }
+    let mut next = order.len();
+    for r in runs {
+        colors.entry(r.plan.condition.clone()).or_insert_with(|| {
+            next += 1;
+            next - 1
+        });
+    }
+    colors
+}
+
 fn curves_figure(data: &ReportData, exp: &str) -> Figure {
     let runs: Vec<&RunData> = data.experiment_runs(exp).collect();
+    let colors = condition_colors(data, &runs);
     let kind = runs.first().map(|r| r.plan.kind);
     let mut panels = Vec::new();
     for (ai, algo) in algorithms(&runs).iter().enumerate() {
@@ -223,8 +245,8 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         ..Default::default()
                     },
                 ));
-                flagged(&mut p.series, &tr, &col, data);
-                flagged(&mut p.series, &bl, "#444444", data);
+                flagged(&mut p.series, &tr, &col);
+                flagged(&mut p.series, &bl, "#444444");
             }
             Some(Kind::DynamicsChange | Kind::DetectChange) => {
                 let conds: Vec<String> = {
@@ -259,7 +281,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                             ..Default::default()
                         },
                     ));
-                    flagged_phase(&mut p.series, &pre_runs, &pre_phase, "#444444", data);
+                    flagged_phase(&mut p.series, &pre_runs, &pre_phase, "#444444");
                     let th: Vec<f64> =
                         pre_runs.iter().filter_map(|r| r.curve(&pre_phase).last_mean(k)).collect();
                     if !th.is_empty() {
@@ -285,12 +307,12 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         color: "#555".into(),
                     });
                 }
-                for (ci, c) in conds.iter().enumerate() {
+                for c in &conds {
                     let g = group(&runs, c, algo);
                     let (line, band) = mean_band(
                         &g.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
                     );
-                    let col = color(ci);
+                    let col = color(colors[c]);
                     p.series.push(Series {
                         label: format!("{c} (n={})", g.len()),
                         color: col.clone(),
@@ -299,7 +321,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                         band,
                         ..Default::default()
                     });
-                    flagged(&mut p.series, &g, &col, data);
+                    flagged(&mut p.series, &g, &col);
                     let sc = references(data, &g);
                     if !sc.is_empty() {
                         p.series.extend(mean_and_seeds(
@@ -343,7 +365,7 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
                                 color: "#555".into(),
                             });
                         }
-                        flagged_phase(&mut p.series, &g, &ph.name, &color(ci + pi), data);
+                        flagged_phase(&mut p.series, &g, &ph.name, &color(ci + pi));
                     }
                 }
             }
@@ -361,16 +383,16 @@ fn aggregate_figure(
     exp: &str,
     kind: Option<Kind>,
 ) -> Option<Figure> {
-    let wanted: &[(&str, &str, &str)] = match kind {
+    let wanted: &[(Convention, &str, &str)] = match kind {
         Some(Kind::MultiTask) => &[
-            ("strong", "jumpstart", "jumpstart (strong)"),
-            ("strong", "asymptotic", "asymptotic (strong)"),
-            ("strong", "transfer_ratio", "transfer ratio (strong)"),
+            (Convention::Strong, "jumpstart", "jumpstart (strong)"),
+            (Convention::Strong, "asymptotic", "asymptotic (strong)"),
+            (Convention::Strong, "transfer_ratio", "transfer ratio (strong)"),
         ],
         Some(Kind::DynamicsChange | Kind::DetectChange) => &[
-            ("weak", "jumpstart", "jumpstart vs threshold"),
-            ("weak", "asymptotic", "asymptotic vs threshold"),
-            ("weak", "time_to_threshold", "steps to threshold"),
+            (Convention::Weak, "jumpstart", "jumpstart vs threshold"),
+            (Convention::Weak, "asymptotic", "asymptotic vs threshold"),
+            (Convention::Weak, "time_to_threshold", "steps to threshold"),
         ],
         _ => return None,
     };
@@ -389,7 +411,7 @@ fn aggregate_figure(
     for (conv, metric, title) in wanted {
         let mut p = Panel {
             title: title.to_string(),
-            x_label: "mean across seeds and 95% bootstrap interval".into(),
+            x_label: "mean across seeds and 95% Student-t interval".into(),
             y_categories: rows.iter().map(|(c, a)| format!("{c} · {}", a.to_uppercase())).collect(),
             ..Default::default()
         };
@@ -437,7 +459,7 @@ fn aggregate_figure(
 /// Every figure of the report.
 pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
     let rows = data.metric_rows();
-    let summaries = super::data::summarize(&rows, &data.metrics_config);
+    let summaries = super::data::summarize(&rows);
     let mut out = Vec::new();
     for exp in data.experiments() {
         let fig = curves_figure(data, &exp);
@@ -447,7 +469,7 @@ pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
         if let Some(fig) = crate::diagnostics::figure(data, &exp) {
             let (png, svg) = fig.render()?;
             let svg_raw = fig.to_svg();
-            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row."), png, svg, svg_raw });
+            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row. Where train.csv records them, the actor's saturation: the share of its actions in tanh's flat region (|a| / max_action > 0.999), its mean |a| / max_action, and the norm of dQ/da at its actions."), png, svg, svg_raw });
         }
         for (name, caption, fig) in crate::detection::figures(data, &exp) {
             let (png, svg) = fig.render()?;
@@ -458,7 +480,12 @@ pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
         if let Some(fig) = aggregate_figure(data, &summaries, &exp, kind) {
             let (png, svg) = fig.render()?;
             let svg_raw = fig.to_svg();
-            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% bootstrap interval of the mean (with two or more seeds)."), png, svg, svg_raw });
+            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% Student-t interval of the mean (with two or more seeds); runs stuck before the change, and the threshold metrics against a stuck baseline, are not counted."), png, svg, svg_raw });
+        }
+        if let Some(fig) = crate::profile::figure(data, &exp) {
+            let (png, svg) = fig.render()?;
+            let svg_raw = fig.to_svg();
+            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_profile"), caption: format!("Performance profile of `{exp}` (rliable's score distribution): for each algorithm, the share of its runs whose final return (mean of the last k evaluations) is above τ, averaged over conditions; a curve above another everywhere dominates it. Runs stuck before the change are not counted."), png, svg, svg_raw });
         }
     }
     Ok(out)

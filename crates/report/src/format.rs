@@ -13,6 +13,47 @@ pub fn number(v: f64) -> String {
     }
 }
 
+/// A step count in whole steps (a mean of step counts is rounded); "–" when not finite.
+pub fn steps(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.0}")
+    } else {
+        "–".into()
+    }
+}
+
+/// A value of `metric`: whole steps for the times to threshold, else [`number`].
+pub fn metric_value(metric: &str, v: f64) -> String {
+    if metric.contains("time_to_threshold") {
+        steps(v)
+    } else {
+        number(v)
+    }
+}
+
+/// Labels counted, in name order: `[("baseline", 2), ("pre", 1)]`.
+pub fn counts<'a>(labels: impl IntoIterator<Item = &'a str>) -> Vec<(String, usize)> {
+    let mut m: std::collections::BTreeMap<&str, usize> = Default::default();
+    for l in labels {
+        *m.entry(l).or_default() += 1;
+    }
+    m.into_iter().map(|(l, n)| (l.to_string(), n)).collect()
+}
+
+/// Counted labels as a cell: `0`, `3 (stuck before the change)` with one label, or
+/// `3 (2 pre, 1 baseline)` with several.
+pub fn tally(counts: &[(String, usize)]) -> String {
+    let total: usize = counts.iter().map(|c| c.1).sum();
+    match counts {
+        [] => "0".into(),
+        [(why, _)] => format!("{total} ({why})"),
+        _ => {
+            let each: Vec<String> = counts.iter().map(|(w, k)| format!("{k} {w}")).collect();
+            format!("{total} ({})", each.join(", "))
+        }
+    }
+}
+
 /// An axis tick: `1.5k`, `2M`, `0.25`.
 pub fn tick(v: f64) -> String {
     let a = v.abs();

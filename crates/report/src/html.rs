@@ -4,51 +4,52 @@ use std::fmt::Write;
 
 use super::data::{ReportData, Summary};
 use super::figures::RenderedFigure;
-use crate::escape::escape as esc;
-use crate::format::{duration as fmt_duration, number as num};
+use crate::escape::{escape as esc, prose};
+use crate::format::{duration as fmt_duration, metric_value, tally};
 use crate::sections;
 use crate::stats;
 use tb_results::store::versions;
-use tb_results::{Kind, Status};
+use tb_results::{Convention, Kind, Status};
 
 /// (convention, metric, column title) per experiment kind.
-fn columns(kind: Option<Kind>) -> Vec<(&'static str, &'static str, &'static str)> {
+fn columns(kind: Option<Kind>) -> Vec<(Convention, &'static str, &'static str)> {
     match kind {
         Some(Kind::MultiTask) => vec![
-            ("strong", "jumpstart", "jumpstart (strong)"),
-            ("strong", "asymptotic", "asymptotic (strong)"),
-            ("strong", "time_to_threshold", "time to threshold (strong)"),
-            ("strong", "transfer_ratio", "transfer ratio (strong)"),
-            ("weak", "jumpstart", "jumpstart (weak)"),
-            ("weak", "asymptotic", "asymptotic (weak)"),
-            ("weak", "time_to_threshold", "time to threshold (weak)"),
-            ("weak", "transfer_ratio", "transfer ratio (weak)"),
+            (Convention::Strong, "jumpstart", "jumpstart (strong)"),
+            (Convention::Strong, "asymptotic", "asymptotic (strong)"),
+            (Convention::Strong, "time_to_threshold", "time to threshold (strong)"),
+            (Convention::Strong, "transfer_ratio", "transfer ratio (strong)"),
+            (Convention::Weak, "jumpstart", "jumpstart (weak)"),
+            (Convention::Weak, "asymptotic", "asymptotic (weak)"),
+            (Convention::Weak, "time_to_threshold", "time to threshold (weak)"),
+            (Convention::Weak, "transfer_ratio", "transfer ratio (weak)"),
         ],
         Some(Kind::DynamicsChange | Kind::DetectChange) => vec![
-            ("weak", "threshold", "threshold (spec: last k pre-change evals)"),
-            ("weak", "jumpstart", "jumpstart"),
-            ("weak", "asymptotic", "asymptotic"),
-            ("weak", "time_to_threshold", "steps to threshold after the change"),
-            ("weak", "threshold_paper", "threshold (paper: last pre-change eval)"),
-            ("weak", "asymptotic_paper", "asymptotic vs the paper's threshold"),
-            ("weak", "time_to_threshold_paper", "steps to the paper's threshold"),
-            ("weak", "area", "area above threshold"),
-            ("weak", "transfer_ratio", "transfer ratio vs scratch"),
+            (Convention::Weak, "threshold", "threshold (spec: last k pre-change evals)"),
+            (Convention::Weak, "jumpstart", "jumpstart"),
+            (Convention::Weak, "asymptotic", "asymptotic"),
+            (Convention::Weak, "time_to_threshold", "steps to threshold after the change"),
+            (Convention::Weak, "threshold_paper", "threshold (paper: last pre-change eval)"),
+            (Convention::Weak, "asymptotic_paper", "asymptotic vs the paper's threshold"),
+            (Convention::Weak, "time_to_threshold_paper", "steps to the paper's threshold"),
+            (Convention::Weak, "area", "area above threshold"),
+            (Convention::Weak, "transfer_ratio", "transfer ratio vs scratch"),
         ],
         _ => vec![
-            ("final", "jumpstart", "first evaluation"),
-            ("final", "asymptotic", "final (last k evals)"),
-            ("final", "area", "area under curve"),
+            (Convention::Final, "jumpstart", "first evaluation"),
+            (Convention::Final, "asymptotic", "final (last k evals)"),
+            (Convention::Final, "area", "area under curve"),
         ],
     }
 }
 
-/// A summary as a table cell: mean [95% interval] (i/n reached); one run has no interval (the
-/// table's `runs` column gives n).
+/// A summary as a table cell: mean [95% Student-t interval] (i/n reached); one value has no
+/// interval (the table's `n` column gives n).
 pub(crate) fn cell(s: Option<&Summary>) -> String {
     let timed = s.is_some_and(|s| s.metric.contains("time_to_threshold"));
     match s {
         None => "–".into(),
+        Some(s) if s.n == 0 => "not counted".into(),
         Some(s) if s.defined == 0 && timed => format!("not reached (0/{})", s.n),
         Some(s) if s.defined == 0 => "–".into(),
         Some(s) => {
@@ -58,9 +59,10 @@ pub(crate) fn cell(s: Option<&Summary>) -> String {
                 String::new()
             };
             if s.defined > 1 {
-                format!("{} [{}, {}]{reach}", num(s.mean), num(s.ci.0), num(s.ci.1))
+                let v = |x| metric_value(&s.metric, x);
+                format!("{} [{}, {}]{reach}", v(s.mean), v(s.ci.0), v(s.ci.1))
             } else {
-                format!("{}{reach}", num(s.mean))
+                format!("{}{reach}", metric_value(&s.metric, s.mean))
             }
         }
     }
@@ -79,7 +81,8 @@ fn tables(data: &ReportData, sums: &[Summary]) -> Vec<Table> {
         let mut header = vec![
             "condition".to_string(),
             "algorithm".into(),
-            "runs".into(),
+            "n (runs counted)".into(),
+            "not counted".into(),
             "stuck".into(),
             "diverged".into(),
         ];
@@ -93,7 +96,7 @@ fn tables(data: &ReportData, sums: &[Summary]) -> Vec<Table> {
         }
         let mut rows = Vec::new();
         for (cond, algo) in keys {
-            let find = |conv: &str, m: &str| {
+            let find = |conv: Convention, m: &str| {
                 sums.iter().find(|s| {
                     s.experiment == exp
                         && s.condition == cond
@@ -102,18 +105,29 @@ fn tables(data: &ReportData, sums: &[Summary]) -> Vec<Table> {
                         && s.metric == m
                 })
             };
-            let any = sums
+            // The row's n is the most runs any of its metrics counts; a metric that counts
+            // fewer (a threshold against a stuck baseline) says its own n.
+            let group: Vec<&Summary> = sums
                 .iter()
-                .find(|s| s.experiment == exp && s.condition == cond && s.algorithm == algo)
-                .expect("group exists");
+                .filter(|s| s.experiment == exp && s.condition == cond && s.algorithm == algo)
+                .collect();
+            let any = group.iter().max_by_key(|s| s.excluded.len()).expect("group exists");
+            let n = group.iter().map(|s| s.n).max().unwrap_or(0);
             let mut row = vec![
                 cond.clone(),
                 algo.clone(),
-                any.n.to_string(),
-                any.stuck.to_string(),
+                n.to_string(),
+                tally(&any.excluded),
+                tally(&any.stuck),
                 any.diverged.to_string(),
             ];
-            row.extend(cols.iter().map(|(conv, m, _)| cell(find(conv, m))));
+            row.extend(cols.iter().map(|(conv, m, _)| {
+                let s = find(*conv, m);
+                match s {
+                    Some(s) if s.n < n && s.n > 0 => format!("{} (n = {})", cell(Some(s)), s.n),
+                    _ => cell(s),
+                }
+            }));
             rows.push(row);
         }
         out.push((exp, kind, header, rows));
@@ -141,28 +155,12 @@ fn improvement(data: &ReportData, exp: &str) -> Vec<String> {
 
 /// The probability that algorithm `x` beats `y` on the final performance in `exp`.
 fn improvement_of(data: &ReportData, exp: &str, x: &str, y: &str) -> Option<String> {
-    let mut xs: Vec<Vec<f64>> = Vec::new();
-    let mut ys: Vec<Vec<f64>> = Vec::new();
-    let mut conds: Vec<String> = Vec::new();
-    for r in data.experiment_runs(exp) {
-        if !conds.contains(&r.plan.condition) {
-            conds.push(r.plan.condition.clone());
-        }
-    }
     let k = data.metrics_config.asymptote_k;
-    for c in &conds {
-        let finals = |algo: &str| -> Vec<f64> {
-            data.experiment_runs(exp)
-                .filter(|r| &r.plan.condition == c && r.plan.algo == algo)
-                .filter_map(|r| r.curve(r.last_phase()).last_mean(k))
-                .collect()
-        };
-        let (a, b) = (finals(x), finals(y));
-        if !a.is_empty() && !b.is_empty() {
-            xs.push(a);
-            ys.push(b);
-        }
-    }
+    let all = crate::profile::finals(data, exp);
+    let of = |a: &str| all.iter().find(|f| f.0 == a).map(|f| f.1.clone()).unwrap_or_default();
+    // The conditions where both have runs counted.
+    let (xs, ys): (Vec<Vec<f64>>, Vec<Vec<f64>>) =
+        of(x).into_iter().zip(of(y)).filter(|(a, b)| !a.is_empty() && !b.is_empty()).unzip();
     if xs.is_empty() {
         return None;
     }
@@ -178,7 +176,7 @@ fn improvement_of(data: &ReportData, exp: &str, x: &str, y: &str) -> Option<Stri
         data.metrics_config.bootstrap_seed,
     );
     let runs = |v: &[Vec<f64>]| v.iter().map(Vec::len).sum::<usize>();
-    Some(format!("P({} > {}) on the final performance (mean of the last {k} evaluations of the last phase), averaged over {} condition(s), n = {} and {} runs: {:.2} [{:.2}, {:.2}]", x.to_uppercase(), y.to_uppercase(), xs.len(), runs(&xs), runs(&ys), iv.point, iv.lo, iv.hi))
+    Some(format!("P({} > {}) on the final performance (mean of the last {k} evaluations of the last phase; runs stuck before the change not counted), averaged over {} condition(s), n = {} and {} runs: {:.2} [{:.2}, {:.2}]", x.to_uppercase(), y.to_uppercase(), xs.len(), runs(&xs), runs(&ys), iv.point, iv.lo, iv.hi))
 }
 
 fn missing(data: &ReportData) -> Vec<String> {
@@ -195,7 +193,7 @@ fn missing(data: &ReportData) -> Vec<String> {
         .collect()
 }
 
-const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal lines are the threshold (the performance before the change: the mean of the last k evaluations, and the paper's definition, the last evaluation, when k > 1). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% bootstrap intervals of the mean across seeds. Stuck runs (never above their first evaluation) and diverged runs are counted in the tables and drawn as thin dotted lines; they are never dropped.";
+const HOW_TO_READ: &str = "Each curve is the mean evaluation return across seeds (10 episodes without exploration noise per evaluation), with a shaded 95% interval of the mean. Multi-task plots use the strong-transfer x-axis: the source task's steps count, so the transfer curve starts at the dashed transfer line and the baseline (trained from scratch on the target) is compared at equal total steps. Dynamics-change plots show the training before the change, the change, and each changed condition after it; the dotted horizontal lines are the threshold (the performance before the change: the mean of the last k evaluations, and the paper's definition, the last evaluation, when k > 1). Jumpstart is the first evaluation after the transfer minus the reference's (the baseline's at the same step, or the threshold); asymptotic is the mean of the last k evaluations minus the reference's; time to threshold is the first step where the curve reaches the threshold; the transfer ratio compares areas under the curves above a common floor (docs/metrics.md). Intervals in the tables are 95% Student-t intervals of the mean across seeds (their coverage holds at 3 seeds, where a percentile bootstrap's does not; docs/metrics.md); n is the number of runs counted, and one run has no interval. A phase is stuck when its actor's gradient is exactly 0, or its evaluations are identical to the last digit, over its last evaluations (docs/metrics.md). Stuck phases are named in the Runs table and drawn as thin dotted lines; a dynamics-change run stuck before the change has no threshold and is not counted in the aggregates, and against a stuck multi-task baseline the threshold metrics are not counted; both are listed under \"not counted\" with why, and the \"stuck\" column counts every run with something stuck (its own phases, or its baseline). Diverged runs are counted. Nothing is dropped silently.";
 
 /// How to read the detection table.
 const DETECTION: &str = "The change happens at a step drawn per seed and not told to the agent; the detector sees only the agent's transitions and returns. Delay: env steps from the change to the first alarm at or after it, within the horizon (the steps after the change); a miss counts as the whole horizon in the median and the 90th percentile. False alarms: alarms before the change, and every alarm of a control run (no change), per million steps watched. The oracle alarms exactly at the change: the paper's informed procedure, the reference of every other row.";
@@ -203,13 +201,23 @@ const DETECTION: &str = "The change happens at a step drawn per seed and not tol
 /// What only the HTML page has.
 const HOW_TO_READ_HTML: &str = "Hovering over a point shows its values (run, step, return); \"show each seed\" adds every run's own line beside the mean.";
 
+/// `mujoco 3.17.0, ...`: the versions of what made the report, as words.
+fn versions_line() -> String {
+    let v = versions();
+    let pairs = v.as_object().into_iter().flatten();
+    pairs
+        .map(|(k, v)| format!("{k} {}", v.as_str().unwrap_or_default()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn header_lines(data: &ReportData) -> Vec<String> {
     let done = data.runs.iter().filter(|r| r.status == Status::Done).count();
     let diverged = data.runs.iter().filter(|r| r.status == Status::Diverged).count();
     vec![
         format!("spec `{}`, plan {}, scale {}", data.plan.name, data.plan.hash, data.plan.scale),
         format!("{} runs: {done} done, {diverged} diverged, {} not finished; {} training phases; training wall time {} (sum over jobs)", data.runs.len(), data.runs.len() - done - diverged, data.plan.nodes.len(), fmt_duration(data.wall_s)),
-        format!("versions: {}", versions()),
+        format!("versions: {}", versions_line()),
     ]
 }
 
@@ -217,7 +225,7 @@ fn header_lines(data: &ReportData) -> Vec<String> {
 /// text (12 px and up) is never smaller than the page's small text (captions, 12 px).
 const CSS: &str = "body{font-family:sans-serif;font-size:15px;max-width:1400px;margin:2em auto;padding:0 1em;color:#222}\
 table{border-collapse:collapse;margin:1em 0;font-size:14px;display:block;max-width:100%;overflow-x:auto}\
-td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}td:first-child,td:nth-child(2){text-align:left}\
+td,th{border:1px solid #ccc;padding:4px 5px;text-align:right}td:first-child,td:nth-child(2){text-align:left}\
 th{background:#f3f3f3}caption{text-align:left;font-weight:bold;padding:4px 0}\
 .settings{display:flex;flex-wrap:wrap;gap:0 2em;align-items:flex-start}.settings td{text-align:left}\
 tr.changed td{background:#fff3c4;font-weight:bold}tr.changed td:last-child{font-weight:normal}\
@@ -235,7 +243,7 @@ fn html_table(header: &[String], rows: &[Vec<String>]) -> String {
     for r in rows {
         h.push_str("<tr>");
         for c in r {
-            let _ = write!(h, "<td>{}</td>", esc(c));
+            let _ = write!(h, "<td>{}</td>", prose(c));
         }
         h.push_str("</tr>");
     }
@@ -244,7 +252,7 @@ fn html_table(header: &[String], rows: &[Vec<String>]) -> String {
 }
 
 /// A Markdown table with a header row.
-fn markdown_table(header: &[String], rows: &[Vec<String>]) -> String {
+pub(crate) fn markdown_table(header: &[String], rows: &[Vec<String>]) -> String {
     let mut m = format!("| {} |\n|{}|\n", header.join(" | "), vec!["---"; header.len()].join("|"));
     for r in rows {
         let _ = writeln!(m, "| {} |", r.join(" | "));
@@ -259,21 +267,21 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
     let _ = write!(h, "<!doctype html><html><head><meta charset=\"utf-8\"><title>transfer-bench: {}</title><style>body{{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em;color:#222}}{CSS}</style></head><body>", esc(&data.plan.name));
     let _ = write!(h, "<h1>transfer-bench report: {}</h1>", esc(&data.plan.name));
     for l in header_lines(data) {
-        let _ = write!(h, "<p>{}</p>", esc(&l));
+        let _ = write!(h, "<p>{}</p>", prose(&l));
     }
     let miss = missing(data);
     if !miss.is_empty() {
         let _ = write!(h, "<h2 class=\"warn\">Missing: {} run(s) not done</h2><p>Rerun the same <code>transfer-bench run</code> command to resume.</p><ul>", miss.len());
         for m in miss {
-            let _ = write!(h, "<li>{}</li>", esc(&m));
+            let _ = write!(h, "<li>{}</li>", prose(&m));
         }
         h.push_str("</ul>");
     }
     let _ = write!(
         h,
         "<h2>How to read this report</h2><p>{} {}</p>",
-        esc(HOW_TO_READ),
-        esc(HOW_TO_READ_HTML)
+        prose(HOW_TO_READ),
+        prose(HOW_TO_READ_HTML)
     );
     for (exp, kind, header, rows) in tables(data, sums) {
         let _ = write!(h, "<h2>Experiment <code>{}</code> ({})</h2>", esc(&exp), esc(&kind));
@@ -286,11 +294,11 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
             } else {
                 String::new()
             };
-            let _ = write!(h, "<div class=\"fig\">{seeds}<figure>{}<figcaption>{} <a href=\"plots/{id}.png\">PNG</a> <a href=\"plots/{id}.svg\">SVG</a></figcaption></figure></div>", f.svg_raw, esc(&f.caption));
+            let _ = write!(h, "<div class=\"fig\">{seeds}<figure>{}<figcaption>{} <a href=\"plots/{id}.png\">PNG</a> <a href=\"plots/{id}.svg\">SVG</a></figcaption></figure></div>", f.svg_raw, prose(&f.caption));
         }
         h.push_str(&html_table(&header, &rows));
-        for p in improvement(data, &exp) {
-            let _ = write!(h, "<p>{}</p>", esc(&p));
+        for p in improvement(data, &exp).into_iter().chain(crate::profile::iqm_lines(data, &exp)) {
+            let _ = write!(h, "<p>{}</p>", prose(&p));
         }
         let det = crate::detection::rows(data, &exp);
         if !det.is_empty() {
@@ -298,7 +306,7 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
             let _ = write!(
                 h,
                 "<h3>Detection</h3><p>{}</p>{}",
-                esc(DETECTION),
+                prose(DETECTION),
                 html_table(&header, &rows)
             );
         }
@@ -306,12 +314,22 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
         if !sensitivity.is_empty() {
             h.push_str("<h3>Threshold definitions</h3>");
             for p in sensitivity {
-                let _ = write!(h, "<p>{}</p>", esc(&p));
+                let _ = write!(h, "<p>{}</p>", prose(&p));
             }
         }
     }
+    let judged = crate::claims::judge_all(data, &metric_rows);
+    if !judged.is_empty() {
+        let rows: Vec<Vec<String>> = judged.iter().map(|j| j.cells()).collect();
+        let _ = write!(
+            h,
+            "<h2>Claims</h2><p>{}</p>{}",
+            prose(crate::claims::HOW_TO_READ),
+            html_table(&crate::claims::header(), &rows)
+        );
+    }
     if let Some(board) = sections::leaderboard(data, sums) {
-        let _ = write!(h, "<h2>Leaderboard: dynamics changes</h2><p>Per env and change, each algorithm's jumpstart, steps to the threshold after the change and asymptotic performance (against the spec's threshold; means across seeds with 95% bootstrap intervals). The highest final return of a row (asymptote plus that algorithm's threshold) is in bold.</p>{}", board.html());
+        let _ = write!(h, "<h2>Leaderboard: dynamics changes</h2><p>Per env and change, each algorithm's jumpstart, steps to the threshold after the change and asymptotic performance (against the spec's threshold; means across seeds with 95% Student-t intervals). The highest final return of a row (asymptote plus that algorithm's threshold) is in bold.</p>{}", board.html());
     }
     let _ = write!(h, "<h2>Runs</h2>{}", sections::runs_html(data));
     let _ = write!(h, "<h2>Settings</h2><p>Values that differ from the defaults are highlighted, with the default beside them.</p>{}", sections::settings_html(data));
@@ -341,7 +359,7 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
             let _ = writeln!(m, "![{}](plots/{}.png)\n\n{}\n", f.name, f.name, f.caption);
         }
         m.push_str(&markdown_table(&header, &rows));
-        for p in improvement(data, &exp) {
+        for p in improvement(data, &exp).into_iter().chain(crate::profile::iqm_lines(data, &exp)) {
             let _ = writeln!(m, "\n{p}");
         }
         let det = crate::detection::rows(data, &exp);
@@ -354,6 +372,16 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
             let _ = writeln!(m, "\n{p}");
         }
         m.push('\n');
+    }
+    let judged = crate::claims::judge_all(data, &metric_rows);
+    if !judged.is_empty() {
+        let rows: Vec<Vec<String>> = judged.iter().map(crate::claims::markdown_cells).collect();
+        let _ = writeln!(
+            m,
+            "## Claims\n\n{}\n\n{}",
+            crate::claims::HOW_TO_READ,
+            markdown_table(&crate::claims::header(), &rows)
+        );
     }
     let _ = writeln!(
         m,

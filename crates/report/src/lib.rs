@@ -13,6 +13,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod claims;
 pub mod curve;
 mod data;
 mod detection;
@@ -23,13 +24,16 @@ pub mod format;
 mod html;
 pub mod metrics;
 pub mod plot;
+mod profile;
 mod sections;
 pub mod stats;
+pub mod stuck;
 pub mod student;
 
 use std::path::Path;
 
 pub use data::{summarize, MetricRow, ReportData, RunData, Summary};
+pub use figures::condition_colors;
 use tb_results::json::write_atomic;
 use tb_results::ResultsError;
 
@@ -54,11 +58,7 @@ pub fn write_report(dir: &Path) -> Result<ReportFiles, ResultsError> {
 pub fn write_report_with(dir: &Path, allow_damaged: bool) -> Result<ReportFiles, ResultsError> {
     if !allow_damaged {
         let store = tb_results::Store::new(dir);
-        let plan = store.plan()?;
-        let damaged = store.damaged(&plan)?;
-        if !damaged.is_empty() {
-            return Err(tb_results::complete::damage_error(dir, &plan, &damaged));
-        }
+        store.check_undamaged(&store.plan()?)?;
     }
     let data = ReportData::load(dir)?;
     let figs = figures::all(&data)?;
@@ -68,7 +68,7 @@ pub fn write_report_with(dir: &Path, allow_damaged: bool) -> Result<ReportFiles,
         write_atomic(&plots.join(format!("{}.svg", f.name)), f.svg.as_bytes())?;
     }
     let rows = data.metric_rows();
-    let summaries = summarize(&rows, &data.metrics_config);
+    let summaries = summarize(&rows);
     write_atomic(&dir.join("metrics.csv"), &data::metrics_csv(&rows)?)?;
     write_atomic(&dir.join("report.md"), html::markdown(&data, &summaries, &figs).as_bytes())?;
     let html_path = dir.join("report.html");

@@ -75,15 +75,6 @@ pub fn transfer_ratio(
     (ab > 0.0).then(|| (at - ab) / ab)
 }
 
-/// Whether a curve never rises above its first evaluation (the tanh-saturation failure).
-pub fn is_stuck(curve: &Curve, tolerance: f64) -> bool {
-    let Some(first) = curve.first() else {
-        return false;
-    };
-    let band = tolerance * first.abs() + 1.0;
-    curve.points.iter().skip(1).all(|p| p.value <= first + band) && curve.points.len() > 1
-}
-
 /// The metrics of one run, under one convention (weak or strong transfer).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct RunMetrics {
@@ -276,12 +267,5 @@ mod tests {
             Some(70.0)
         );
         assert_eq!(dynamics_change(&post, 2000.0, None, 50.0, false, &cfg).time_to_threshold, None);
-    }
-
-    #[test]
-    fn stuck_runs_never_rise_above_their_start() {
-        assert!(is_stuck(&curve(&[0.0, 1.0, 2.0], &[2.0, 2.5, 1.0], 0.0), 0.05));
-        assert!(!is_stuck(&curve(&[0.0, 1.0, 2.0], &[2.0, 50.0, 1.0], 0.0), 0.05));
-        assert!(!is_stuck(&curve(&[0.0], &[2.0], 0.0), 0.05), "one point says nothing");
     }
 }

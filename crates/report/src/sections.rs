@@ -5,30 +5,33 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 
 use serde_json::Value;
-use tb_results::{LoopConfig, MetricsConfig, Role, Status};
+use tb_results::{Convention, LoopConfig, MetricsConfig, Role, Status};
 
 use crate::data::{MetricRow, ReportData, RunData, Summary};
 use crate::escape::escape as esc;
 use crate::format::number as num;
-use crate::metrics::is_stuck;
 
-/// A run's status in words: `done`, `stuck`, `diverged at step N`, `pending`, ...
-pub fn status_words(data: &ReportData, run: &RunData) -> String {
-    match run.status {
+/// A run's status in words: `done`, `done; pre stuck from step 5000 (evaluations
+/// identical)`, `diverged in target at step N`, `pending`, ...
+pub fn status_words(run: &RunData) -> String {
+    let status = match run.status {
         Status::Diverged => run
-            .error
-            .as_deref()
-            .and_then(|e| e.strip_prefix("diverged at step "))
-            .and_then(|e| e.split(':').next())
-            .map_or("diverged".into(), |s| format!("diverged at step {s}")),
-        Status::Done
-            if is_stuck(&run.curve(run.last_phase()), data.metrics_config.stuck_tolerance) =>
-        {
-            "done, stuck".into()
-        }
+            .diverged_at
+            .as_ref()
+            .map_or("diverged".into(), |(p, s)| format!("diverged in {p} at step {s}")),
         Status::Done => "done".into(),
         Status::Running => "unfinished".into(),
         other => format!("{other:?}").to_lowercase(),
+    };
+    let stuck: Vec<String> = run
+        .stuck
+        .iter()
+        .map(|(p, s)| format!("{p} stuck from step {} ({})", s.since, s.rule.words()))
+        .collect();
+    if stuck.is_empty() {
+        status
+    } else {
+        format!("{status}; {}", stuck.join("; "))
     }
 }
 
@@ -47,7 +50,7 @@ pub fn runs_html(data: &ReportData) -> String {
             esc(&r.plan.condition),
             esc(&r.plan.algo),
             r.plan.seed,
-            esc(&status_words(data, r)),
+            esc(&status_words(r)),
         );
     }
     h.push_str("</table>");
@@ -67,7 +70,7 @@ pub fn runs_markdown(data: &ReportData) -> String {
             r.plan.condition,
             r.plan.algo,
             r.plan.seed,
-            status_words(data, r)
+            status_words(r)
         );
     }
     m
@@ -166,12 +169,13 @@ pub fn threshold_sensitivity(data: &ReportData, rows: &[MetricRow], exp: &str) -
                     && m.condition == r.plan.condition
                     && m.algorithm == r.plan.algo
                     && m.seed == r.plan.seed
-                    && m.convention == "weak"
+                    && m.convention == Convention::Weak
                     && m.metric == metric
             })
             .and_then(|m| m.value)
     };
-    let mut counts: BTreeMap<String, (usize, usize, usize)> = BTreeMap::new(); // algo: (runs, spec, paper)
+    // algo: (runs, spec, paper, not counted)
+    let mut counts: BTreeMap<String, (usize, usize, usize, usize)> = BTreeMap::new();
     let mut disagree = Vec::new();
     let mut k = 0;
     for r in data.experiment_runs(exp) {
@@ -180,13 +184,17 @@ pub fn threshold_sensitivity(data: &ReportData, rows: &[MetricRow], exp: &str) -
         let (Some(th), Some(thp)) = (value(r, "threshold"), value(r, "threshold_paper")) else {
             continue;
         };
-        let (t, tp) = (value(r, "time_to_threshold"), value(r, "time_to_threshold_paper"));
         let c = counts.entry(r.plan.algo.clone()).or_default();
+        if data.exclusion(r).is_some() {
+            c.3 += 1;
+            continue;
+        }
+        let (t, tp) = (value(r, "time_to_threshold"), value(r, "time_to_threshold_paper"));
         c.0 += 1;
         c.1 += t.is_some() as usize;
         c.2 += tp.is_some() as usize;
         let reach = |t: Option<f64>, what: String| match t {
-            Some(t) => format!("reaches {what} after {} steps", num(t)),
+            Some(t) => format!("reaches {what} after {} steps", crate::format::steps(t)),
             None => format!("never reaches {what}"),
         };
         if t.is_some() != tp.is_some() {
@@ -208,9 +216,14 @@ pub fn threshold_sensitivity(data: &ReportData, rows: &[MetricRow], exp: &str) -
     }
     let mut out: Vec<String> = counts
         .iter()
-        .map(|(algo, (n, spec, paper))| {
+        .map(|(algo, (n, spec, paper, out))| {
+            let apart = if *out > 0 {
+                format!(" ({out} more not counted: stuck before the change, so without a threshold)")
+            } else {
+                String::new()
+            };
             format!(
-                "Recovery of {}: {spec} of {n} run(s) reach the spec's threshold (mean of the last {k} pre-change evaluations), {paper} of {n} reach the paper's (the last pre-change evaluation).",
+                "Recovery of {}: {spec} of {n} run(s) reach the spec's threshold (mean of the last {k} pre-change evaluations), {paper} of {n} reach the paper's (the last pre-change evaluation){apart}.",
                 algo.to_uppercase()
             )
         })
@@ -257,7 +270,7 @@ pub fn leaderboard(data: &ReportData, sums: &[Summary]) -> Option<Leaderboard> {
             s.experiment == e
                 && s.condition == c
                 && s.algorithm == a
-                && s.convention == "weak"
+                && s.convention == Convention::Weak
                 && s.metric == m
         })
     };

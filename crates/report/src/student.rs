@@ -1,6 +1,7 @@
 //! Student's t distribution and the t interval of a mean: the interval whose coverage holds at
 //! the small numbers of seeds RL papers run (tests/coverage.rs measures it against the
-//! percentile bootstrap; docs/metrics.md has the table).
+//! percentile bootstrap; docs/metrics.md has the table). Also Welch's interval of a difference
+//! of two means and the Clopper-Pearson interval of a share, which judge claims.
 
 use tb_detect::special::ln_gamma;
 
@@ -92,6 +93,52 @@ pub fn mean_t_interval(x: &[f64], confidence: f64) -> Option<Interval> {
     Some(Interval { point: m, lo: m - half, hi: m + half })
 }
 
+/// Welch's interval of `mean(x) - mean(y)` at level `confidence` (unequal variances,
+/// Welch-Satterthwaite degrees of freedom); `None` unless both have two or more values. Two
+/// constant samples give a point.
+pub fn welch_interval(x: &[f64], y: &[f64], confidence: f64) -> Option<Interval> {
+    if x.len() < 2 || y.len() < 2 {
+        return None;
+    }
+    let (nx, ny) = (x.len() as f64, y.len() as f64);
+    let d = mean(x) - mean(y);
+    let (vx, vy) = (std_dev(x).powi(2) / nx, std_dev(y).powi(2) / ny);
+    let se2 = vx + vy;
+    if se2 == 0.0 {
+        return Some(Interval { point: d, lo: d, hi: d });
+    }
+    let df = se2 * se2 / (vx * vx / (nx - 1.0) + vy * vy / (ny - 1.0));
+    let half = t_quantile(0.5 + confidence / 2.0, df) * se2.sqrt();
+    Some(Interval { point: d, lo: d - half, hi: d + half })
+}
+
+/// The `p` quantile of the Beta(a, b) distribution, by bisection on [`incomplete_beta`].
+fn beta_quantile(p: f64, a: f64, b: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if incomplete_beta(a, b, mid) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The Clopper-Pearson ("exact") interval of a share: `k` successes in `n` trials, at level
+/// `confidence`; its coverage is at least the level for every n and share. `None` for n = 0.
+pub fn clopper_pearson(k: usize, n: usize, confidence: f64) -> Option<Interval> {
+    if n == 0 || k > n {
+        return None;
+    }
+    let alpha = 1.0 - confidence;
+    let (kf, nf) = (k as f64, n as f64);
+    let lo = if k == 0 { 0.0 } else { beta_quantile(alpha / 2.0, kf, nf - kf + 1.0) };
+    let hi = if k == n { 1.0 } else { beta_quantile(1.0 - alpha / 2.0, kf + 1.0, nf - kf) };
+    Some(Interval { point: kf / nf, lo, hi })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,5 +167,34 @@ mod tests {
         let i = mean_t_interval(&[1.0, 2.0, 3.0], 0.95).unwrap();
         assert!((i.hi - 2.0 - 4.302_652_729_749_46 / 3f64.sqrt()).abs() < 1e-9, "{i:?}");
         assert_eq!(mean_t_interval(&[5.0], 0.95), None);
+    }
+
+    #[test]
+    fn welch_by_hand() {
+        // x = 1, 2, 3 (var 1), y = 2, 4, 6, 8 (var 20/3): se^2 = 1/3 + 5/3 = 2,
+        // df = 4 / ((1/9)/2 + (25/9)/3) = 4 / (1/18 + 25/27) = 4.0755...; d = 2 - 5 = -3.
+        let i = welch_interval(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0, 8.0], 0.95).unwrap();
+        let df = 4.0 / (1.0 / 18.0 + 25.0 / 27.0);
+        let half = t_quantile(0.975, df) * 2f64.sqrt();
+        assert!((i.point + 3.0).abs() < 1e-12 && (i.hi - (-3.0 + half)).abs() < 1e-9, "{i:?}");
+        assert_eq!(welch_interval(&[1.0], &[2.0, 3.0], 0.95), None);
+        let flat = welch_interval(&[1.0, 1.0], &[0.0, 0.0], 0.95).unwrap();
+        assert_eq!((flat.lo, flat.hi), (1.0, 1.0));
+    }
+
+    #[test]
+    fn clopper_pearson_matches_the_tables() {
+        // The p where the binomial tail P(X >= k) (or P(X <= k)) is 2.5%, by bisection on the
+        // exact sums in Python (what scipy's binomtest(k, n).proportion_ci("exact") solves).
+        for (k, n, lo, hi) in [
+            (10, 10, 0.691_502_892_181_239_2, 1.0),
+            (8, 10, 0.443_904_537_692_358_5, 0.974_789_273_673_166_7),
+            (0, 5, 0.0, 0.521_823_750_104_981_6),
+            (1, 3, 0.008_403_758_659_612_636, 0.905_700_675_949_753_9),
+        ] {
+            let i = clopper_pearson(k, n, 0.95).unwrap();
+            assert!((i.lo - lo).abs() < 1e-9 && (i.hi - hi).abs() < 1e-9, "{k}/{n}: {i:?}");
+        }
+        assert_eq!(clopper_pearson(0, 0, 0.95), None);
     }
 }

@@ -155,6 +155,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
             bootstrap_reps: 10,
             ..Default::default()
         },
+        claims: Vec::new(),
         agent_defaults: Default::default(),
         external: vec!["algo_a".into()],
         runs,
@@ -227,6 +228,18 @@ fn every_kind_gets_its_metrics_from_the_folder_alone() {
         dir.path().join("plots/mt_metrics.svg").exists()
             && dir.path().join("plots/dc_metrics.svg").exists()
     );
+    // The page shows no Markdown: inline code is <code>, the versions are words.
+    assert!(!html.contains('`'), "a backtick on the page");
+    assert!(html.contains("versions: gymnasium_models 1.2.2, mujoco 3.17.0"), "versions line");
+    // Steps are whole numbers: 50 steps to the threshold, not 50.0.
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    let dc = md.lines().find(|l| l.starts_with("| heavier | algo_a |")).expect("dc row");
+    assert!(dc.contains("| 50 |") && !dc.contains("50.0"), "{dc}");
+    // One colour per condition in every figure; the scratch reference takes its change's.
+    let data = tb_report::ReportData::load(dir.path()).unwrap();
+    let runs: Vec<&tb_report::RunData> = data.experiment_runs("dc").collect();
+    let colors = tb_report::condition_colors(&data, &runs);
+    assert_eq!((colors["heavier"], colors["from scratch"]), (0, 0), "{colors:?}");
 }
 
 #[test]

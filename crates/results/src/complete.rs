@@ -169,6 +169,16 @@ impl Store {
         }
         Ok(out)
     }
+
+    /// [`damage_error`] when a phase of `plan` in this folder is damaged.
+    pub fn check_undamaged(&self, plan: &Plan) -> Result<(), ResultsError> {
+        let damaged = self.damaged(plan)?;
+        if damaged.is_empty() {
+            Ok(())
+        } else {
+            Err(damage_error(&self.dir, plan, &damaged))
+        }
+    }
 }
 
 /// The error `report`, `export`, `status` and `merge` give for damaged phases of `plan` in
@@ -208,6 +218,9 @@ mod tests {
             critic_grad_norm: None,
             actor_grad_norm: None,
             steps_per_s: 0.0,
+            action_saturated: None,
+            action_abs: None,
+            dq_da_norm: None,
         }
     }
 
@@ -248,6 +261,7 @@ mod tests {
                 ..Default::default()
             },
             report: Default::default(),
+            claims: Vec::new(),
             agent_defaults: Default::default(),
             external: vec![],
             runs: vec![],

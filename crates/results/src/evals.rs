@@ -116,6 +116,22 @@ pub fn write(path: &Path, rows: &[EvalRow]) -> Result<(), ResultsError> {
     write_atomic(path, &bytes)
 }
 
+/// Writes `rows` as `transfer-bench export` does: the columns of `evals.csv`, then `node` (the
+/// phase's node id) and `duplicate` (`true` when an earlier row of the file's run order already
+/// gave this evaluation: a phase that several runs share, such as the training before a
+/// change, is listed under each of them), as [`crate::Store::export_rows`] gives them.
+pub fn write_export(path: &Path, rows: &[(EvalRow, String, bool)]) -> Result<(), ResultsError> {
+    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+    let mut header = HEADER.to_vec();
+    header.extend(["node", "duplicate"]);
+    w.write_record(&header).map_err(|e| ResultsError::io(path, e))?;
+    for row in rows {
+        w.serialize(row).map_err(|e| ResultsError::io(path, e))?;
+    }
+    let bytes = w.into_inner().map_err(|e| ResultsError::io(path, e))?;
+    write_atomic(path, &bytes)
+}
+
 /// The columns of `evals.csv`.
 pub const HEADER: [&str; 13] = [
     "run",

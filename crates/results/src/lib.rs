@@ -17,7 +17,9 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod claims;
 pub mod complete;
+pub mod convention;
 pub mod detection;
 mod error;
 pub mod evals;
@@ -29,7 +31,9 @@ pub mod store;
 mod tensorboard;
 pub mod train_log;
 
+pub use claims::Claim;
 pub use complete::Damage;
+pub use convention::Convention;
 pub use error::ResultsError;
 pub use evals::{Eval, EvalRow};
 pub use plan::{Kind, Node, PhasePlan, Plan, Role, RunPlan};

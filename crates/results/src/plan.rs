@@ -302,6 +302,9 @@ pub struct Plan {
     /// they were stored here).
     #[serde(default)]
     pub report: MetricsConfig,
+    /// The claims the report judges (the spec's `[[claim]]`s).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub claims: Vec<crate::Claim>,
     /// Each algorithm's default config (so the report can show what a spec changed).
     #[serde(default)]
     pub agent_defaults: std::collections::BTreeMap<String, serde_json::Value>,

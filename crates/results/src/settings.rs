@@ -106,9 +106,13 @@ pub struct MetricsConfig {
     pub bootstrap_reps: usize,
     /// Seed of the bootstrap.
     pub bootstrap_seed: u64,
-    /// A run is stuck if no evaluation after the first exceeds the first by more than
-    /// `stuck_tolerance * |first| + 1`.
-    pub stuck_tolerance: f64,
+    /// A phase is stuck when, over its last `stuck_evals` evaluations, the actor's gradient
+    /// is exactly 0 or the evaluations are identical (docs/metrics.md, "Stuck phases").
+    pub stuck_evals: usize,
+    /// The rule before `stuck_evals` (no evaluation above the first by a tolerance): read from
+    /// older plan.json files and not used; a spec that sets it is told so.
+    #[serde(default, skip_serializing, rename = "stuck_tolerance")]
+    pub legacy_stuck_tolerance: Option<f64>,
 }
 
 impl Default for MetricsConfig {
@@ -120,7 +124,8 @@ impl Default for MetricsConfig {
             threshold_fraction: 0.9,
             bootstrap_reps: 2000,
             bootstrap_seed: 0,
-            stuck_tolerance: 0.05,
+            stuck_evals: 3,
+            legacy_stuck_tolerance: None,
         }
     }
 }
@@ -147,8 +152,14 @@ impl MetricsConfig {
         if self.threshold.is_some_and(|t| !t.is_finite()) {
             p.push("threshold must be a finite return".into());
         }
-        if self.stuck_tolerance.is_nan() || self.stuck_tolerance < 0.0 {
-            p.push(format!("stuck_tolerance must be >= 0, got {}", self.stuck_tolerance));
+        if self.stuck_evals < 2 {
+            p.push(format!(
+                "stuck_evals must be >= 2 (identical evaluations in a row), got {}",
+                self.stuck_evals
+            ));
+        }
+        if self.legacy_stuck_tolerance.is_some() {
+            p.push("stuck_tolerance is no longer used: a phase is stuck when its last `stuck_evals` evaluations are identical or its actor's gradient is exactly 0 over them (docs/metrics.md); set stuck_evals instead".into());
         }
         p
     }
@@ -161,7 +172,7 @@ pub const MAX_EVAL_EPISODES: usize = 10_000;
 pub const LOOP_FIELDS: &str = "eval_every, eval_episodes, updates (per_step | episode_end), checkpoint_every, eval_seed_offset, log_every, tensorboard";
 
 /// The field names of [`MetricsConfig`], for error messages.
-pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_tolerance";
+pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_evals";
 
 #[cfg(test)]
 mod tests {

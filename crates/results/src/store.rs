@@ -48,6 +48,20 @@ pub enum Status {
     Blocked,
 }
 
+impl std::fmt::Display for Status {
+    /// As `status.json` writes it: `done`, `diverged`, ...
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Status::Pending => "pending",
+            Status::Running => "running",
+            Status::Done => "done",
+            Status::Diverged => "diverged",
+            Status::Failed => "failed",
+            Status::Blocked => "blocked",
+        })
+    }
+}
+
 /// `status.json` of a node.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NodeStatus {
@@ -199,6 +213,27 @@ impl Store {
             }
         }
         Ok(rows)
+    }
+
+    /// Every evaluation row of `plan`'s runs, in plan order and without the nodes in `skip`,
+    /// each with its node id and whether an earlier run already listed that node's rows (a
+    /// phase several runs share): what `transfer-bench export` writes.
+    pub fn export_rows(
+        &self,
+        plan: &Plan,
+        skip: &[String],
+    ) -> Result<Vec<(EvalRow, String, bool)>, ResultsError> {
+        let mut out = Vec::new();
+        let mut listed: std::collections::BTreeSet<&str> = Default::default();
+        for r in &plan.runs {
+            for row in self.run_rows_except(r, skip)? {
+                let node = r.phases.iter().find(|p| p.name == row.phase).map_or("", |p| &p.node);
+                let repeat = listed.contains(node);
+                out.push((row, node.to_string(), repeat));
+            }
+            listed.extend(r.phases.iter().map(|p| p.node.as_str()));
+        }
+        Ok(out)
     }
 
     /// Every training-diagnostics row of `run`, on the run's step axis.

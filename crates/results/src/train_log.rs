@@ -47,6 +47,16 @@ pub struct TrainRow {
     pub actor_grad_norm: Option<f64>,
     /// Env steps per second since the last row.
     pub steps_per_s: f64,
+    /// Mean share of the actor's action components in tanh's flat region (`|a| / max_action >
+    /// 0.999`) over the batches of its updates (empty in files from before it was measured).
+    #[serde(with = "crate::num::option", default)]
+    pub action_saturated: Option<f64>,
+    /// Mean `|a| / max_action` of the actor's actions on those batches.
+    #[serde(with = "crate::num::option", default)]
+    pub action_abs: Option<f64>,
+    /// Mean L2 norm of `dQ/da` at the actor's actions on those batches.
+    #[serde(with = "crate::num::option", default)]
+    pub dq_da_norm: Option<f64>,
 }
 
 impl TrainRow {
@@ -62,6 +72,9 @@ impl TrainRow {
             ("critic_grad_norm", self.critic_grad_norm),
             ("actor_grad_norm", self.actor_grad_norm),
             ("steps_per_s", Some(self.steps_per_s)),
+            ("action_saturated", self.action_saturated),
+            ("action_abs", self.action_abs),
+            ("dq_da_norm", self.dq_da_norm),
         ]
     }
 }
@@ -91,7 +104,7 @@ fn write_csv<T: Serialize>(path: &Path, rows: &[T], header: &[&str]) -> Result<(
 }
 
 /// The columns of a node's `train.csv`.
-pub const HEADER: [&str; 13] = [
+pub const HEADER: [&str; 16] = [
     "phase_step",
     "wall_time",
     "episodes",
@@ -105,6 +118,9 @@ pub const HEADER: [&str; 13] = [
     "critic_grad_norm",
     "actor_grad_norm",
     "steps_per_s",
+    "action_saturated",
+    "action_abs",
+    "dq_da_norm",
 ];
 
 /// Writes a node's rows to `path`, atomically.
@@ -144,6 +160,7 @@ pub fn write_run(path: &Path, rows: &[RunTrainRow]) -> Result<(), ResultsError> 
             .map(cell),
         );
         rec.push(t.steps_per_s.to_string());
+        rec.extend([t.action_saturated, t.action_abs, t.dq_da_norm].map(cell));
         w.write_record(&rec).map_err(|e| ResultsError::io(path, e))?;
     }
     let bytes = w.into_inner().map_err(|e| ResultsError::io(path, e))?;
@@ -180,6 +197,9 @@ mod tests {
             critic_grad_norm: Some(1.0),
             actor_grad_norm: None,
             steps_per_s: 200.0,
+            action_saturated: None,
+            action_abs: None,
+            dq_da_norm: None,
         };
         let p = d.path().join("train.csv");
         write(&p, std::slice::from_ref(&row)).unwrap();

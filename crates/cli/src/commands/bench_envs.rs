@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use tb_envs::{make, ENV_IDS};
+use tb_envs::{env_ids, make};
 
 /// Env steps per second under a uniform random policy (resets at episode end), and the same
 /// for Python Gymnasium when tools/.venv exists, with the ratio.
@@ -63,7 +63,7 @@ fn python_steps_per_s(python: &str, steps: u64) -> anyhow::Result<Option<Vec<(St
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let rust: Vec<(String, f64)> = ENV_IDS
+    let rust: Vec<(String, f64)> = env_ids()
         .iter()
         .map(|id| Ok((id.to_string(), rust_steps_per_s(id, args.steps)?)))
         .collect::<anyhow::Result<_>>()?;

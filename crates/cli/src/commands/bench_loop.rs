@@ -1,11 +1,7 @@
 //! `transfer-bench bench-loop`: full training-loop speed (env step + one update) on Hopper-v5,
 //! one run on one core and two runs on two cores at once.
 
-use std::time::Instant;
-
-use tb_agents::AgentConfig;
-use tb_bench::train::{max_action, LoopConfig, Silent, Trainer};
-use tb_envs::make;
+use tb_bench::estimate::measure_loop;
 
 /// Full-loop env steps/s (env step + one training iteration) on Hopper-v5, TD3 and DDPG at the
 /// TD3 paper's sizes, one run alone and two runs in parallel.
@@ -43,27 +39,6 @@ fn torch_loop(python: &str, algo: &str, env: &str, steps: u64) -> Option<f64> {
     String::from_utf8_lossy(&out.stdout).trim().parse().ok()
 }
 
-fn loop_speed(algo: &str, env: &str, steps: u64, seed: u64) -> anyhow::Result<f64> {
-    let e = make(env, &[])?;
-    let max = max_action(e.as_ref())?;
-    let agent = AgentConfig::parse(algo, &Default::default())?.build(
-        e.observation_space().dim(),
-        &max,
-        seed,
-    )?;
-    let lc = LoopConfig {
-        eval_every: u64::MAX,
-        eval_episodes: 1,
-        checkpoint_every: u64::MAX,
-        ..LoopConfig::default()
-    };
-    let mut t = Trainer::new(e, make(env, &[])?, agent, seed, lc);
-    t.run(1000, &mut Silent)?;
-    let start = Instant::now();
-    t.run(1000 + steps, &mut Silent)?;
-    Ok(steps as f64 / start.elapsed().as_secs_f64())
-}
-
 pub fn run(a: Args) -> anyhow::Result<()> {
     println!(
         "full-loop env steps/s on {} (env step + one update), 400-300, batch 100, {} timed steps",
@@ -72,13 +47,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     println!("| algorithm | one run, one core | two runs at once (total) | scaling | PyTorch (sfujim loop, 1 thread) | ratio |");
     println!("|---|---|---|---|---|---|");
     for algo in ["td3", "ddpg"] {
-        let one = loop_speed(algo, &a.env, a.steps, 0)?;
+        let one = measure_loop(algo, &a.env, a.steps, 0)?;
         let (env, steps) = (a.env.clone(), a.steps);
         let handles: Vec<_> = (0..2u64)
             .map(|s| {
                 let env = env.clone();
                 std::thread::spawn(move || {
-                    loop_speed(algo, &env, steps, s).map_err(|e| e.to_string())
+                    measure_loop(algo, &env, steps, s).map_err(|e| e.to_string())
                 })
             })
             .collect();

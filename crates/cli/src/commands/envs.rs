@@ -1,7 +1,7 @@
 //! `transfer-bench envs`: every env with its dimensions and changeable parameters.
 
-use tb_envs::changes::{params_for, ATTRIBUTES};
-use tb_envs::{make, Env, ENV_IDS};
+use tb_envs::changes::ATTRIBUTES;
+use tb_envs::{env_ids, make, parameters, Env};
 
 /// List every env with observation and action sizes and its changeable parameters.
 #[derive(clap::Args)]
@@ -14,11 +14,11 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let ids: Vec<&str> = match &args.env {
         Some(id) => vec![id.as_str()],
-        None => ENV_IDS.to_vec(),
+        None => env_ids(),
     };
     for id in ids {
         let env = make(id, &[])?;
-        print_env(env.as_ref());
+        print_env(env.as_ref())?;
     }
     println!("Generic form (any env): KIND:NAME.ATTR[I] OP VALUE or option.ATTR[I] OP VALUE, OP one of =, *=, +=");
     let mut kinds: Vec<&str> = Vec::new();
@@ -39,7 +39,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn print_env(env: &dyn Env) {
+fn print_env(env: &dyn Env) -> anyhow::Result<()> {
     let id = env.id();
     let a = env.action_space();
     println!(
@@ -50,11 +50,12 @@ fn print_env(env: &dyn Env) {
         a.high[0],
         env.max_episode_steps()
     );
-    for p in params_for(id).expect("known env") {
+    for (p, value) in parameters(id, &[])? {
         let unit = if p.unit().is_empty() { String::new() } else { format!(" {}", p.unit()) };
-        println!("  {:<20} {:>10}{unit:<10}  {}", p.name, fmt_value(p.current(env.model())), p.doc);
+        println!("  {:<20} {:>10}{unit:<10}  {}", p.name, fmt_value(value), p.doc);
     }
     println!();
+    Ok(())
 }
 
 /// Six significant digits, enough to read; the exact value is in the model.

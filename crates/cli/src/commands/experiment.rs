@@ -86,6 +86,26 @@ pub struct PlanArgs {
     /// Print how the plan splits into N shards (`run --shard I/N`), with each one's estimate.
     #[arg(long, value_name = "N", value_parser = at_least_one)]
     shards: Option<usize>,
+    /// Estimate at the reference speed of docs/benchmarks.md, without first measuring this
+    /// machine (a 1-3 s training run).
+    #[arg(long)]
+    no_calibrate: bool,
+}
+
+/// This machine's speed against the estimate's reference table, and the sentence that says
+/// where it comes from.
+fn machine_speed(skip: bool) -> anyhow::Result<(f64, String)> {
+    if skip {
+        return Ok((1.0, "at docs/benchmarks.md's reference speed (--no-calibrate)".into()));
+    }
+    let (measured, factor) = tb_bench::estimate::calibrate()?;
+    let (env, steps) = tb_bench::estimate::CALIBRATION;
+    Ok((
+        factor,
+        format!(
+            "this machine trains TD3 on {env} at {measured:.0} steps/s, measured just now over {steps} steps, {factor:.2}x docs/benchmarks.md's reference"
+        ),
+    ))
 }
 
 /// Write report.html, report.md, metrics.csv and plots/ for a results folder.
@@ -167,7 +187,11 @@ pub fn load_plan(spec: &Path, scale: f64) -> anyhow::Result<(Compiled, String)> 
     let text = std::fs::read_to_string(spec)
         .with_context(|| format!("cannot read spec {}", spec.display()))?;
     let spec = Spec::from_file(spec)?;
-    Ok((plan::compile(&spec, scale)?, text))
+    let compiled = plan::compile(&spec, scale)?;
+    for w in compiled.warnings() {
+        eprintln!("warning: {w}");
+    }
+    Ok((compiled, text))
 }
 
 pub fn default_out(plan: &Plan) -> PathBuf {
@@ -290,16 +314,17 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
     execute(&compiled, &text, &out, jobs, a.force, !a.quiet, shard)
 }
 
-/// Prints how `plan` splits into `n` shards.
-fn print_shards(plan: &Plan, n: usize, jobs: usize) {
+/// Prints how `plan` splits into `n` shards, estimated on a machine `speed` times the
+/// reference's.
+fn print_shards(plan: &Plan, n: usize, jobs: usize, (speed, why): &(f64, String)) {
     let trees = shard::trees(plan).len();
     println!(
-        "{} shards of {} independent trees (the largest useful number of shards is {trees}):",
+        "{} shards of {} independent trees (the largest useful number of shards is {trees}); estimates: {why}",
         n.max(1),
         trees
     );
     for (i, ts) in shard::assign(plan, n).iter().enumerate() {
-        let cost: f64 = ts.iter().map(|t| t.cost_s).sum();
+        let cost: f64 = ts.iter().map(|t| t.cost_s).sum::<f64>() / speed;
         let nodes: usize = ts.iter().map(|t| t.nodes.len()).sum();
         let runs: Vec<&str> = ts.iter().flat_map(|t| t.runs.iter().map(String::as_str)).collect();
         println!(
@@ -323,8 +348,9 @@ pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let jobs = a.jobs.unwrap_or_else(default_jobs);
+    let speed = machine_speed(a.no_calibrate)?;
     if let Some(n) = a.shards {
-        print_shards(plan, n, jobs);
+        print_shards(plan, n, jobs, &speed);
         return Ok(());
     }
     println!(
@@ -361,8 +387,9 @@ pub fn plan(a: PlanArgs) -> anyhow::Result<()> {
         unshared - shared
     );
     println!(
-        "estimated wall time with {jobs} job(s): {} (from measured speed, docs/benchmarks.md)",
-        fmt_duration(wall_seconds(plan, jobs))
+        "estimated wall time with {jobs} job(s): {} ({})",
+        fmt_duration(wall_seconds(plan, jobs, speed.0)),
+        speed.1
     );
     Ok(())
 }
@@ -383,11 +410,14 @@ pub fn export(a: ExportArgs) -> anyhow::Result<()> {
         );
     }
     let skip: Vec<String> = damaged.into_iter().map(|d| d.node).collect();
-    let mut rows = Vec::new();
-    for r in &plan.runs {
-        rows.extend(store.run_rows_except(r, &skip)?);
-    }
-    tb_results::evals::write(&out, &rows)?;
-    eprintln!("{} rows from {} runs -> {}", rows.len(), plan.runs.len(), out.display());
+    let rows = store.export_rows(&plan, &skip)?;
+    tb_results::evals::write_export(&out, &rows)?;
+    let repeats = rows.iter().filter(|r| r.2).count();
+    eprintln!(
+        "{} rows from {} runs, {repeats} of them marked `duplicate` (a shared phase listed again under a later run) -> {}",
+        rows.len(),
+        plan.runs.len(),
+        out.display()
+    );
     Ok(())
 }

@@ -194,7 +194,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let spec = std::fs::read_to_string(plans[0].0.dir.join("spec.toml"))
         .with_context(|| format!("cannot read {}/spec.toml", plans[0].0.dir.display()))?;
     // OUT's own results count too (first, so that they win a tie), unless it is an input.
-    if out.read_plan()?.is_some() && !plans.iter().any(|(s, _)| same_dir(&s.dir, &out.dir)) {
+    let kept_own =
+        out.read_plan()?.is_some() && !plans.iter().any(|(s, _)| same_dir(&s.dir, &out.dir));
+    if kept_own {
         plans.insert(0, (Store::new(&a.out), plan.clone()));
     }
     // The merged folder is built beside OUT and renamed into place whole: a merge that fails
@@ -228,9 +230,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let total: usize = taken.iter().sum();
     eprintln!(
-        "merged {} folder(s) into {}: {total} of {} phases have results; `transfer-bench report {}` draws the report",
+        "merged {} folder(s) into {}{}: {total} of {} phases have results; `transfer-bench report {}` draws the report",
         a.dirs.len(),
         a.out.display(),
+        if kept_own { " (beside its own results)" } else { "" },
         plan.nodes.len(),
         a.out.display()
     );

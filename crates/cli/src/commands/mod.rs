@@ -3,7 +3,9 @@
 pub mod algos;
 pub mod bench_envs;
 pub mod bench_loop;
+pub mod claims;
 pub mod envs;
+pub mod evaluate;
 pub mod experiment;
 pub mod merge;
 pub mod rollout;

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use serde_json::json;
-use tb_envs::changes::{params_for, ParamKind};
-use tb_envs::{make, validate, Change, Env};
+use tb_envs::changes::ParamKind;
+use tb_envs::{compile_model, make, parameters, validate, Change};
 
 use super::envs::fmt_value;
 
@@ -119,29 +119,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.json {
         println!("{}: return {ret:.4} over {len} steps ({end})", args.env);
         if !changes.is_empty() {
-            print_changed_quantities(&args.env, &changes, env.as_ref())?;
+            print_changed_quantities(&args.env, &changes)?;
         }
     }
     Ok(())
 }
 
-fn print_changed_quantities(id: &str, changes: &[Change], env: &dyn Env) -> anyhow::Result<()> {
-    let base = make(id, &[])?;
-    let (m0, m1) = (base.model(), env.model());
+fn print_changed_quantities(id: &str, changes: &[Change]) -> anyhow::Result<()> {
+    let (m0, m1) = (&compile_model(id, &[])?, &compile_model(id, changes)?);
     let list: Vec<String> = changes.iter().map(ToString::to_string).collect();
     println!("changes: {}", list.join(", "));
     println!("  {:<22} {:>12} {:>12}", "quantity", "before", "after");
-    let params = params_for(id).expect("known env");
-    for p in &params {
-        let (a, b) = (p.current(m0), p.current(m1));
+    let params = parameters(id, &[])?;
+    for ((p, a), (_, b)) in params.iter().zip(parameters(id, changes)?) {
+        let a = *a;
         if a != b {
             println!("  {:<22} {:>12} {:>12}", p.name, fmt_value(a), fmt_value(b));
         }
     }
     for (i, (a, b)) in m0.body_mass().iter().zip(m1.body_mass()).enumerate() {
         let name = body_name(m0, i);
-        let shown =
-            params.iter().any(|p| matches!(&p.kind, ParamKind::Mass { body, .. } if *body == name));
+        let shown = params
+            .iter()
+            .any(|(p, _)| matches!(&p.kind, ParamKind::Mass { body, .. } if *body == name));
         if a != b && !shown {
             println!(
                 "  {:<22} {:>12} {:>12}",

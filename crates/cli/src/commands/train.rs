@@ -1,12 +1,14 @@
 //! `transfer-bench train`: one agent on one env, as a one-experiment spec.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use anyhow::Context;
+use serde_json::Value;
 use tb_bench::plan;
 use tb_bench::settings::Settings;
 use tb_bench::spec::{EnvRef, Experiment, ExperimentKind, Spec};
-use tb_results::Store;
+use tb_results::{Plan, Store};
 
 use super::experiment::execute;
 use super::rollout::parse_changes;
@@ -82,6 +84,49 @@ fn spec_text(a: &Args, settings: &Settings) -> String {
     )
 }
 
+/// A `train` folder's settings, flat: `algo`, `env`, `steps`, `batch_size`, `loop.eval_every`...
+fn settings_of(plan: &Plan) -> BTreeMap<String, Value> {
+    let mut m = BTreeMap::new();
+    if let Some(n) = plan.nodes.first() {
+        m.insert("algo".into(), Value::from(n.algo.clone()));
+        m.insert("seed".into(), Value::from(n.seed));
+        m.insert("env".into(), Value::from(n.env.label()));
+        m.insert("steps".into(), Value::from(n.steps));
+        for (k, v) in n.agent.as_object().into_iter().flatten() {
+            m.insert(k.clone(), v.clone());
+        }
+    }
+    if let Ok(Value::Object(o)) = serde_json::to_value(&plan.loop_config) {
+        m.extend(o.into_iter().map(|(k, v)| (format!("loop.{k}"), v)));
+    }
+    m
+}
+
+/// Refuses to train into a folder of another `train` command, naming the settings that
+/// differ (the user wrote no spec, so "a different spec" would not say which).
+fn refuse_other_settings(store: &Store, plan: &Plan) -> anyhow::Result<()> {
+    let Some(old) = store.read_plan()? else { return Ok(()) };
+    if old.hash == plan.hash || old.name != plan.name {
+        return Ok(()); // the same run, or not a `train` folder (the runner says which)
+    }
+    let (was, now) = (settings_of(&old), settings_of(plan));
+    let keys: std::collections::BTreeSet<&String> = was.keys().chain(now.keys()).collect();
+    let show = |v: Option<&Value>| v.map_or("unset".to_string(), ToString::to_string);
+    let diffs: Vec<String> = keys
+        .into_iter()
+        .filter(|k| was.get(*k) != now.get(*k))
+        .map(|k| format!("{k} {} there, {} now", show(was.get(k)), show(now.get(k))))
+        .collect();
+    if diffs.is_empty() {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "{} holds a `train` run with other settings ({}); use another --out, or --force to train with these settings there (finished phases that are unchanged are kept)",
+        store.dir.display(),
+        diffs.join("; ")
+    )
+}
+
 pub fn run(a: Args) -> anyhow::Result<()> {
     if a.steps == 0 {
         anyhow::bail!("--steps 0: a phase needs at least one env step");
@@ -113,8 +158,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             },
         }],
         report: Default::default(),
+        claims: Vec::new(),
     };
     let compiled = plan::compile(&spec, 1.0)?;
+    for w in compiled.warnings() {
+        eprintln!("warning: {w}");
+    }
+    if !a.force {
+        refuse_other_settings(&Store::new(&a.out), &compiled.plan)?;
+    }
     execute(&compiled, &spec_text(&a, &settings), &a.out, 1, a.force, !a.quiet, None)?;
     let store = Store::new(&a.out);
     let run = &compiled.plan.runs[0];
@@ -126,7 +178,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     // The sample standard deviation, as everywhere in the report.
     let sd = if rets.len() > 1 { tb_report::stats::std_dev(&rets) } else { 0.0 };
     let (status, error) = store.run_status(run)?;
-    println!("{} {} seed {}: final evaluation at step {last}: mean return {mean:.2} ± {sd:.2} over {} episodes ({status:?})", a.algo, a.env, a.seed, rets.len());
+    println!("{} {} seed {}: final evaluation at step {last}: mean return {mean:.2} ± {sd:.2} over {} episodes ({status})", a.algo, a.env, a.seed, rets.len());
     if let Some(e) = error {
         println!("  {e}");
     }

@@ -6,7 +6,7 @@ use mujoco_rs::wrappers::mj_editing::MjsActuator;
 
 use super::generic::{self, Bound};
 use super::names::ElementNames;
-use super::params::{params_for, Param, ParamKind, Segment};
+use super::params::{Param, ParamKind, Segment};
 use super::{Change, ElementKind, Op, Target};
 use crate::EnvError;
 
@@ -82,7 +82,7 @@ fn check_attr(
 /// Checks `changes` for env `id` whose model is the MJCF text `xml`, without calling MuJoCo.
 /// Every problem is reported, each naming its change.
 pub fn validate_changes(id: &str, xml: &str, changes: &[Change]) -> Result<(), EnvError> {
-    let params = params_for(id).ok_or_else(|| EnvError::UnknownEnv { id: id.to_string() })?;
+    let params = crate::registry::find(id)?.params();
     let names = ElementNames::from_xml(xml).map_err(|message| EnvError::Mujoco {
         action: "parse",
         what: format!("the model of {id}"),
@@ -101,7 +101,7 @@ pub fn validate_changes(id: &str, xml: &str, changes: &[Change]) -> Result<(), E
 }
 
 fn invalid(id: &str, change: &Change, msg: String) -> EnvError {
-    let valid = params_for(id).map(|p| valid_params(&p)).unwrap_or_default();
+    let valid = crate::registry::find(id).map(|e| valid_params(&e.params())).unwrap_or_default();
     EnvError::InvalidChanges {
         env: id.to_string(),
         problems: vec![format!("`{change}`: {msg}")],
@@ -113,7 +113,7 @@ fn invalid(id: &str, change: &Change, msg: String) -> EnvError {
 /// [`validate_changes`] first; this re-checks what depends on the model's current values
 /// (a `+=` that would make a mass negative) before writing anything MuJoCo could refuse.
 pub fn apply_changes(spec: &mut MjSpec, id: &str, changes: &[Change]) -> Result<(), EnvError> {
-    let params = params_for(id).ok_or_else(|| EnvError::UnknownEnv { id: id.to_string() })?;
+    let params = crate::registry::find(id)?.params();
     for change in changes {
         match &change.target {
             Target::Param(name) => {

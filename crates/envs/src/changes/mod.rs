@@ -20,7 +20,7 @@ use std::fmt;
 
 pub use apply::{apply_changes, validate_changes};
 pub use generic::{ElementKind, ATTRIBUTES};
-pub use params::{params_for, Param, ParamKind};
+pub use params::{Param, ParamKind, Segment};
 
 /// The operation of a change.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -56,7 +56,7 @@ impl Op {
 /// What a change writes to.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Target {
-    /// A named parameter of the env, e.g. `pole.mass` (see [`params_for`]).
+    /// A named parameter of the env, e.g. `pole.mass` (see [`crate::Task::params`]).
     Param(String),
     /// An attribute of a named spec element, e.g. `geom:foot_geom.size[1]`.
     Element {

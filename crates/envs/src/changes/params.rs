@@ -1,4 +1,5 @@
-//! The named, documented parameters of each env: what `pole.mass` or `foot.length` means.
+//! Named, documented parameters: what `pole.mass` or `foot.length` means. Each env's list
+//! sits in its own file ([`crate::Task::params`]), built from the constructors here.
 
 use mujoco_rs::prelude::{MjModel, MjtObjBase};
 
@@ -125,205 +126,75 @@ impl Param {
     }
 }
 
-fn p(name: &str, doc: &str, kind: ParamKind) -> Param {
-    Param { name: name.to_string(), doc: doc.to_string(), kind }
-}
+impl Param {
+    fn new(name: &str, doc: &str, kind: ParamKind) -> Self {
+        Param { name: name.to_string(), doc: doc.to_string(), kind }
+    }
 
-fn mass(name: &str, body: &str, geom: &str) -> Param {
-    p(
-        &format!("{name}.mass"),
-        &format!("mass of the {name} (density of `{geom}` scaled; inertia follows)"),
-        ParamKind::Mass { body: body.into(), geoms: vec![geom.into()] },
-    )
+    /// `NAME.mass`: the mass of `body`, whose geom `geom` has its density scaled.
+    pub fn mass(name: &str, body: &str, geom: &str) -> Self {
+        Self::new(
+            &format!("{name}.mass"),
+            &format!("mass of the {name} (density of `{geom}` scaled; inertia follows)"),
+            ParamKind::Mass { body: body.into(), geoms: vec![geom.into()] },
+        )
+    }
+
+    /// `NAME.length`: the length of capsule `geom`; `bodies` and `sites` sit at its moving end,
+    /// and `fixed` says in words which end stays.
+    pub fn length(
+        name: &str,
+        geom: &str,
+        segment: Segment,
+        bodies: &[&str],
+        sites: &[&str],
+        fixed: &str,
+    ) -> Self {
+        Self::new(
+            &format!("{name}.length"),
+            &format!("length of the {name} (`{geom}`): {fixed} stays, what hangs on the other end moves; mass follows the volume"),
+            ParamKind::Length { geom: geom.into(), segment, bodies: strings(bodies), sites: strings(sites) },
+        )
+    }
+
+    /// `NAME.damping`: the damping of `joint`.
+    pub fn damping(name: &str, joint: &str) -> Self {
+        Self::new(
+            &format!("{name}.damping"),
+            &format!("damping of joint `{joint}`"),
+            ParamKind::Damping { joint: joint.into() },
+        )
+    }
+
+    /// `NAME.gear`: the gear of the motor on `joint`.
+    pub fn gear(name: &str, joint: &str) -> Self {
+        Self::new(
+            &format!("{name}.gear"),
+            &format!("gear of the motor on `{joint}` (torque per unit action)"),
+            ParamKind::Gear { joint: joint.into() },
+        )
+    }
+
+    /// `JOINT.damping` and `JOINT.gear` of each joint, named after it.
+    pub fn joints(names: &[&str]) -> Vec<Self> {
+        names.iter().flat_map(|j| [Self::damping(j, j), Self::gear(j, j)]).collect()
+    }
+
+    /// `gravity`: its z component.
+    pub fn gravity() -> Self {
+        Self::new("gravity", "z component of gravity (x and y stay)", ParamKind::Gravity)
+    }
+
+    /// `friction`: the sliding friction of every geom.
+    pub fn friction() -> Self {
+        Self::new(
+            "friction",
+            "sliding friction of every geom, floor included (contacts use the larger of the pair)",
+            ParamKind::Friction,
+        )
+    }
 }
 
 fn strings(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
-}
-
-fn length(
-    name: &str,
-    geom: &str,
-    segment: Segment,
-    bodies: &[&str],
-    sites: &[&str],
-    fixed: &str,
-) -> Param {
-    p(
-        &format!("{name}.length"),
-        &format!("length of the {name} (`{geom}`): {fixed} stays, what hangs on the other end moves; mass follows the volume"),
-        ParamKind::Length { geom: geom.into(), segment, bodies: strings(bodies), sites: strings(sites) },
-    )
-}
-
-fn damping(name: &str, joint: &str) -> Param {
-    p(
-        &format!("{name}.damping"),
-        &format!("damping of joint `{joint}`"),
-        ParamKind::Damping { joint: joint.into() },
-    )
-}
-
-fn gear(name: &str, joint: &str) -> Param {
-    p(
-        &format!("{name}.gear"),
-        &format!("gear of the motor on `{joint}` (torque per unit action)"),
-        ParamKind::Gear { joint: joint.into() },
-    )
-}
-
-fn gravity() -> Param {
-    p("gravity", "z component of gravity (x and y stay)", ParamKind::Gravity)
-}
-
-fn pendulum(double: bool) -> Vec<Param> {
-    let mut v = vec![
-        mass("pole", "pole", "cpole"),
-        length(
-            "pole",
-            "cpole",
-            Segment::FromTo,
-            if double { &["pole2"] } else { &[] },
-            &[],
-            "the hinge end",
-        ),
-        mass("cart", "cart", "cart"),
-        damping("hinge", "hinge"),
-    ];
-    if double {
-        v.push(mass("pole2", "pole2", "cpole2"));
-        v.push(length("pole2", "cpole2", Segment::FromTo, &[], &["tip"], "the hinge end"));
-        v.push(damping("hinge2", "hinge2"));
-    }
-    v.push(gravity());
-    v
-}
-
-fn walker(left: bool) -> Vec<Param> {
-    let top = Segment::FixedEnd { axis: 2, sign: -1.0 };
-    let mut v = vec![
-        mass("torso", "torso", "torso_geom"),
-        length(
-            "torso",
-            "torso_geom",
-            Segment::Centred { axis: 2, sign: -1.0 },
-            if left { &["thigh", "thigh_left"] } else { &["thigh"] },
-            &[],
-            "the centre",
-        ),
-    ];
-    let sides: &[&str] = if left { &["", "_left"] } else { &[""] };
-    for s in sides {
-        let (thigh, leg, foot) = (format!("thigh{s}"), format!("leg{s}"), format!("foot{s}"));
-        let geom = |l: &str| format!("{l}_geom");
-        v.push(mass(&thigh, &thigh, &geom(&thigh)));
-        v.push(length(&thigh, &geom(&thigh), top.clone(), &[&leg], &[], "the hip end"));
-        v.push(mass(&leg, &leg, &geom(&leg)));
-        v.push(length(&leg, &geom(&leg), top.clone(), &[&foot], &[], "the knee end"));
-        v.push(mass(&foot, &foot, &geom(&foot)));
-        v.push(length(
-            &foot,
-            &geom(&foot),
-            Segment::FixedEnd { axis: 0, sign: 1.0 },
-            &[],
-            &[],
-            "the heel",
-        ));
-    }
-    for s in sides {
-        for l in ["thigh", "leg", "foot"] {
-            let link = format!("{l}{s}");
-            v.push(damping(&link, &format!("{l}{s}_joint")));
-            v.push(gear(&link, &format!("{l}{s}_joint")));
-        }
-    }
-    v.push(p(
-        "friction",
-        "sliding friction of every geom, floor included (contacts use the larger of the pair)",
-        ParamKind::Friction,
-    ));
-    v.push(gravity());
-    v
-}
-
-fn friction() -> Param {
-    p(
-        "friction",
-        "sliding friction of every geom, floor included (contacts use the larger of the pair)",
-        ParamKind::Friction,
-    )
-}
-
-/// Damping and gear of each joint, named after the joint.
-fn joints(v: &mut Vec<Param>, names: &[&str]) {
-    for j in names {
-        v.push(damping(j, j));
-        v.push(gear(j, j));
-    }
-}
-
-fn half_cheetah() -> Vec<Param> {
-    // No masses: half_cheetah.xml sets `<compiler settotalmass="14">`, so MuJoCo rescales every
-    // body after a density change and a "torso x1.5" would really be x1.23 with the rest x0.82.
-    let mut v = Vec::new();
-    joints(&mut v, &["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]);
-    v.push(friction());
-    v.push(gravity());
-    v
-}
-
-fn ant() -> Vec<Param> {
-    let mut v = vec![mass("torso", "torso", "torso_geom")];
-    let ankles = ["left_ankle_geom", "right_ankle_geom", "third_ankle_geom", "fourth_ankle_geom"];
-    for (i, geom) in ankles.iter().enumerate() {
-        v.push(length(
-            &format!("ankle_{}", i + 1),
-            geom,
-            Segment::FromTo,
-            &[],
-            &[],
-            "the ankle joint",
-        ));
-    }
-    joints(
-        &mut v,
-        &["hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3", "hip_4", "ankle_4"],
-    );
-    v.push(friction());
-    v.push(gravity());
-    v
-}
-
-fn swimmer() -> Vec<Param> {
-    // The links' geoms have no names; their masses are reachable as `geom:...` only by name,
-    // so Swimmer lists its motors (and `option.viscosity`, the fluid, is a generic change).
-    let mut v = Vec::new();
-    joints(&mut v, &["motor1_rot", "motor2_rot"]);
-    v
-}
-
-fn reacher() -> Vec<Param> {
-    let mut v = vec![
-        mass("link0", "body0", "link0"),
-        length("link0", "link0", Segment::FromTo, &["body1"], &[], "the shoulder end"),
-        mass("link1", "body1", "link1"),
-        length("link1", "link1", Segment::FromTo, &["fingertip"], &[], "the elbow end"),
-    ];
-    joints(&mut v, &["joint0", "joint1"]);
-    v
-}
-
-/// The parameters of env `id`, or `None` for an unknown env.
-pub fn params_for(id: &str) -> Option<Vec<Param>> {
-    match id {
-        "InvertedPendulum-v5" => Some(pendulum(false)),
-        "InvertedDoublePendulum-v5" => Some(pendulum(true)),
-        "Hopper-v5" => Some(walker(false)),
-        "Walker2d-v5" => Some(walker(true)),
-        "HalfCheetah-v5" => Some(half_cheetah()),
-        "Ant-v5" => Some(ant()),
-        "Swimmer-v5" => Some(swimmer()),
-        "Reacher-v5" => Some(reacher()),
-        _ => None,
-    }
 }

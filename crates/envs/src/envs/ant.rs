@@ -24,6 +24,7 @@ use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::changes::{Param, Segment};
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::numpy;
@@ -100,8 +101,22 @@ impl AntConfig {
 }
 
 impl Task for AntConfig {
-    fn id(&self) -> &'static str {
-        "Ant-v5"
+    const ID: &'static str = "Ant-v5";
+    const MODEL_FILE: &'static str = "ant.xml";
+
+    fn params() -> Vec<Param> {
+        let mut v = vec![Param::mass("torso", "torso", "torso_geom")];
+        let ankles =
+            ["left_ankle_geom", "right_ankle_geom", "third_ankle_geom", "fourth_ankle_geom"];
+        for (i, geom) in ankles.iter().enumerate() {
+            let name = format!("ankle_{}", i + 1);
+            v.push(Param::length(&name, geom, Segment::FromTo, &[], &[], "the ankle joint"));
+        }
+        v.extend(Param::joints(&[
+            "hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3", "hip_4", "ankle_4",
+        ]));
+        v.extend([Param::friction(), Param::gravity()]);
+        v
     }
 
     fn frame_skip(&self) -> usize {

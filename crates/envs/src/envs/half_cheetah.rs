@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::locomotion::step_x_velocity;
+use crate::changes::Param;
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::numpy;
@@ -50,8 +51,16 @@ impl Default for HalfCheetahConfig {
 }
 
 impl Task for HalfCheetahConfig {
-    fn id(&self) -> &'static str {
-        "HalfCheetah-v5"
+    const ID: &'static str = "HalfCheetah-v5";
+    const MODEL_FILE: &'static str = "half_cheetah.xml";
+
+    fn params() -> Vec<Param> {
+        // No masses: half_cheetah.xml sets `<compiler settotalmass="14">`, so MuJoCo rescales
+        // every body after a density change and a "torso x1.5" would really be x1.23 with the
+        // rest x0.82.
+        let mut v = Param::joints(&["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]);
+        v.extend([Param::friction(), Param::gravity()]);
+        v
     }
 
     fn frame_skip(&self) -> usize {

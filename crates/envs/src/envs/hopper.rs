@@ -67,6 +67,8 @@ impl Default for HopperConfig {
 
 impl Locomotion for HopperConfig {
     const ID: &'static str = "Hopper-v5";
+    const MODEL_FILE: &'static str = "hopper.xml";
+    const LEFT_LEG: bool = false;
 
     fn common(&self) -> Common {
         Common {

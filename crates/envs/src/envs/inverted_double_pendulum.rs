@@ -15,6 +15,7 @@ use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::changes::Param;
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::sim::Sim;
@@ -38,8 +39,11 @@ impl Default for InvertedDoublePendulumConfig {
 }
 
 impl Task for InvertedDoublePendulumConfig {
-    fn id(&self) -> &'static str {
-        "InvertedDoublePendulum-v5"
+    const ID: &'static str = "InvertedDoublePendulum-v5";
+    const MODEL_FILE: &'static str = "inverted_double_pendulum.xml";
+
+    fn params() -> Vec<Param> {
+        super::inverted_pendulum::pendulum_params(true)
     }
 
     fn frame_skip(&self) -> usize {

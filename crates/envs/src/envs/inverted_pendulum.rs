@@ -12,6 +12,7 @@ use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::changes::{Param, Segment};
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::sim::Sim;
@@ -33,8 +34,11 @@ impl Default for InvertedPendulumConfig {
 }
 
 impl Task for InvertedPendulumConfig {
-    fn id(&self) -> &'static str {
-        "InvertedPendulum-v5"
+    const ID: &'static str = "InvertedPendulum-v5";
+    const MODEL_FILE: &'static str = "inverted_pendulum.xml";
+
+    fn params() -> Vec<Param> {
+        pendulum_params(false)
     }
 
     fn frame_skip(&self) -> usize {
@@ -62,4 +66,22 @@ impl Task for InvertedPendulumConfig {
         let terminated = !finite || d.qpos()[1].abs() > 0.2;
         (if terminated { 0.0 } else { 1.0 }, terminated)
     }
+}
+
+/// The parameters of InvertedPendulum-v5, and with `double` of InvertedDoublePendulum-v5.
+pub(crate) fn pendulum_params(double: bool) -> Vec<Param> {
+    let poles: &[&str] = if double { &["pole2"] } else { &[] };
+    let mut v = vec![
+        Param::mass("pole", "pole", "cpole"),
+        Param::length("pole", "cpole", Segment::FromTo, poles, &[], "the hinge end"),
+        Param::mass("cart", "cart", "cart"),
+        Param::damping("hinge", "hinge"),
+    ];
+    if double {
+        v.push(Param::mass("pole2", "pole2", "cpole2"));
+        v.push(Param::length("pole2", "cpole2", Segment::FromTo, &[], &["tip"], "the hinge end"));
+        v.push(Param::damping("hinge2", "hinge2"));
+    }
+    v.push(Param::gravity());
+    v
 }

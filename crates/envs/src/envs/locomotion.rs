@@ -4,6 +4,7 @@
 use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
 
+use crate::changes::{Param, Segment};
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::sim::Sim;
@@ -19,10 +20,24 @@ pub struct Common {
     pub frame_skip: usize,
 }
 
-/// A planar walker: its id, shared options and health check.
-pub trait Locomotion: Send + 'static {
+/// A planar walker: its registration, shared options and health check.
+pub trait Locomotion:
+    Clone
+    + std::fmt::Debug
+    + Default
+    + PartialEq
+    + serde::Serialize
+    + serde::de::DeserializeOwned
+    + Send
+    + Sync
+    + 'static
+{
     /// Gymnasium id.
     const ID: &'static str;
+    /// Gymnasium's model file.
+    const MODEL_FILE: &'static str;
+    /// Whether it has a left leg too (Walker2d) or one leg (Hopper).
+    const LEFT_LEG: bool;
     /// The shared options.
     fn common(&self) -> Common;
     /// Gymnasium's `is_healthy`, after the step.
@@ -30,8 +45,11 @@ pub trait Locomotion: Send + 'static {
 }
 
 impl<L: Locomotion> Task for L {
-    fn id(&self) -> &'static str {
-        L::ID
+    const ID: &'static str = L::ID;
+    const MODEL_FILE: &'static str = L::MODEL_FILE;
+
+    fn params() -> Vec<Param> {
+        walker_params(L::LEFT_LEG)
     }
 
     fn frame_skip(&self) -> usize {
@@ -86,4 +104,43 @@ pub fn step_x_velocity(sim: &mut Sim, action: &[f64]) -> f64 {
 /// `low < x < high`, false for NaN.
 pub fn within(x: f64, (low, high): (f64, f64)) -> bool {
     low < x && x < high
+}
+
+/// The parameters of Hopper-v5, and with `left` of Walker2d-v5: each link's mass and length,
+/// each joint's damping and gear, friction and gravity.
+fn walker_params(left: bool) -> Vec<Param> {
+    let top = Segment::FixedEnd { axis: 2, sign: -1.0 };
+    let thighs: &[&str] = if left { &["thigh", "thigh_left"] } else { &["thigh"] };
+    let mut v = vec![
+        Param::mass("torso", "torso", "torso_geom"),
+        Param::length(
+            "torso",
+            "torso_geom",
+            Segment::Centred { axis: 2, sign: -1.0 },
+            thighs,
+            &[],
+            "the centre",
+        ),
+    ];
+    let sides: &[&str] = if left { &["", "_left"] } else { &[""] };
+    for s in sides {
+        let (thigh, leg, foot) = (format!("thigh{s}"), format!("leg{s}"), format!("foot{s}"));
+        let geom = |l: &str| format!("{l}_geom");
+        v.push(Param::mass(&thigh, &thigh, &geom(&thigh)));
+        v.push(Param::length(&thigh, &geom(&thigh), top.clone(), &[&leg], &[], "the hip end"));
+        v.push(Param::mass(&leg, &leg, &geom(&leg)));
+        v.push(Param::length(&leg, &geom(&leg), top.clone(), &[&foot], &[], "the knee end"));
+        v.push(Param::mass(&foot, &foot, &geom(&foot)));
+        let heel = Segment::FixedEnd { axis: 0, sign: 1.0 };
+        v.push(Param::length(&foot, &geom(&foot), heel, &[], &[], "the heel"));
+    }
+    for s in sides {
+        for l in ["thigh", "leg", "foot"] {
+            let link = format!("{l}{s}");
+            v.push(Param::damping(&link, &format!("{l}{s}_joint")));
+            v.push(Param::gear(&link, &format!("{l}{s}_joint")));
+        }
+    }
+    v.extend([Param::friction(), Param::gravity()]);
+    v
 }

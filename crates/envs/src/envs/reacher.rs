@@ -19,6 +19,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::changes::{Param, Segment};
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::numpy;
@@ -52,8 +53,19 @@ fn tip_to_target(sim: &Sim) -> [f64; 3] {
 }
 
 impl Task for ReacherConfig {
-    fn id(&self) -> &'static str {
-        "Reacher-v5"
+    const ID: &'static str = "Reacher-v5";
+    const MODEL_FILE: &'static str = "reacher.xml";
+    const MAX_EPISODE_STEPS: u32 = 50; // Gymnasium registers Reacher-v5 with max_episode_steps=50
+
+    fn params() -> Vec<Param> {
+        let mut v = vec![
+            Param::mass("link0", "body0", "link0"),
+            Param::length("link0", "link0", Segment::FromTo, &["body1"], &[], "the shoulder end"),
+            Param::mass("link1", "body1", "link1"),
+            Param::length("link1", "link1", Segment::FromTo, &["fingertip"], &[], "the elbow end"),
+        ];
+        v.extend(Param::joints(&["joint0", "joint1"]));
+        v
     }
 
     fn frame_skip(&self) -> usize {
@@ -89,10 +101,6 @@ impl Task for ReacherConfig {
         let n = qvel.len();
         qvel[n - 2..].fill(0.0);
         (qpos, qvel)
-    }
-
-    fn max_episode_steps(&self) -> u32 {
-        50 // Gymnasium registers Reacher-v5 with max_episode_steps=50
     }
 
     fn step(&self, sim: &mut Sim, action: &[f64]) -> (f64, bool) {

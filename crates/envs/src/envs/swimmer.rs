@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::locomotion::step_x_velocity;
+use crate::changes::Param;
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::numpy;
@@ -50,8 +51,14 @@ impl Default for SwimmerConfig {
 }
 
 impl Task for SwimmerConfig {
-    fn id(&self) -> &'static str {
-        "Swimmer-v5"
+    const ID: &'static str = "Swimmer-v5";
+    const MODEL_FILE: &'static str = "swimmer.xml";
+
+    fn params() -> Vec<Param> {
+        // The links' geoms have no names; their masses are reachable as `geom:...` only by
+        // name, so Swimmer lists its motors (and `option.viscosity`, the fluid, is a generic
+        // change).
+        Param::joints(&["motor1_rot", "motor2_rot"])
     }
 
     fn frame_skip(&self) -> usize {

@@ -63,6 +63,8 @@ impl Default for Walker2dConfig {
 
 impl Locomotion for Walker2dConfig {
     const ID: &'static str = "Walker2d-v5";
+    const MODEL_FILE: &'static str = "walker2d_v5.xml";
+    const LEFT_LEG: bool = true;
 
     fn common(&self) -> Common {
         Common {

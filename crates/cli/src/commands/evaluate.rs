@@ -1,0 +1,197 @@
+//! `transfer-bench evaluate`: a checkpoint's policy, without exploration noise, for N episodes
+//! on any env with any dynamics changes.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use serde_json::json;
+use tb_agents::checkpoint::{load_saved_agent, AGENT_FILE};
+use tb_bench::train::evaluate_policy;
+use tb_envs::{make, validate, Change};
+use tb_results::Store;
+
+use super::rollout::parse_changes;
+
+/// Evaluate a checkpoint: its policy without exploration noise, N episodes, on its own env or any other with any changes.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:
+  transfer-bench evaluate results/ip-td3                      # a `train` folder: its final policy
+  transfer-bench evaluate results/fig4a --run pole_mass.pole.mass_x3.td3.s0 --phase pre --change 'pole.mass*=4'
+  transfer-bench evaluate results/ip-td3/runs/train.baseline.td3.s0/checkpoints/train --env InvertedPendulum-v5 --json
+PATH is a results folder (of `run` or `train`; `--run` picks a run when it has several, `--phase`
+a phase, by default the last), or a checkpoint folder (one holding agent/agent.json). The env is
+the phase's own, with its changes, unless --env or --change say otherwise (--change replaces
+the phase's changes; --env alone has none). The first episode is reset with --seed and the
+others continue its stream, as the training loop's evaluations do: by default the run's own
+evaluation seed, so the defaults reproduce the run's last recorded evaluation when --episodes
+is its eval_episodes. Checkpoints are kept in results folders made here; the committed
+reproduction/ folders hold none (train one with `transfer-bench train`).")]
+pub struct Args {
+    /// A results folder, or a checkpoint folder.
+    path: PathBuf,
+    /// The run of a results folder (`transfer-bench status DIR` lists them).
+    #[arg(long)]
+    run: Option<String>,
+    /// The phase of the run (default: its last).
+    #[arg(long)]
+    phase: Option<String>,
+    /// Env id (default: the phase's env).
+    #[arg(long)]
+    env: Option<String>,
+    /// A dynamics change (repeatable; replaces the phase's changes).
+    #[arg(long = "change", value_name = "C")]
+    changes: Vec<String>,
+    /// Episodes.
+    #[arg(long, default_value_t = 10)]
+    episodes: usize,
+    /// Reset seed of the first episode (default: the run's evaluation seed, its seed plus the
+    /// loop's eval_seed_offset; 100 for a bare checkpoint).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Also write one CSV row per episode (episode, return, length) to FILE.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+}
+
+/// Where the policy is, and what the phase it comes from ran on.
+struct Source {
+    agent_dir: PathBuf,
+    label: String,
+    env: Option<(String, Vec<String>)>,
+    seed: u64,
+}
+
+/// The checkpoint of a run's phase in a results folder.
+fn from_results(dir: &Path, run: Option<&str>, phase: Option<&str>) -> anyhow::Result<Source> {
+    let store = Store::new(dir);
+    let plan = store.plan()?;
+    let ids = || plan.runs.iter().map(|r| r.id.as_str()).collect::<Vec<_>>().join(", ");
+    let r = match run {
+        Some(id) => plan
+            .runs
+            .iter()
+            .find(|r| r.id == id)
+            .with_context(|| format!("{}: no run `{id}`; runs: {}", dir.display(), ids()))?,
+        None if plan.runs.len() == 1 => &plan.runs[0],
+        None => bail!(
+            "{} holds {} runs: name one with --run ({})",
+            dir.display(),
+            plan.runs.len(),
+            ids()
+        ),
+    };
+    let p = match phase {
+        Some(name) => r.phases.iter().find(|p| p.name == name).with_context(|| {
+            let names: Vec<&str> = r.phases.iter().map(|p| p.name.as_str()).collect();
+            format!("run {} has no phase `{name}`; phases: {}", r.id, names.join(", "))
+        })?,
+        None => r.phases.last().context("a run without phases")?,
+    };
+    let agent_dir = store.checkpoint_dir(&p.node).join("agent");
+    if !agent_dir.join(AGENT_FILE).exists() {
+        bail!(
+            "{}: phase `{}` of run {} has no checkpoint (not started, or a folder kept without checkpoints, as reproduction/ is)",
+            agent_dir.display(),
+            p.name,
+            r.id
+        );
+    }
+    Ok(Source {
+        agent_dir,
+        label: format!("{} phase {}", r.id, p.name),
+        env: Some((p.env.id.clone(), p.env.changes.clone())),
+        seed: r.seed + plan.loop_config.eval_seed_offset,
+    })
+}
+
+fn source(a: &Args) -> anyhow::Result<Source> {
+    if a.path.join("plan.json").exists() {
+        return from_results(&a.path, a.run.as_deref(), a.phase.as_deref());
+    }
+    if a.run.is_some() || a.phase.is_some() {
+        bail!(
+            "{}: --run and --phase pick from a results folder (one with plan.json)",
+            a.path.display()
+        );
+    }
+    for dir in [a.path.join("agent"), a.path.clone()] {
+        if dir.join(AGENT_FILE).exists() {
+            let label = a.path.display().to_string();
+            return Ok(Source { agent_dir: dir, label, env: None, seed: 100 });
+        }
+    }
+    bail!(
+        "{}: neither a results folder (plan.json) nor a checkpoint (agent/{AGENT_FILE})",
+        a.path.display()
+    )
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    if a.episodes == 0 {
+        bail!("--episodes 0: evaluate at least one episode");
+    }
+    let src = source(&a)?;
+    let (env_id, changes): (String, Vec<Change>) = match (&a.env, &src.env) {
+        (Some(id), _) => (id.clone(), parse_changes(&a.changes)?),
+        (None, Some((id, own))) if a.changes.is_empty() => (id.clone(), parse_changes(own)?),
+        (None, Some((id, _))) => (id.clone(), parse_changes(&a.changes)?),
+        (None, None) => bail!("{}: a bare checkpoint does not say its env; give --env", src.label),
+    };
+    validate(&env_id, &changes)?;
+    let mut agent = load_saved_agent(&src.agent_dir)?;
+    let mut env = make(&env_id, &changes)?;
+    let (obs, act) = (env.observation_space().dim(), env.action_space().dim());
+    if (obs, act) != (agent.obs_dim(), agent.max_action().len()) {
+        bail!(
+            "{} ({}) acts on observations of {} and {} action(s); {env_id} has {obs} and {act}",
+            src.label,
+            agent.algorithm(),
+            agent.obs_dim(),
+            agent.max_action().len()
+        );
+    }
+    let seed = a.seed.unwrap_or(src.seed);
+    let (returns, lengths) = evaluate_policy(agent.as_mut(), env.as_mut(), a.episodes, seed);
+    let episodes: Vec<(f64, u32)> = returns.iter().copied().zip(lengths).collect();
+    let mean = tb_report::stats::mean(&returns);
+    let sd = if returns.len() > 1 { tb_report::stats::std_dev(&returns) } else { 0.0 };
+    let env_label = {
+        let list: Vec<String> = changes.iter().map(ToString::to_string).collect();
+        if list.is_empty() {
+            env_id.clone()
+        } else {
+            format!("{env_id}[{}]", list.join(";"))
+        }
+    };
+    if let Some(path) = &a.csv {
+        let mut text = String::from("episode,return,length\n");
+        for (i, (r, l)) in episodes.iter().enumerate() {
+            text.push_str(&format!("{i},{r},{l}\n"));
+        }
+        tb_util::fs::write_atomic(path, text.as_bytes())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if a.json {
+        let eps: Vec<_> = episodes.iter().map(|(r, l)| json!({"return": r, "length": l})).collect();
+        let out = json!({
+            "checkpoint": src.label, "algorithm": agent.algorithm(), "env": env_id,
+            "changes": changes.iter().map(ToString::to_string).collect::<Vec<_>>(),
+            "seed": seed, "mean": mean, "std": sd, "episodes": eps,
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "{} ({}) on {env_label}, seed {seed}: mean return {mean:.2} ± {sd:.2} over {} episodes",
+            src.label,
+            agent.algorithm(),
+            episodes.len()
+        );
+        for (i, (r, l)) in episodes.iter().enumerate() {
+            println!("  episode {i}: return {r:.2}, {l} steps");
+        }
+    }
+    Ok(())
+}
