@@ -2,7 +2,7 @@
 # Each target does the set-up it needs first (scripts/setup.sh is idempotent).
 CARGO ?= cargo
 
-.PHONY: setup demo test test-slurm test-python python bench lint gym-venv
+.PHONY: setup demo test test-slurm test-python python bench lint gym-venv pybullet
 
 setup:
 	@bash scripts/setup.sh
@@ -50,3 +50,8 @@ lint:
 
 gym-venv:
 	bash tools/make_venv.sh
+
+# The venv that `gym:` envs (PyBullet's, the paper's simulator) run in by default, outside the
+# clone: ~/.cache/transfer-bench/pybullet-venv (TRANSFER_BENCH_PYTHON points elsewhere).
+pybullet:
+	bash tools/make_pybullet_venv.sh

@@ -41,6 +41,13 @@ struct NativeEnv {
     changes: Vec<Change>,
 }
 
+impl NativeEnv {
+    fn joints(&mut self) -> PyResult<&mut dyn tb_envs::Joints> {
+        let id = self.env.id().to_string();
+        self.env.joints().ok_or_else(|| value_error(format!("{id} has no MuJoCo joint state")))
+    }
+}
+
 #[pymethods]
 impl NativeEnv {
     /// `NativeEnv(id, changes, kwargs_json)`.
@@ -55,8 +62,12 @@ impl NativeEnv {
 
     /// Starts an episode: `seed` reseeds the reset noise, `None` continues its stream.
     #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f64>> {
-        self.env.reset(seed).to_pyarray(py)
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(self.env.reset(seed).map_err(runtime_error)?.to_pyarray(py))
     }
 
     /// One step: `(obs, reward, terminated, truncated)`.
@@ -75,7 +86,7 @@ impl NativeEnv {
                 a.len()
             )));
         }
-        let s = self.env.step(a);
+        let s = self.env.step(a).map_err(runtime_error)?;
         Ok((s.obs.to_pyarray(py), s.reward, s.terminated, s.truncated))
     }
 
@@ -88,7 +99,7 @@ impl NativeEnv {
         qvel: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let obs = self
-            .env
+            .joints()?
             .set_qpos_qvel(
                 qpos.as_slice().map_err(value_error)?,
                 qvel.as_slice().map_err(value_error)?,
@@ -98,13 +109,13 @@ impl NativeEnv {
     }
 
     /// Joint positions now.
-    fn qpos<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.env.state().qpos.to_pyarray(py)
+    fn qpos<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(self.joints()?.qpos_qvel().0.to_pyarray(py))
     }
 
     /// Joint velocities now.
-    fn qvel<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.env.state().qvel.to_pyarray(py)
+    fn qvel<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(self.joints()?.qpos_qvel().1.to_pyarray(py))
     }
 
     /// `(low, high)` of the observation space.

@@ -1,10 +1,11 @@
 //! Checkpoints of a running phase: agent, optimizer, replay buffer, env state and loop state,
-//! written as one directory atomically. Restoring one continues bitwise identically.
+//! written as one directory atomically. Restoring one continues bitwise identically on MuJoCo;
+//! a Gymnasium env restarts the interrupted episode (see [`tb_envs::Restored`]).
 
 use std::path::Path;
 
 use tb_agents::checkpoint::{load_training, save_training};
-use tb_envs::EnvState;
+use tb_envs::{EnvState, Restored};
 
 use crate::train::{LoopState, Trainer};
 use crate::BenchError;
@@ -28,8 +29,15 @@ pub fn save(trainer: &Trainer, dir: &Path) -> Result<(), BenchError> {
 pub fn restore(trainer: &mut Trainer, dir: &Path) -> Result<(), BenchError> {
     trainer.buffer = load_training(&dir.join("agent"), trainer.agent.as_mut())?;
     let env: EnvState = read_json(&dir.join("env.json"))?;
-    trainer.env.set_state(&env)?;
+    let restored = trainer.env.set_state(&env)?;
     trainer.state = read_json::<LoopState>(&dir.join("loop.json"))?;
+    if let Restored::Restarted(obs) = restored {
+        // The backend restarted the interrupted episode: it is dropped, uncounted.
+        let s = &mut trainer.state;
+        s.obs = obs;
+        s.episode_steps = 0;
+        s.episode_return = 0.0;
+    }
     if let Some(w) = &mut trainer.watcher {
         w.restore(read_json(&dir.join(WATCH_FILE))?);
     }

@@ -77,7 +77,7 @@ pub fn measure_loop(algo: &str, env: &str, steps: u64, seed: u64) -> Result<f64,
         checkpoint_every: u64::MAX,
         ..LoopConfig::default()
     };
-    let mut t = Trainer::new(e, tb_envs::make(env, &[])?, agent, seed, lc);
+    let mut t = Trainer::new(e, tb_envs::make(env, &[])?, agent, seed, lc)?;
     t.run(1000, &mut Silent)?;
     let start = Instant::now();
     t.run(1000 + steps, &mut Silent)?;

@@ -85,7 +85,7 @@ fn watched_trainer(
 ) -> Result<Trainer, BenchError> {
     let NodeEnvs { env, eval_env, max, obs_dim } = NodeEnvs::of(node)?;
     let agent = agent_for(c, node, obs_dim, &max)?;
-    let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone());
+    let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone())?;
     let own = store.checkpoint_dir(&node.id);
     let parent_id = node.parent.as_ref().ok_or_else(|| {
         BenchError::invalid(format!("plan: watched node `{}` has no parent", node.id))
@@ -151,7 +151,7 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
     } else {
         agent_for(c, node, obs_dim, &max)?
     };
-    let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone());
+    let mut trainer = Trainer::new(env, eval_env, agent, node.seed, c.plan.loop_config.clone())?;
     if let Some(b) = kept_buffer {
         trainer.buffer = b;
     }

@@ -138,13 +138,13 @@ pub fn evaluate_policy(
     env: &mut dyn Env,
     episodes: usize,
     seed: u64,
-) -> (Vec<f64>, Vec<u32>) {
+) -> Result<(Vec<f64>, Vec<u32>), tb_envs::EnvError> {
     let (mut returns, mut lengths) = (Vec::with_capacity(episodes), Vec::with_capacity(episodes));
     for i in 0..episodes {
-        let mut obs = env.reset((i == 0).then_some(seed));
+        let mut obs = env.reset((i == 0).then_some(seed))?;
         let (mut ret, mut len) = (0.0, 0u32);
         loop {
-            let s = env.step(&agent.select_action(&obs));
+            let s = env.step(&agent.select_action(&obs))?;
             ret += s.reward;
             len += 1;
             obs = s.obs;
@@ -155,7 +155,7 @@ pub fn evaluate_policy(
         returns.push(ret);
         lengths.push(len);
     }
-    (returns, lengths)
+    Ok((returns, lengths))
 }
 
 impl Trainer {
@@ -166,8 +166,8 @@ impl Trainer {
         agent: Box<dyn Agent>,
         seed: u64,
         config: LoopConfig,
-    ) -> Self {
-        let obs = env.reset(Some(seed));
+    ) -> Result<Self, BenchError> {
+        let obs = env.reset(Some(seed))?;
         let buffer = agent.new_replay_buffer();
         let state = LoopState {
             phase_step: 0,
@@ -181,7 +181,7 @@ impl Trainer {
             window: Window::default(),
             agent_steps: None,
         };
-        Self {
+        Ok(Self {
             env,
             eval_env,
             agent,
@@ -191,26 +191,26 @@ impl Trainer {
             config,
             watcher: None,
             alarm_transfer: None,
-        }
+        })
     }
 
     /// Runs `eval_episodes` episodes of the deterministic policy on the evaluation env.
-    pub fn evaluate(&mut self) -> Eval {
+    pub fn evaluate(&mut self) -> Result<Eval, BenchError> {
         let seed = self.seed + self.config.eval_seed_offset;
         let (returns, lengths) = evaluate_policy(
             self.agent.as_mut(),
             self.eval_env.as_mut(),
             self.config.eval_episodes,
             seed,
-        );
-        Eval { phase_step: self.state.phase_step, returns, lengths }
+        )?;
+        Ok(Eval { phase_step: self.state.phase_step, returns, lengths })
     }
 
     fn record_eval(&mut self, observer: &mut dyn Observer) -> Result<(), BenchError> {
         if self.state.evals.last().is_some_and(|e| e.phase_step == self.state.phase_step) {
             return Ok(());
         }
-        let eval = self.evaluate();
+        let eval = self.evaluate()?;
         observer.on_eval(&eval)?;
         self.state.evals.push(eval);
         Ok(())
@@ -259,7 +259,7 @@ impl Trainer {
         } else {
             self.agent.select_action(&s.obs)
         };
-        let step = self.env.step(&action);
+        let step = self.env.step(&action)?;
         // Blown-up physics is the env's failure, not the agent's divergence.
         if let Some(what) = tb_envs::non_finite(&step.obs, step.reward) {
             return Err(tb_envs::EnvError::Unstable {
@@ -305,7 +305,7 @@ impl Trainer {
             s.episodes += 1;
             s.episode_steps = 0;
             s.episode_return = 0.0;
-            s.obs = self.env.reset(None);
+            s.obs = self.env.reset(None)?;
         }
         if signal == Signal::Transfer {
             self.transfer_on_alarm()?;

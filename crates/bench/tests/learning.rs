@@ -32,7 +32,7 @@ fn trainer(algo: &str, env: &str, seed: u64, config: serde_json::Value, lc: Loop
         .unwrap()
         .build(e.observation_space().dim(), &max, seed)
         .unwrap();
-    Trainer::new(e, make(env, &[]).unwrap(), agent, seed, lc)
+    Trainer::new(e, make(env, &[]).unwrap(), agent, seed, lc).unwrap()
 }
 
 fn learns_inverted_pendulum(algo: &str) {
@@ -111,11 +111,11 @@ fn hopper_training_stays_finite_and_beats_random() {
     let mut rng = tb_agents::rng::seeded(1);
     let mut random_total = 0.0;
     for ep in 0..10 {
-        env.reset(Some(ep));
+        env.reset(Some(ep)).unwrap();
         loop {
             let a: Vec<f64> =
                 (0..3).map(|_| tb_agents::rng::uniform(&mut rng, -1.0, 1.0)).collect();
-            let s = env.step(&a);
+            let s = env.step(&a).unwrap();
             random_total += s.reward;
             if s.terminated || s.truncated {
                 break;

@@ -105,10 +105,10 @@ fn a_registered_env_is_made_changed_and_listed_like_the_builtins() {
     assert_eq!((env.observation_space().dim(), env.action_space().dim()), (2, 1));
     assert_eq!(env.max_episode_steps(), 100);
     assert!((env.dt() - 0.02).abs() < 1e-15);
-    env.reset(Some(0));
+    env.reset(Some(0)).unwrap();
     let mut x = 0.0;
     for _ in 0..50 {
-        x = env.step(&[1.0]).obs[0];
+        x = env.step(&[1.0]).unwrap().obs[0];
     }
     assert!(x > 0.5, "the motor pushes the block along the rail: x = {x}");
     let heavier = ["block.mass*=4".parse().unwrap()];

@@ -44,11 +44,41 @@ pub struct Step {
     pub truncated: bool,
 }
 
-/// Everything needed to continue an episode exactly: physics state, step count and the
+/// What a checkpoint holds of an env, by backend ([`Env::state`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum EnvState {
+    /// A MuJoCo env: restored exactly.
+    Mujoco(MujocoState),
+    /// A Gymnasium env in a worker: its RNG only, so the episode restarts.
+    Gym(crate::gym::GymState),
+}
+
+impl EnvState {
+    /// The MuJoCo state, if it is one.
+    pub fn mujoco(&self) -> Option<&MujocoState> {
+        match self {
+            EnvState::Mujoco(m) => Some(m),
+            EnvState::Gym(_) => None,
+        }
+    }
+}
+
+/// How [`Env::set_state`] restored a state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Restored {
+    /// Exactly: the following steps are bitwise those of the env the state came from.
+    Exactly,
+    /// The backend cannot restore a running episode: it started a new one (its RNG restored),
+    /// whose first observation this is.
+    Restarted(Vec<f64>),
+}
+
+/// Everything needed to continue a MuJoCo episode exactly: physics state, step count and the
 /// reset-noise RNG. Restoring it with [`Env::set_state`] makes the following steps and resets
 /// bitwise identical to those of the env it was taken from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EnvState {
+pub struct MujocoState {
     /// Joint positions.
     pub qpos: Vec<f64>,
     /// Joint velocities.
@@ -88,30 +118,44 @@ pub struct RngState {
 /// ```no_run
 /// use tb_envs::{make, Env};
 /// let mut env = make("Hopper-v5", &[]).unwrap();
-/// let obs = env.reset(Some(0));
-/// let step = env.step(&vec![0.0; env.action_space().dim()]);
+/// let obs = env.reset(Some(0)).unwrap();
+/// let step = env.step(&vec![0.0; env.action_space().dim()]).unwrap();
 /// assert_eq!(obs.len(), step.obs.len());
 /// ```
+///
+/// Two backends implement it: [`crate::MujocoEnv`] (in process, bit for bit Gymnasium's v5
+/// envs) and [`crate::gym::GymEnv`] (any Gymnasium env, in a Python worker). A call fails only
+/// when a worker does (a MuJoCo env's calls always succeed).
 pub trait Env: Send {
-    /// The Gymnasium id, e.g. `Hopper-v5`.
+    /// The id, e.g. `Hopper-v5` or `gym:HopperBulletEnv-v0`.
     fn id(&self) -> &str;
     /// Observation space.
     fn observation_space(&self) -> &BoxSpace;
     /// Action space. Actions outside it are clamped by MuJoCo, as in Gymnasium.
     fn action_space(&self) -> &BoxSpace;
     /// Starts an episode; `Some(seed)` reseeds the reset-noise RNG first, `None` continues it.
-    fn reset(&mut self, seed: Option<u64>) -> Vec<f64>;
+    fn reset(&mut self, seed: Option<u64>) -> Result<Vec<f64>, EnvError>;
     /// Applies one action.
-    fn step(&mut self, action: &[f64]) -> Step;
-    /// Sets joint positions and velocities, as Gymnasium's `MujocoEnv.set_state`, and returns
-    /// the observation of that state. The step counter is left as it is.
-    fn set_qpos_qvel(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<Vec<f64>, EnvError>;
-    /// The full state, for checkpoints.
+    fn step(&mut self, action: &[f64]) -> Result<Step, EnvError>;
+    /// The state a checkpoint keeps.
     fn state(&self) -> EnvState;
     /// Restores a state taken with [`Env::state`] from an env of the same id and changes.
-    fn set_state(&mut self, state: &EnvState) -> Result<(), EnvError>;
-    /// Seconds of simulated time per step (Gymnasium's `dt`).
+    fn set_state(&mut self, state: &EnvState) -> Result<Restored, EnvError>;
+    /// Seconds of simulated time per step (Gymnasium's `dt`; NaN where the env does not say).
     fn dt(&self) -> f64;
     /// Episode step limit (1000 for the v5 envs).
     fn max_episode_steps(&self) -> u32;
+    /// The joint state of a MuJoCo env (`None` for other backends).
+    fn joints(&mut self) -> Option<&mut dyn Joints> {
+        None
+    }
+}
+
+/// What a MuJoCo env also offers: its joint state, as Gymnasium's `MujocoEnv` has it.
+pub trait Joints {
+    /// Joint positions and velocities.
+    fn qpos_qvel(&self) -> (Vec<f64>, Vec<f64>);
+    /// Sets joint positions and velocities, as Gymnasium's `MujocoEnv.set_state`, and returns
+    /// the observation of that state. The step counter is left as it is.
+    fn set_qpos_qvel(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<Vec<f64>, EnvError>;
 }

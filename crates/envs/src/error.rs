@@ -4,7 +4,7 @@
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum EnvError {
     /// The env id is not registered (see [`crate::registry`]).
-    #[error("unknown env `{id}`; valid envs: {}", crate::env_ids().join(", "))]
+    #[error("unknown env `{id}`; valid envs: {}, or any Gymnasium env as gym:ID (gym:MODULE:ID to import MODULE first)", crate::env_ids().join(", "))]
     UnknownEnv {
         /// The id as given.
         id: String,
@@ -18,6 +18,22 @@ pub enum EnvError {
         problems: Vec<String>,
         /// The env's parameters with their defaults.
         valid: String,
+    },
+    /// A change that a Gymnasium env's adapter refuses (the message lists its parameters).
+    #[error("invalid dynamics change for {env}: {message}")]
+    GymChanges {
+        /// The env.
+        env: String,
+        /// What is wrong, with the valid parameters.
+        message: String,
+    },
+    /// A Gymnasium env's worker could not start, refused a request or died.
+    #[error("{env}: {message}")]
+    Worker {
+        /// The env.
+        env: String,
+        /// What happened, with the tail of the worker's stderr.
+        message: String,
     },
     /// Constructor arguments that the env does not take, or of the wrong type.
     #[error("{env}: {message}")]

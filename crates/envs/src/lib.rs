@@ -18,6 +18,8 @@
 //! ```
 //!
 //! Model files come from Gymnasium's wheel (`scripts/setup.sh`); see [`model::assets_dir`].
+//! Any other Gymnasium env (PyBullet's among them) runs as `gym:ID` in a Python worker
+//! ([`gym`]).
 
 #![warn(missing_docs)]
 
@@ -25,6 +27,7 @@ pub mod changes;
 mod env;
 pub mod envs;
 mod error;
+pub mod gym;
 pub mod model;
 mod mujoco_env;
 pub mod noise;
@@ -37,7 +40,7 @@ pub use mujoco_rs::prelude::MjModel;
 pub use rand_chacha::ChaCha8Rng;
 
 pub use changes::{Change, Op, Param, ParamKind, Segment, Target};
-pub use env::{BoxSpace, Env, EnvState, RngState, Step};
+pub use env::{BoxSpace, Env, EnvState, Joints, MujocoState, Restored, RngState, Step};
 pub use envs::ant::AntConfig;
 pub use envs::half_cheetah::HalfCheetahConfig;
 pub use envs::hopper::HopperConfig;
@@ -55,13 +58,21 @@ pub fn env_ids() -> Vec<&'static str> {
     registry::ids()
 }
 
-/// Makes env `id` with Gymnasium's default options and `changes` applied to its model.
+/// Makes env `id` with Gymnasium's default options and `changes` applied to its model (for a
+/// `gym:` id, by its adapter in a new worker).
 pub fn make(id: &str, changes: &[Change]) -> Result<Box<dyn Env>, EnvError> {
+    if gym::is_gym(id) {
+        return Ok(Box::new(gym::GymEnv::new(id, changes)?));
+    }
     make_with(&EnvConfig::default_for(id)?, changes)
 }
 
-/// Checks that env `id` exists and that `changes` are valid for it, without calling MuJoCo.
+/// Checks that env `id` exists and that `changes` are valid for it, without calling MuJoCo
+/// (a `gym:` env is made in a worker, whose adapter checks the changes).
 pub fn validate(id: &str, changes: &[Change]) -> Result<(), EnvError> {
+    if gym::is_gym(id) {
+        return gym::GymEnv::new(id, changes).map(|_| ());
+    }
     model::read_and_validate(id, &registry::find(id)?.model_path(), changes).map(|_| ())
 }
 
@@ -73,6 +84,15 @@ pub fn compile_model(id: &str, changes: &[Change]) -> Result<MjModel, EnvError> 
 /// Each named parameter of env `id` with its value once `changes` are applied (the defaults
 /// without changes), as `transfer-bench envs` lists them.
 pub fn parameters(id: &str, changes: &[Change]) -> Result<Vec<(Param, f64)>, EnvError> {
+    if gym::is_gym(id) {
+        let mut env = gym::GymEnv::new(id, changes)?;
+        env.reset(Some(0))?;
+        return Ok(env
+            .values()?
+            .into_iter()
+            .map(|(p, v)| (Param::external(&p.name, &p.doc), v))
+            .collect());
+    }
     let m = compile_model(id, changes)?;
     Ok(registry::find(id)?
         .params()
@@ -97,20 +117,20 @@ pub fn check_physics(id: &str, changes: &[Change]) -> Result<(), EnvError> {
         let label = changes.iter().map(ToString::to_string).collect::<Vec<_>>().join(";");
         EnvError::Unstable { env: format!("{id}[{label}]"), what, step }
     };
-    let obs = env.reset(Some(0));
+    let obs = env.reset(Some(0))?;
     if let Some(what) = non_finite(&obs, 0.0) {
         return Err(unstable(what, 0));
     }
     let mut step = 0;
     for _ in 0..PHYSICS_CHECK_STEPS {
-        let s = env.step(&zero);
+        let s = env.step(&zero)?;
         step += 1;
         if let Some(what) = non_finite(&s.obs, s.reward) {
             return Err(unstable(what, step));
         }
         if s.terminated || s.truncated {
             step = 0;
-            if let Some(what) = non_finite(&env.reset(None), 0.0) {
+            if let Some(what) = non_finite(&env.reset(None)?, 0.0) {
                 return Err(unstable(what, 0));
             }
         }

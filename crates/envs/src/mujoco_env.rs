@@ -10,7 +10,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use crate::changes::Param;
-use crate::env::{BoxSpace, Env, EnvState, Step};
+use crate::env::{BoxSpace, Env, EnvState, Joints, MujocoState, Restored, Step};
 use crate::sim::Sim;
 use crate::{rng, EnvError};
 
@@ -103,7 +103,7 @@ impl<T: Task> Env for MujocoEnv<T> {
         &self.action_space
     }
 
-    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+    fn reset(&mut self, seed: Option<u64>) -> Result<Vec<f64>, EnvError> {
         if let Some(seed) = seed {
             self.rng = rng::seeded(seed);
         }
@@ -112,10 +112,10 @@ impl<T: Task> Env for MujocoEnv<T> {
         self.sim.set_state(&qpos, &qvel);
         self.elapsed_steps = 0;
         self.task.observe(&self.sim, &mut self.obs);
-        self.obs.clone()
+        Ok(self.obs.clone())
     }
 
-    fn step(&mut self, action: &[f64]) -> Step {
+    fn step(&mut self, action: &[f64]) -> Result<Step, EnvError> {
         assert_eq!(
             action.len(),
             self.action_space.dim(),
@@ -127,31 +127,17 @@ impl<T: Task> Env for MujocoEnv<T> {
         let (reward, terminated) = self.task.step(&mut self.sim, action);
         self.elapsed_steps += 1;
         self.task.observe(&self.sim, &mut self.obs);
-        Step {
+        Ok(Step {
             obs: self.obs.clone(),
             reward,
             terminated,
             truncated: self.elapsed_steps >= T::MAX_EPISODE_STEPS,
-        }
-    }
-
-    fn set_qpos_qvel(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<Vec<f64>, EnvError> {
-        let (nq, nv) = (self.sim.init_qpos.len(), self.sim.init_qvel.len());
-        if qpos.len() != nq || qvel.len() != nv {
-            return Err(EnvError::StateShape {
-                env: T::ID.to_string(),
-                expected: format!("qpos {nq}, qvel {nv}"),
-                got: format!("qpos {}, qvel {}", qpos.len(), qvel.len()),
-            });
-        }
-        self.sim.set_state(qpos, qvel);
-        self.task.observe(&self.sim, &mut self.obs);
-        Ok(self.obs.clone())
+        })
     }
 
     fn state(&self) -> EnvState {
         let d = self.sim.data();
-        EnvState {
+        EnvState::Mujoco(MujocoState {
             qpos: d.qpos().to_vec(),
             qvel: d.qvel().to_vec(),
             qacc_warmstart: d.qacc_warmstart().to_vec(),
@@ -161,10 +147,17 @@ impl<T: Task> Env for MujocoEnv<T> {
             obs: self.obs.clone(),
             rng: rng::save(&self.rng),
             xpos: d.xpos().iter().flatten().copied().collect(),
-        }
+        })
     }
 
-    fn set_state(&mut self, state: &EnvState) -> Result<(), EnvError> {
+    fn set_state(&mut self, state: &EnvState) -> Result<Restored, EnvError> {
+        let EnvState::Mujoco(state) = state else {
+            return Err(EnvError::StateShape {
+                env: T::ID.to_string(),
+                expected: "a MuJoCo state".into(),
+                got: "a Gymnasium env's state".into(),
+            });
+        };
         let d = self.sim.data();
         let shapes = (d.qpos().len(), d.qvel().len(), d.act().len(), self.obs.len());
         let got = (state.qpos.len(), state.qvel.len(), state.act.len(), state.obs.len());
@@ -193,7 +186,7 @@ impl<T: Task> Env for MujocoEnv<T> {
         self.elapsed_steps = state.elapsed_steps;
         self.obs.clone_from(&state.obs);
         self.rng = rng::restore(&state.rng);
-        Ok(())
+        Ok(Restored::Exactly)
     }
 
     fn dt(&self) -> f64 {
@@ -202,5 +195,30 @@ impl<T: Task> Env for MujocoEnv<T> {
 
     fn max_episode_steps(&self) -> u32 {
         T::MAX_EPISODE_STEPS
+    }
+
+    fn joints(&mut self) -> Option<&mut dyn Joints> {
+        Some(self)
+    }
+}
+
+impl<T: Task> Joints for MujocoEnv<T> {
+    fn qpos_qvel(&self) -> (Vec<f64>, Vec<f64>) {
+        let d = self.sim.data();
+        (d.qpos().to_vec(), d.qvel().to_vec())
+    }
+
+    fn set_qpos_qvel(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<Vec<f64>, EnvError> {
+        let (nq, nv) = (self.sim.init_qpos.len(), self.sim.init_qvel.len());
+        if qpos.len() != nq || qvel.len() != nv {
+            return Err(EnvError::StateShape {
+                env: T::ID.to_string(),
+                expected: format!("qpos {nq}, qvel {nv}"),
+                got: format!("qpos {}, qvel {}", qpos.len(), qvel.len()),
+            });
+        }
+        self.sim.set_state(qpos, qvel);
+        self.task.observe(&self.sim, &mut self.obs);
+        Ok(self.obs.clone())
     }
 }

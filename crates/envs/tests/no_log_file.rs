@@ -26,9 +26,9 @@ fn fresh_dir(name: &str) -> PathBuf {
 /// Makes an env and steps it from a NaN velocity, which makes MuJoCo warn (and reset the data).
 fn step_a_nan_state() {
     let mut env = make("InvertedPendulum-v5", &[]).unwrap();
-    env.reset(Some(0));
-    env.set_qpos_qvel(&[0.0, 0.0], &[f64::NAN, 0.0]).unwrap();
-    env.step(&[0.0]);
+    env.reset(Some(0)).unwrap();
+    env.joints().unwrap().set_qpos_qvel(&[0.0, 0.0], &[f64::NAN, 0.0]).unwrap();
+    env.step(&[0.0]).unwrap();
 }
 
 fn assert_no_log_file(dir: &Path) {

@@ -32,13 +32,14 @@ fn bits(v: &[f64]) -> Vec<u64> {
 fn replay(case: &Case) -> Result<(), String> {
     let changes: Vec<Change> = case.changes.iter().map(|c| c.parse().unwrap()).collect();
     let mut env = make(&case.env, &changes).map_err(|e| e.to_string())?;
-    env.reset(Some(0));
-    let obs0 = env.set_qpos_qvel(&case.qpos, &case.qvel).map_err(|e| e.to_string())?;
+    env.reset(Some(0)).unwrap();
+    let obs0 =
+        env.joints().unwrap().set_qpos_qvel(&case.qpos, &case.qvel).map_err(|e| e.to_string())?;
     if bits(&obs0) != bits(&case.obs0) {
         return Err(format!("obs0: {obs0:?} != {:?}", case.obs0));
     }
     for (t, (action, want)) in case.actions.iter().zip(&case.steps).enumerate() {
-        let got = env.step(action);
+        let got = env.step(action).unwrap();
         if bits(&got.obs) != bits(&want.obs) {
             return Err(format!("step {t}: obs {:?} != {:?}", got.obs, want.obs));
         }

@@ -11,11 +11,11 @@ fn run(env: &mut dyn Env, rng: &mut ChaCha8Rng, steps: usize) -> Vec<u64> {
     let mut out = Vec::new();
     for _ in 0..steps {
         let a: Vec<f64> = (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let s = env.step(&a);
+        let s = env.step(&a).unwrap();
         out.extend(s.obs.iter().map(|x| x.to_bits()));
         out.push(s.reward.to_bits());
         if s.terminated || s.truncated {
-            out.extend(env.reset(None).iter().map(|x| x.to_bits()));
+            out.extend(env.reset(None).unwrap().iter().map(|x| x.to_bits()));
         }
     }
     out
@@ -26,10 +26,14 @@ fn same_seed_same_numbers() {
     for id in env_ids() {
         let mut a = make(id, &[]).unwrap();
         let mut b = make(id, &[]).unwrap();
-        assert_eq!(a.reset(Some(7)), b.reset(Some(7)), "{id}");
+        assert_eq!(a.reset(Some(7)).unwrap(), b.reset(Some(7)).unwrap(), "{id}");
         let (mut ra, mut rb) = (ChaCha8Rng::seed_from_u64(1), ChaCha8Rng::seed_from_u64(1));
         assert_eq!(run(a.as_mut(), &mut ra, 300), run(b.as_mut(), &mut rb, 300), "{id}");
-        assert_ne!(a.reset(Some(7)), a.reset(Some(8)), "{id}: different seeds, different starts");
+        assert_ne!(
+            a.reset(Some(7)).unwrap(),
+            a.reset(Some(8)).unwrap(),
+            "{id}: different seeds, different starts"
+        );
     }
 }
 
@@ -38,8 +42,8 @@ fn reset_noise_has_gymnasiums_scale() {
     let mut env = make("Hopper-v5", &[]).unwrap();
     let init = [0.0, 1.25, 0.0, 0.0, 0.0, 0.0];
     for seed in 0..20 {
-        env.reset(Some(seed));
-        let s = env.state();
+        env.reset(Some(seed)).unwrap();
+        let s = env.state().mujoco().unwrap().clone();
         for (q, q0) in s.qpos.iter().zip(init) {
             assert!((q - q0).abs() <= 5e-3, "qpos {q} vs {q0}");
         }
@@ -54,7 +58,7 @@ fn restored_state_continues_bitwise() {
         let changes =
             if id == "Hopper-v5" { vec!["foot.length*=0.75".parse().unwrap()] } else { vec![] };
         let mut a = make(id, &changes).unwrap();
-        a.reset(Some(3));
+        a.reset(Some(3)).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         run(a.as_mut(), &mut rng, 137);
         let saved = a.state();
@@ -62,7 +66,7 @@ fn restored_state_continues_bitwise() {
         let expected = run(a.as_mut(), &mut rng, 400);
 
         let mut b = make(id, &changes).unwrap();
-        b.reset(Some(12345));
+        b.reset(Some(12345)).unwrap();
         b.set_state(&saved).unwrap();
         let mut rng = rng_saved;
         assert_eq!(run(b.as_mut(), &mut rng, 400), expected, "{id}");
@@ -72,14 +76,13 @@ fn restored_state_continues_bitwise() {
 #[test]
 fn time_limit_truncates_at_1000_steps() {
     let mut env = make("InvertedPendulum-v5", &[]).unwrap();
-    env.reset(Some(0));
-    env.set_qpos_qvel(&[0.0, 0.0], &[0.0, 0.0]).unwrap();
+    env.reset(Some(0)).unwrap();
+    env.joints().unwrap().set_qpos_qvel(&[0.0, 0.0], &[0.0, 0.0]).unwrap();
     // A PD controller keeps the pole up; the episode must end by truncation at step 1000.
     for t in 1..=1000 {
-        let s = env.state();
-        let a = (20.0 * s.qpos[1] + 3.0 * s.qvel[1] + 0.5 * s.qpos[0] + 0.5 * s.qvel[0])
-            .clamp(-3.0, 3.0);
-        let step = env.step(&[a]);
+        let (qpos, qvel) = env.joints().unwrap().qpos_qvel();
+        let a = (20.0 * qpos[1] + 3.0 * qvel[1] + 0.5 * qpos[0] + 0.5 * qvel[0]).clamp(-3.0, 3.0);
+        let step = env.step(&[a]).unwrap();
         assert!(!step.terminated, "fell at step {t}");
         assert_eq!(step.truncated, t == 1000, "step {t}");
     }
@@ -90,5 +93,5 @@ fn state_of_the_wrong_shape_is_an_error() {
     let mut hopper = make("Hopper-v5", &[]).unwrap();
     let walker = make("Walker2d-v5", &[]).unwrap();
     assert!(hopper.set_state(&walker.state()).is_err());
-    assert!(hopper.set_qpos_qvel(&[0.0; 3], &[0.0; 6]).is_err());
+    assert!(hopper.joints().unwrap().set_qpos_qvel(&[0.0; 3], &[0.0; 6]).is_err());
 }

@@ -30,15 +30,15 @@ fn rust_steps_per_s(id: &str, steps: u64) -> anyhow::Result<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let (low, high) = (env.action_space().low.clone(), env.action_space().high.clone());
     let mut action = vec![0.0; low.len()];
-    env.reset(Some(0));
+    env.reset(Some(0))?;
     let start = Instant::now();
     for _ in 0..steps {
         for (a, (l, h)) in action.iter_mut().zip(low.iter().zip(&high)) {
             *a = rng.random_range(*l..*h);
         }
-        let s = env.step(&action);
+        let s = env.step(&action)?;
         if s.terminated || s.truncated {
-            env.reset(None);
+            env.reset(None)?;
         }
     }
     Ok(steps as f64 / start.elapsed().as_secs_f64())

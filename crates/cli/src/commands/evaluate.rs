@@ -154,7 +154,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     let seed = a.seed.unwrap_or(src.seed);
-    let (returns, lengths) = evaluate_policy(agent.as_mut(), env.as_mut(), a.episodes, seed);
+    let (returns, lengths) = evaluate_policy(agent.as_mut(), env.as_mut(), a.episodes, seed)?;
     let episodes: Vec<(f64, u32)> = returns.iter().copied().zip(lengths).collect();
     let mean = tb_report::stats::mean(&returns);
     let sd = if returns.len() > 1 { tb_report::stats::std_dev(&returns) } else { 0.0 };

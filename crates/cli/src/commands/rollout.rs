@@ -90,19 +90,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let qvel = args.qvel.as_deref().map(|t| parse_floats("qvel", t)).transpose()?;
     let mut env = make(&args.env, &changes)?;
     let actions = read_actions(&args.actions, env.action_space().dim())?;
-    let mut obs = env.reset(Some(args.seed));
+    let mut obs = env.reset(Some(args.seed))?;
     if qpos.is_some() || qvel.is_some() {
-        let d = env.state();
-        let qpos = qpos.unwrap_or(d.qpos);
-        let qvel = qvel.unwrap_or(d.qvel);
-        obs = env.set_qpos_qvel(&qpos, &qvel)?;
+        let id = env.id().to_string();
+        let joints = env.joints().ok_or_else(|| {
+            anyhow::anyhow!("--qpos/--qvel: {id} is not a MuJoCo env and has no joint state to set")
+        })?;
+        let (q0, v0) = joints.qpos_qvel();
+        obs = joints.set_qpos_qvel(&qpos.unwrap_or(q0), &qvel.unwrap_or(v0))?;
     }
     if args.json {
         println!("{}", json!({ "obs": obs }));
     }
     let (mut ret, mut len, mut end) = (0.0, 0usize, "actions ran out");
     for a in &actions {
-        let s = env.step(a);
+        let s = env.step(a)?;
         ret += s.reward;
         len += 1;
         if args.json {

@@ -326,6 +326,13 @@ fn apply_param(spec: &mut MjSpec, id: &str, param: &Param, c: &Change) -> Result
             edit_option(spec, "gravity", |v| write_slot(v, 2, id, c, None, "gravity"))
                 .expect("gravity")?;
         }
+        ParamKind::External => {
+            return Err(invalid(
+                id,
+                c,
+                "a Gymnasium env's parameter: its adapter applies it".into(),
+            ))
+        }
         ParamKind::Friction => {
             let mut values: Vec<f64> = Vec::new();
             for g in spec.geom_iter() {

@@ -62,6 +62,8 @@ pub enum ParamKind {
     Gravity,
     /// The sliding friction of every geom (contacts use the larger value of the pair).
     Friction,
+    /// A parameter of a Gymnasium env, which its adapter applies (see [`crate::gym`]).
+    External,
 }
 
 /// A named parameter of an env.
@@ -94,7 +96,7 @@ impl Param {
             ParamKind::Damping { .. } => "N·m·s/rad",
             ParamKind::Gear { .. } => "",
             ParamKind::Gravity => "m/s²",
-            ParamKind::Friction => "",
+            ParamKind::Friction | ParamKind::External => "",
         }
     }
 
@@ -122,6 +124,7 @@ impl Param {
             }
             ParamKind::Gravity => model.opt().gravity[2],
             ParamKind::Friction => model.geom_friction()[0][0],
+            ParamKind::External => f64::NAN,
         }
     }
 }
@@ -183,6 +186,11 @@ impl Param {
     /// `gravity`: its z component.
     pub fn gravity() -> Self {
         Self::new("gravity", "z component of gravity (x and y stay)", ParamKind::Gravity)
+    }
+
+    /// A Gymnasium env's parameter, as its adapter names and documents it.
+    pub fn external(name: &str, doc: &str) -> Self {
+        Self::new(name, doc, ParamKind::External)
     }
 
     /// `friction`: the sliding friction of every geom.

@@ -1,0 +1,145 @@
+//! The Python worker process and its framed protocol (worker.py describes the frames).
+
+use std::collections::VecDeque;
+use std::io::{BufReader, BufWriter, Read, Write};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use crate::EnvError;
+
+/// worker.py, adapters.py and the call that starts it, run with `python -c`.
+fn source() -> String {
+    format!("{}\n{}\nmain()\n", include_str!("worker.py"), include_str!("adapters.py"))
+}
+
+/// How much of the worker's stderr is kept for error messages.
+const STDERR_TAIL: usize = 4000;
+
+pub struct Worker {
+    env: String,
+    child: Child,
+    input: BufWriter<ChildStdin>,
+    output: BufReader<ChildStdout>,
+    stderr: Arc<Mutex<VecDeque<u8>>>,
+}
+
+impl Worker {
+    /// Starts the interpreter of [`super::python`] on the worker's source.
+    pub fn start(env: &str) -> Result<Self, EnvError> {
+        let python = super::python();
+        let mut child = Command::new(&python)
+            .arg("-u")
+            .arg("-c")
+            .arg(source())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| EnvError::Worker {
+                env: env.into(),
+                message: format!(
+                    "cannot start the Python interpreter {} ({e}): run `make pybullet` to create \
+                     the default venv ({}), or set {} to an interpreter that has gymnasium and \
+                     the env's package",
+                    python.display(),
+                    super::default_venv().display(),
+                    super::PYTHON_VAR
+                ),
+            })?;
+        let stderr = Arc::new(Mutex::new(VecDeque::with_capacity(STDERR_TAIL)));
+        if let Some(mut err) = child.stderr.take() {
+            let tail = Arc::clone(&stderr);
+            std::thread::spawn(move || {
+                let mut buf = [0u8; 4096];
+                while let Ok(n) = err.read(&mut buf) {
+                    if n == 0 {
+                        break;
+                    }
+                    let mut t = tail.lock().unwrap_or_else(|e| e.into_inner());
+                    t.extend(&buf[..n]);
+                    let extra = t.len().saturating_sub(STDERR_TAIL);
+                    t.drain(..extra);
+                }
+            });
+        }
+        let input = BufWriter::new(child.stdin.take().expect("piped stdin"));
+        let output = BufReader::new(child.stdout.take().expect("piped stdout"));
+        Ok(Self { env: env.into(), child, input, output, stderr })
+    }
+
+    /// Sends one request and reads its reply into `reply`: an error when the worker refused
+    /// it or is gone.
+    pub fn call(&mut self, tag: u8, payload: &[u8], reply: &mut Vec<u8>) -> Result<(), EnvError> {
+        let sent = (|| {
+            self.input.write_all(&[tag])?;
+            self.input.write_all(&(payload.len() as u32).to_le_bytes())?;
+            self.input.write_all(payload)?;
+            self.input.flush()?;
+            let mut head = [0u8; 5];
+            self.output.read_exact(&mut head)?;
+            let n = u32::from_le_bytes(head[1..].try_into().expect("4 bytes")) as usize;
+            reply.resize(n, 0);
+            self.output.read_exact(reply)?;
+            Ok::<u8, std::io::Error>(head[0])
+        })();
+        match sent {
+            Ok(b'O') => Ok(()),
+            Ok(b'C') => Err(EnvError::GymChanges {
+                env: self.env.clone(),
+                message: String::from_utf8_lossy(reply).into_owned(),
+            }),
+            Ok(_) => Err(EnvError::Worker {
+                env: self.env.clone(),
+                message: String::from_utf8_lossy(reply).into_owned(),
+            }),
+            Err(e) => Err(self.gone(e)),
+        }
+    }
+
+    /// An error of this worker's env with the tail of its stderr.
+    pub fn error(&self, message: String) -> EnvError {
+        let tail = self.stderr_tail();
+        let message =
+            if tail.is_empty() { message } else { format!("{message}\nits stderr ends:\n{tail}") };
+        EnvError::Worker { env: self.env.clone(), message }
+    }
+
+    fn gone(&mut self, e: std::io::Error) -> EnvError {
+        // Give the stderr reader a moment to collect the traceback of a dying worker.
+        let deadline = Instant::now() + Duration::from_millis(500);
+        let status = loop {
+            match self.child.try_wait() {
+                Ok(Some(s)) => break Some(s),
+                _ if Instant::now() > deadline => break None,
+                _ => std::thread::sleep(Duration::from_millis(20)),
+            }
+        };
+        std::thread::sleep(Duration::from_millis(50));
+        let what =
+            status.map_or_else(|| format!("stopped answering ({e})"), |s| format!("exited ({s})"));
+        self.error(format!("the Python worker {what}"))
+    }
+
+    fn stderr_tail(&self) -> String {
+        let t = self.stderr.lock().unwrap_or_else(|e| e.into_inner());
+        let text = String::from_utf8_lossy(&t.iter().copied().collect::<Vec<u8>>()).into_owned();
+        text.trim().to_string()
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        let _ = self.input.write_all(b"Q\0\0\0\0");
+        let _ = self.input.flush();
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
