@@ -352,10 +352,14 @@ impl Trainer {
             if k.is_multiple_of(log_every) || k == steps {
                 self.log_row(observer)?;
             }
-            if k.is_multiple_of(every) || k == steps {
+            let eval_now = k.is_multiple_of(every) || k == steps;
+            if eval_now {
                 self.record_eval(observer)?;
             }
-            if k.is_multiple_of(ckpt_every) || k == steps {
+            // An env that cannot resume mid-episode exactly checkpoints with every evaluation,
+            // so that a resumed run never redoes (and changes) one already recorded.
+            let keep_eval = eval_now && !self.env.restores_exactly();
+            if k.is_multiple_of(ckpt_every) || k == steps || keep_eval {
                 observer.checkpoint(self)?;
             }
         }

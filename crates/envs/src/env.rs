@@ -145,6 +145,10 @@ pub trait Env: Send {
     fn dt(&self) -> f64;
     /// Episode step limit (1000 for the v5 envs).
     fn max_episode_steps(&self) -> u32;
+    /// Whether [`Env::set_state`] continues an episode exactly (else it restarts it).
+    fn restores_exactly(&self) -> bool {
+        true
+    }
     /// The joint state of a MuJoCo env (`None` for other backends).
     fn joints(&mut self) -> Option<&mut dyn Joints> {
         None

@@ -8,9 +8,9 @@
 //! use tb_envs::{make, Change, Env};
 //! let changes: Vec<Change> = vec!["pole.mass*=3".parse().unwrap()];
 //! let mut env = make("InvertedPendulum-v5", &changes).unwrap();
-//! let mut obs = env.reset(Some(0));
+//! let mut obs = env.reset(Some(0)).unwrap();
 //! loop {
-//!     let step = env.step(&[0.0]);
+//!     let step = env.step(&[0.0]).unwrap();
 //!     obs = step.obs;
 //!     if step.terminated || step.truncated { break; }
 //! }

@@ -16,11 +16,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(id) => vec![id.as_str()],
         None => env_ids(),
     };
-    for id in ids {
+    for &id in &ids {
         let env = make(id, &[])?;
         print_env(env.as_ref())?;
     }
-    println!("Generic form (any env): KIND:NAME.ATTR[I] OP VALUE or option.ATTR[I] OP VALUE, OP one of =, *=, +=");
+    if args.env.is_none() {
+        println!(
+            "Any Gymnasium env: gym:ID (gym:MODULE:ID imports MODULE first), e.g. \
+             `transfer-bench envs gym:HopperBulletEnv-v0` (PyBullet's, after `make pybullet`)\n"
+        );
+    }
+    if ids.iter().all(|id| tb_envs::gym::is_gym(id)) {
+        return Ok(());
+    }
+    println!("Generic form (any MuJoCo env): KIND:NAME.ATTR[I] OP VALUE or option.ATTR[I] OP VALUE, OP one of =, *=, +=");
     let mut kinds: Vec<&str> = Vec::new();
     for a in ATTRIBUTES {
         let k = a.kind.map_or("option", |k| k.as_str());

@@ -250,6 +250,10 @@ impl Env for GymEnv {
         Ok(Restored::Restarted(self.reset(None)?))
     }
 
+    fn restores_exactly(&self) -> bool {
+        false
+    }
+
     fn dt(&self) -> f64 {
         self.dt
     }
