@@ -211,9 +211,13 @@ impl Trainer {
             return Ok(());
         }
         let eval = self.evaluate()?;
-        observer.on_eval(&eval)?;
-        self.state.evals.push(eval);
-        Ok(())
+        self.state.evals.push(eval.clone());
+        if !self.env.restores_exactly() {
+            // Saved before it is published: a resumed run never redoes (and changes) an
+            // evaluation already recorded, as an env that restarts its episode would.
+            observer.checkpoint(self)?;
+        }
+        observer.on_eval(&eval)
     }
 
     fn train_once(&mut self) -> Result<Option<Outcome>, BenchError> {
@@ -356,10 +360,9 @@ impl Trainer {
             if eval_now {
                 self.record_eval(observer)?;
             }
-            // An env that cannot resume mid-episode exactly checkpoints with every evaluation,
-            // so that a resumed run never redoes (and changes) one already recorded.
-            let keep_eval = eval_now && !self.env.restores_exactly();
-            if k.is_multiple_of(ckpt_every) || k == steps || keep_eval {
+            // record_eval has just saved one where the env cannot resume exactly.
+            let saved = eval_now && !self.env.restores_exactly();
+            if (k.is_multiple_of(ckpt_every) || k == steps) && !saved {
                 observer.checkpoint(self)?;
             }
         }

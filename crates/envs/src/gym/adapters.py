@@ -5,9 +5,11 @@ An adapter is a class with
   before_reset(env, changes) optional; called once before the first reset (model file edits)
   after_load(env, changes)   optional; called once after the first reset (loaded bodies)
   values(env) -> dict        current value of every parameter (after a reset)
-where `env` is the unwrapped env and `changes` a list of (name, op, value) with op one of
-"=", "*=", "+=" (apply it with `combine`). A module of your own registers adapters with a
-module-level dict TRANSFER_BENCH_ADAPTERS = {"MyEnv-v0": MyAdapter}; docs/envs.md has an example.
+where `env` is the unwrapped env and `changes` the list of changes, each a named tuple
+(param, op, value) with op one of "=", "*=", "+=", whose `apply(current)` gives the new value,
+in the order the spec gives them. Only changes naming a listed parameter reach the adapter.
+A module of your own registers adapters with a module-level dict
+TRANSFER_BENCH_ADAPTERS = {"MyEnv-v0": MyAdapter}; examples/gym/slider_env.py is one.
 
 The built-in ones cover PyBullet's envs of the paper (pybullet-envs-gymnasium 0.6.0).
 """
@@ -19,12 +21,12 @@ import tempfile
 
 
 def _changes_of(changes, name):
-    return [(op, v) for p, op, v in changes if p == name]
+    return [c for c in changes if c.param == name]
 
 
-def _apply_all(current, ops):
-    for op, v in ops:
-        current = combine(current, op, v)  # noqa: F821 (worker.py)
+def _apply_all(current, changes):
+    for c in changes:
+        current = c.apply(current)
     if not current == current or current in (float("inf"), float("-inf")):
         raise ChangeError(f"the change gives {current}")  # noqa: F821
     return current

@@ -17,6 +17,8 @@ A reply's tag is b"O" (ok), b"C" (a change the adapter refuses; the message says
 (any other error: its message, with the traceback's last frames where it was unexpected).
 """
 
+import collections
+import contextlib
 import importlib
 import json
 import os
@@ -48,15 +50,18 @@ class ChangeError(Exception):
     """A change the env's adapter cannot apply (unknown parameter, bad value)."""
 
 
-def combine(current, op, value):
-    """`current op value` for the change operators `=`, `*=` and `+=`."""
-    if op == "=":
-        return value
-    if op == "*=":
-        return current * value
-    if op == "+=":
-        return current + value
-    raise ChangeError(f"unknown operator {op!r}")
+class Change(collections.namedtuple("Change", "param op value")):
+    """One dynamics change as an adapter gets it: `pole.mass*=3` is
+    Change("pole.mass", "*=", 3.0); `apply(current)` gives the new value."""
+
+    def apply(self, current):
+        if self.op == "=":
+            return self.value
+        if self.op == "*=":
+            return current * self.value
+        if self.op == "+=":
+            return current + self.value
+        raise ChangeError(f"unknown operator {self.op!r}")
 
 
 def find_adapter(gym_id, env):
@@ -69,6 +74,15 @@ def find_adapter(gym_id, env):
             return table[name]()
     builtin = BUILTIN_ADAPTERS.get(name)  # noqa: F821 (adapters.py, appended)
     return builtin() if builtin else None
+
+
+@contextlib.contextmanager
+def _refusals():
+    """An adapter refuses a change by raising ValueError (or ChangeError)."""
+    try:
+        yield
+    except ValueError as e:
+        raise ChangeError(str(e)) from e
 
 
 class Worker:
@@ -89,15 +103,16 @@ class Worker:
         self.env = gymnasium.make(gym_id, **spec.get("kwargs", {}))
         self.adapter = find_adapter(gym_id, self.env)
         params = dict(getattr(self.adapter, "parameters", {}) or {})
-        self.changes = [(p, op, float(v)) for p, op, v in spec.get("changes", [])]
-        unknown = [p for p, _, _ in self.changes if p not in params]
+        self.changes = [Change(p, op, float(v)) for p, op, v in spec.get("changes", [])]
+        unknown = [c.param for c in self.changes if c.param not in params]
         if unknown:
             valid = ", ".join(params) if params else "(none: the env has no adapter)"
             raise ChangeError(
                 "unknown parameter(s) " + ", ".join(f"`{p}`" for p in unknown) + "; valid: " + valid
             )
         if self.adapter is not None and hasattr(self.adapter, "before_reset"):
-            self.adapter.before_reset(self.env.unwrapped, self.changes)
+            with _refusals():
+                self.adapter.before_reset(self.env.unwrapped, self.changes)
         a, o = self.env.action_space, self.env.observation_space
         if not hasattr(a, "low") or len(a.shape) != 1 or len(o.shape) != 1:
             raise ChangeError(
@@ -121,7 +136,8 @@ class Worker:
         if not self.loaded:
             self.loaded = True
             if self.adapter is not None and self.changes and hasattr(self.adapter, "after_load"):
-                self.adapter.after_load(self.env.unwrapped, self.changes)
+                with _refusals():
+                    self.adapter.after_load(self.env.unwrapped, self.changes)
         return np.asarray(obs, dtype=np.float64).tobytes()
 
     def step(self, action_bytes):
