@@ -28,6 +28,7 @@ enum Command {
     Algos(commands::algos::Args),
     Rollout(commands::rollout::Args),
     BenchEnvs(commands::bench_envs::Args),
+    BenchGym(commands::bench_gym::Args),
     BenchLoop(commands::bench_loop::Args),
 }
 
@@ -55,6 +56,7 @@ fn main() {
         Command::Algos(a) => commands::algos::run(a),
         Command::Rollout(a) => commands::rollout::run(a),
         Command::BenchEnvs(a) => commands::bench_envs::run(a),
+        Command::BenchGym(a) => commands::bench_gym::run(a),
         Command::BenchLoop(a) => commands::bench_loop::run(a),
     };
     if let Err(e) = result {

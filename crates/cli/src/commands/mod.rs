@@ -2,6 +2,7 @@
 
 pub mod algos;
 pub mod bench_envs;
+pub mod bench_gym;
 pub mod bench_loop;
 pub mod claims;
 pub mod envs;

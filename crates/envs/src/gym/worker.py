@@ -26,24 +26,35 @@ import struct
 import sys
 import traceback
 
-_proto_out = os.fdopen(os.dup(1), "wb", buffering=0)
+# The protocol's own descriptors; fd 1 becomes stderr for whatever the env prints.
+_OUT = os.dup(1)
 os.dup2(2, 1)
 sys.stdout = sys.stderr
-_proto_in = os.fdopen(os.dup(0), "rb", buffering=0)
+_IN = os.dup(0)
+_pending = bytearray()
 
 
-def _read_exact(n):
-    buf = bytearray()
-    while len(buf) < n:
-        chunk = _proto_in.read(n - len(buf))
+def _read_frame():
+    """The next request, (tag, payload): one read syscall per frame in the common case (the
+    Rust side writes a frame at once)."""
+    global _pending
+    while True:
+        if len(_pending) >= 5:
+            n = int.from_bytes(_pending[1:5], "little")
+            if len(_pending) >= 5 + n:
+                tag, body = _pending[:1], bytes(_pending[5 : 5 + n])
+                del _pending[: 5 + n]
+                return bytes(tag), body
+        chunk = os.read(_IN, 1 << 16)
         if not chunk:
             raise EOFError
-        buf += chunk
-    return bytes(buf)
+        _pending += chunk
 
 
 def _reply(tag, payload=b""):
-    _proto_out.write(tag + struct.pack("<I", len(payload)) + payload)
+    data = tag + len(payload).to_bytes(4, "little") + payload
+    while data:
+        data = data[os.write(_OUT, data) :]
 
 
 class ChangeError(Exception):
@@ -118,6 +129,11 @@ class Worker:
             raise ChangeError(
                 f"{gym_id}: transfer-bench needs flat Box spaces, got {o} and {a}"
             )
+        import numpy as np
+
+        # Looked up once: step is the hot path.
+        self._frombuffer, self._asarray, self._f64 = np.frombuffer, np.asarray, np.float64
+        self._dtype, self._step, self._tail = a.dtype, self.env.step, struct.Struct("<dBB")
         unwrapped = self.env.unwrapped
         dt = getattr(unwrapped, "dt", None)
         return {
@@ -141,13 +157,10 @@ class Worker:
         return np.asarray(obs, dtype=np.float64).tobytes()
 
     def step(self, action_bytes):
-        import numpy as np
-
-        a = np.frombuffer(action_bytes, dtype=np.float64).astype(self.env.action_space.dtype)
-        obs, reward, terminated, truncated, _ = self.env.step(a)
-        return (
-            np.asarray(obs, dtype=np.float64).tobytes()
-            + struct.pack("<dBB", float(reward), bool(terminated), bool(truncated))
+        a = self._frombuffer(action_bytes, dtype=self._f64).astype(self._dtype)
+        obs, reward, terminated, truncated, _ = self._step(a)
+        return self._asarray(obs, dtype=self._f64).tobytes() + self._tail.pack(
+            float(reward), bool(terminated), bool(truncated)
         )
 
     def values(self):
@@ -171,11 +184,9 @@ def main():
     w = Worker()
     while True:
         try:
-            head = _read_exact(5)
+            tag, body = _read_frame()
         except EOFError:
             return
-        tag, n = head[:1], struct.unpack("<I", head[1:])[0]
-        body = _read_exact(n) if n else b""
         try:
             if tag == b"S":
                 _reply(b"O", w.step(body))
