@@ -176,3 +176,47 @@ fn a_restored_state_restarts_the_episode_from_the_saved_rng() {
     let mujoco = make("Hopper-v5", &[]).unwrap();
     assert!(b.set_state(&mujoco.state()).is_err(), "a MuJoCo state is refused");
 }
+
+/// What docs/reproduction.md says of the two simulators' pendulums, measured: both start
+/// upright (PyBullet's hinge at U(-0.1, 0.1), MuJoCo v5's qpos at U(-0.01, 0.01)), and PyBullet's
+/// cart gets a third of the force MuJoCo v5's gets at full action (100·clip(a, ±1) newtons
+/// against gear 100 with control ±3), for the same masses.
+#[test]
+fn the_pendulums_start_upright_and_pybullet_pushes_with_a_third_of_the_force() {
+    if python().is_none() {
+        return;
+    }
+    for id in ["gym:InvertedPendulumBulletEnv-v0", "gym:InvertedDoublePendulumBulletEnv-v0"] {
+        let mut env = make(id, &[]).unwrap();
+        let (cos, sin) = if id.contains("Double") { (3, 4) } else { (2, 3) };
+        let mut widest: f64 = 0.0;
+        for seed in 0..40 {
+            let obs = env.reset(Some(seed)).unwrap();
+            let angle = obs[sin].atan2(obs[cos]);
+            assert!(angle.abs() <= 0.1 + 1e-6, "{id} seed {seed}: starts at {angle} rad");
+            widest = widest.max(angle.abs());
+        }
+        assert!(widest > 0.05, "{id}: the start is drawn from U(-0.1, 0.1), widest {widest}");
+    }
+    let mut mujoco = make("InvertedPendulum-v5", &[]).unwrap();
+    for seed in 0..40 {
+        mujoco.reset(Some(seed)).unwrap();
+        let (qpos, _) = mujoco.joints().unwrap().qpos_qvel();
+        assert!(qpos[1].abs() <= 0.01, "MuJoCo v5 seed {seed}: hinge at {}", qpos[1]);
+    }
+
+    // The cart's acceleration over the first step from rest at full action.
+    let mut pb = make("gym:InvertedPendulumBulletEnv-v0", &[]).unwrap();
+    pb.reset(Some(0)).unwrap();
+    let v_full = pb.step(&[1.0]).unwrap().obs[1];
+    pb.reset(Some(0)).unwrap();
+    let v_over = pb.step(&[2.0]).unwrap().obs[1];
+    assert_eq!(v_full, v_over, "PyBullet clips the action at 1");
+    let a_pb = v_full / 0.0165;
+    mujoco.reset(Some(0)).unwrap();
+    mujoco.joints().unwrap().set_qpos_qvel(&[0.0, 0.0], &[0.0, 0.0]).unwrap();
+    let a_mj = mujoco.step(&[3.0]).unwrap().obs[2] / mujoco.dt();
+    let ratio = a_mj / a_pb;
+    eprintln!("cart acceleration at full action: MuJoCo v5 {a_mj:.2}, PyBullet {a_pb:.2} m/s² ({ratio:.2}x)");
+    assert!((2.5..3.5).contains(&ratio), "MuJoCo/PyBullet cart acceleration {a_mj}/{a_pb}");
+}
