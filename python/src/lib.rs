@@ -9,6 +9,8 @@ use pyo3::prelude::*;
 
 use tb_envs::{env_ids, make_with, parameters, Change, Env, EnvConfig};
 
+mod agents;
+
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
@@ -491,6 +493,7 @@ fn write_report(dir: &str) -> PyResult<String> {
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeEnv>()?;
+    m.add_class::<agents::NativeAgent>()?;
     m.add_class::<NativeFolder>()?;
     m.add_function(wrap_pyfunction!(envs_json, m)?)?;
     m.add_function(wrap_pyfunction!(plan_json, m)?)?;

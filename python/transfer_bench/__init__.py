@@ -27,6 +27,7 @@ def _gymnasium_assets() -> str:
 _os.environ.setdefault("TRANSFER_BENCH_ASSETS", _gymnasium_assets())
 
 from . import _native  # noqa: E402
+from ._agents import DDPG, SAC, TD3, copy_layers, load_agent  # noqa: E402
 from ._env import TransferBenchEnv, envs, make, register_envs  # noqa: E402
 from ._evaluate import evaluate  # noqa: E402
 from ._plan import Node, Phase, Plan, Run, Transfer, load_plan  # noqa: E402
@@ -39,7 +40,12 @@ ENV_IDS: list[str] = list(_native.ENV_IDS)
 register_envs()
 
 __all__ = [
+    "DDPG",
     "ENV_IDS",
+    "SAC",
+    "TD3",
+    "copy_layers",
+    "load_agent",
     "Node",
     "Phase",
     "Plan",

@@ -33,6 +33,7 @@ pub mod node;
 pub mod plan;
 mod progress;
 pub mod runner;
+pub mod saved;
 pub mod settings;
 pub mod shard;
 pub mod spec;

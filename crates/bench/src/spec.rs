@@ -259,6 +259,7 @@ impl Check<'_> {
                 let at = if matches!(
                     e,
                     tb_envs::EnvError::InvalidChanges { .. }
+                        | tb_envs::EnvError::GymChanges { .. }
                         | tb_envs::EnvError::Mujoco { .. }
                         | tb_envs::EnvError::Unstable { .. }
                 ) && !changes.is_empty()

@@ -139,8 +139,9 @@ fn bad_changes_and_ids_are_clear_errors() {
     );
     let e = tb_envs::validate(id, &changes(&["geom:cpole.size[0]*=2"])).unwrap_err().to_string();
     assert!(e.contains("named parameters") && e.contains("transfer-bench envs"), "{e}");
-    let e = make(id, &changes(&["pole.mass*=-1"])).and_then(|mut env| env.reset(Some(0)));
-    let e = e.err().expect("a negative mass is refused").to_string();
+    let r = make(id, &changes(&["pole.mass*=-1"])).and_then(|mut env| env.reset(Some(0)));
+    let Err(e) = r else { panic!("a negative mass is refused") };
+    let e = e.to_string();
     assert!(e.contains("positive"), "{e}");
     let e = tb_envs::validate("gym:NoSuchEnv-v0", &[]).unwrap_err().to_string();
     assert!(e.contains("NoSuchEnv") && e.contains("doesn't exist"), "{e}");

@@ -8,7 +8,6 @@ use serde_json::json;
 use tb_agents::checkpoint::{load_saved_agent, AGENT_FILE};
 use tb_bench::train::evaluate_policy;
 use tb_envs::{make, validate, Change};
-use tb_results::Store;
 
 use super::rollout::parse_changes;
 
@@ -66,44 +65,15 @@ struct Source {
 
 /// The checkpoint of a run's phase in a results folder.
 fn from_results(dir: &Path, run: Option<&str>, phase: Option<&str>) -> anyhow::Result<Source> {
-    let store = Store::new(dir);
-    let plan = store.plan()?;
-    let ids = || plan.runs.iter().map(|r| r.id.as_str()).collect::<Vec<_>>().join(", ");
-    let r = match run {
-        Some(id) => plan
-            .runs
-            .iter()
-            .find(|r| r.id == id)
-            .with_context(|| format!("{}: no run `{id}`; runs: {}", dir.display(), ids()))?,
-        None if plan.runs.len() == 1 => &plan.runs[0],
-        None => bail!(
-            "{} holds {} runs: name one with --run ({})",
-            dir.display(),
-            plan.runs.len(),
-            ids()
-        ),
-    };
-    let p = match phase {
-        Some(name) => r.phases.iter().find(|p| p.name == name).with_context(|| {
-            let names: Vec<&str> = r.phases.iter().map(|p| p.name.as_str()).collect();
-            format!("run {} has no phase `{name}`; phases: {}", r.id, names.join(", "))
-        })?,
-        None => r.phases.last().context("a run without phases")?,
-    };
-    let agent_dir = store.checkpoint_dir(&p.node).join("agent");
-    if !agent_dir.join(AGENT_FILE).exists() {
-        bail!(
-            "{}: phase `{}` of run {} has no checkpoint (not started, or a folder kept without checkpoints, as reproduction/ is)",
-            agent_dir.display(),
-            p.name,
-            r.id
-        );
-    }
+    let found = tb_bench::saved::find(dir, run, phase).map_err(|e| {
+        // The CLI names its own flags.
+        anyhow::anyhow!(e.to_string().replace(": name one (", ": name one with --run ("))
+    })?;
     Ok(Source {
-        agent_dir,
-        label: format!("{} phase {}", r.id, p.name),
-        env: Some((p.env.id.clone(), p.env.changes.clone())),
-        seed: r.seed + plan.loop_config.eval_seed_offset,
+        agent_dir: found.agent_dir,
+        label: found.label,
+        env: Some((found.env, found.changes)),
+        seed: found.eval_seed,
     })
 }
 
