@@ -1,6 +1,7 @@
 """transfer-bench's Gymnasium worker: one env per process, driven by the Rust binary over pipes.
 
-Started as `python -u -c SOURCE`, SOURCE being this file, adapters.py and a call of main(). The protocol runs on the
+Run as `python -u worker-<hash>.py`, a file the Rust side writes once: this file, adapters.py and
+a call of main(). The protocol runs on the
 process's original stdout, which is moved away first, so that whatever the env prints (PyBullet
 prints its build time to fd 1) goes to stderr and cannot corrupt a reply.
 

@@ -8,9 +8,32 @@ use std::time::{Duration, Instant};
 
 use crate::EnvError;
 
-/// worker.py, adapters.py and the call that starts it, run with `python -c`.
+/// worker.py, adapters.py and the call that starts it.
 fn source() -> String {
     format!("{}\n{}\nmain()\n", include_str!("worker.py"), include_str!("adapters.py"))
+}
+
+/// The worker's script, written once under a name made of its content
+/// (`$TMPDIR/transfer-bench-gym/worker-<hash>.py`, atomically), so that tracebacks name its
+/// lines and `ps` shows a short command.
+fn script() -> std::io::Result<std::path::PathBuf> {
+    use std::hash::{Hash, Hasher};
+    let text = source();
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    text.hash(&mut h);
+    let dir = std::env::temp_dir().join("transfer-bench-gym");
+    let path = dir.join(format!("worker-{:016x}.py", h.finish()));
+    if !path.exists() {
+        std::fs::create_dir_all(&dir)?;
+        write_atomic(&path, &text)?;
+    }
+    Ok(path)
+}
+
+fn write_atomic(path: &std::path::Path, text: &str) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!("{}.partial", std::process::id()));
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path)
 }
 
 /// How much of the worker's stderr is kept for error messages.
@@ -28,10 +51,16 @@ impl Worker {
     /// Starts the interpreter of [`super::python`] on the worker's source.
     pub fn start(env: &str) -> Result<Self, EnvError> {
         let python = super::python();
+        let script = script().map_err(|e| EnvError::Worker {
+            env: env.into(),
+            message: format!(
+                "cannot write the worker's script under {}: {e}",
+                std::env::temp_dir().display()
+            ),
+        })?;
         let mut child = Command::new(&python)
             .arg("-u")
-            .arg("-c")
-            .arg(source())
+            .arg(&script)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
