@@ -37,7 +37,7 @@ pub fn find(dir: &Path, run: Option<&str>, phase: Option<&str>) -> Result<SavedP
         None if plan.runs.len() == 1 => &plan.runs[0],
         None => {
             return Err(BenchError::invalid(format!(
-                "{} holds {} runs: name one ({})",
+                "{} holds {} runs: name one (--run, or run= in Python): {}",
                 dir.display(),
                 plan.runs.len(),
                 ids()

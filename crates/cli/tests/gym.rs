@@ -180,3 +180,29 @@ fn a_users_own_gymnasium_env_runs_a_dynamics_change_with_its_adapter() {
     );
     assert!(!dir.join("bad/runs").exists(), "nothing may train after a bad change");
 }
+
+#[test]
+fn rollout_and_envs_show_a_pybullet_change() {
+    if !ready() {
+        return;
+    }
+    let dir = common::tmp_dir("gym", "rollout");
+    let actions = dir.join("a.json");
+    std::fs::write(&actions, "[[0.1, 0.1, 0.1], [0.2, 0.0, -0.1]]").unwrap();
+    let text = ok(bin()
+        .args(["rollout", "gym:HopperBulletEnv-v0", "--change", "foot.length*=0.75", "--actions"])
+        .arg(&actions)
+        .output()
+        .unwrap());
+    assert!(text.contains("over 2 steps") && text.contains("foot.length"), "{text}");
+    assert!(text.contains("0.39") && text.contains("0.2925"), "{text}");
+    let e = bin()
+        .args(["rollout", "gym:HopperBulletEnv-v0", "--qpos", "0,1", "--actions"])
+        .arg(&actions)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&e.stderr);
+    assert!(!e.status.success() && err.contains("not a MuJoCo env"), "{err}");
+    let listing = ok(bin().args(["envs", "gym:Walker2DBulletEnv-v0"]).output().unwrap());
+    assert!(listing.contains("observation 22, action 6") && listing.contains("foot_left.length"));
+}

@@ -65,10 +65,7 @@ struct Source {
 
 /// The checkpoint of a run's phase in a results folder.
 fn from_results(dir: &Path, run: Option<&str>, phase: Option<&str>) -> anyhow::Result<Source> {
-    let found = tb_bench::saved::find(dir, run, phase).map_err(|e| {
-        // The CLI names its own flags.
-        anyhow::anyhow!(e.to_string().replace(": name one (", ": name one with --run ("))
-    })?;
+    let found = tb_bench::saved::find(dir, run, phase)?;
     Ok(Source {
         agent_dir: found.agent_dir,
         label: found.label,

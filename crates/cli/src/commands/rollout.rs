@@ -128,7 +128,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn print_changed_quantities(id: &str, changes: &[Change]) -> anyhow::Result<()> {
-    let (m0, m1) = (&compile_model(id, &[])?, &compile_model(id, changes)?);
     let list: Vec<String> = changes.iter().map(ToString::to_string).collect();
     println!("changes: {}", list.join(", "));
     println!("  {:<22} {:>12} {:>12}", "quantity", "before", "after");
@@ -139,6 +138,10 @@ fn print_changed_quantities(id: &str, changes: &[Change]) -> anyhow::Result<()> 
             println!("  {:<22} {:>12} {:>12}", p.name, fmt_value(a), fmt_value(b));
         }
     }
+    if tb_envs::gym::is_gym(id) {
+        return Ok(()); // Its adapter's parameters are all there is to show.
+    }
+    let (m0, m1) = (&compile_model(id, &[])?, &compile_model(id, changes)?);
     for (i, (a, b)) in m0.body_mass().iter().zip(m1.body_mass()).enumerate() {
         let name = body_name(m0, i);
         let shown = params
