@@ -110,7 +110,27 @@ pub struct RngState {
     /// Stream number.
     pub stream: u64,
     /// Position in the stream, in 32-bit words.
+    #[serde(deserialize_with = "word_pos")]
     pub word_pos: u128,
+}
+
+/// Reads `word_pos` as any integer: serde's buffered path (an untagged [`EnvState`]) has no
+/// u128, and the positions written are below 2^64 (they are written as plain integers).
+fn word_pos<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u128, D::Error> {
+    struct Words;
+    impl serde::de::Visitor<'_> for Words {
+        type Value = u128;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a non-negative integer")
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<u128, E> {
+            Ok(u128::from(v))
+        }
+        fn visit_u128<E: serde::de::Error>(self, v: u128) -> Result<u128, E> {
+            Ok(v)
+        }
+    }
+    d.deserialize_any(Words)
 }
 
 /// A reinforcement-learning environment shaped like Gymnasium's `Env`.

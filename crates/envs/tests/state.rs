@@ -95,3 +95,17 @@ fn state_of_the_wrong_shape_is_an_error() {
     assert!(hopper.set_state(&walker.state()).is_err());
     assert!(hopper.joints().unwrap().set_qpos_qvel(&[0.0; 3], &[0.0; 6]).is_err());
 }
+
+#[test]
+fn a_saved_state_reads_back_through_json_as_the_checkpoint_does() {
+    let mut env = make("Hopper-v5", &[]).unwrap();
+    env.reset(Some(3)).unwrap();
+    for _ in 0..20 {
+        env.step(&[0.1, -0.2, 0.3]).unwrap();
+    }
+    let saved = env.state();
+    let text = serde_json::to_string_pretty(&saved).unwrap();
+    let back: tb_envs::EnvState = serde_json::from_str(&text).unwrap();
+    assert_eq!(back, saved);
+    assert!(back.mujoco().is_some());
+}
