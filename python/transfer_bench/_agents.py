@@ -43,11 +43,13 @@ class _Agent:
         self.seed = int(seed)
         self._obs: np.ndarray | None = None
 
-    def learn(self, total_timesteps: int, reset_num_timesteps: bool = False) -> "_Agent":
-        """Trains for ``total_timesteps`` env steps (continuing the episode of an earlier call)."""
+    def learn(self, total_timesteps: int) -> "_Agent":
+        """Trains for ``total_timesteps`` more env steps. The first call resets the env with the
+        agent's seed; later calls continue its episode and step count (SB3 would reset both
+        unless told ``reset_num_timesteps=False``)."""
         if self.env is None:
             raise ValueError("learn: this agent has no env (pass env= to load)")
-        if self._obs is None or reset_num_timesteps:
+        if self._obs is None:
             self._obs, _ = self.env.reset(seed=self.seed)
         obs = np.asarray(self._obs, dtype=np.float64)
         for _ in range(int(total_timesteps)):
