@@ -221,3 +221,23 @@ fn the_pendulums_start_upright_and_pybullet_pushes_with_a_third_of_the_force() {
     eprintln!("cart acceleration at full action: MuJoCo v5 {a_mj:.2}, PyBullet {a_pb:.2} m/s² ({ratio:.2}x)");
     assert!((2.5..3.5).contains(&ratio), "MuJoCo/PyBullet cart acceleration {a_mj}/{a_pb}");
 }
+
+#[test]
+fn a_dead_worker_is_an_error_not_a_signal() {
+    if python().is_none() {
+        return;
+    }
+    // The binary runs with SIGPIPE's default action (for `plan | head`): writing to a dead
+    // worker must still come back as an error.
+    // SAFETY: sets a signal disposition; no handler runs.
+    unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
+    let mut env = GymEnv::new("gym:InvertedPendulumBulletEnv-v0", &[]).unwrap();
+    env.reset(Some(0)).unwrap();
+    env.step(&[0.1]).unwrap();
+    let pid = env.worker_pid().to_string();
+    assert!(Command::new("kill").args(["-9", &pid]).status().unwrap().success());
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let e = env.step(&[0.1]).unwrap_err().to_string();
+    assert!(e.contains("InvertedPendulumBulletEnv-v0") && e.contains("exited"), "{e}");
+    assert!(env.reset(None).is_err());
+}

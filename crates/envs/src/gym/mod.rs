@@ -143,6 +143,11 @@ impl GymEnv {
         })
     }
 
+    /// The process id of its worker.
+    pub fn worker_pid(&self) -> u32 {
+        self.worker.pid()
+    }
+
     /// The parameters its adapter lists (none without an adapter).
     pub fn params(&self) -> &[GymParam] {
         &self.params

@@ -1,7 +1,7 @@
 //! The Python worker process and its framed protocol (worker.py describes the frames).
 
 use std::collections::VecDeque;
-use std::io::{BufReader, BufWriter, Read, Write};
+use std::io::{BufReader, Read, Write};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -42,9 +42,33 @@ const STDERR_TAIL: usize = 4000;
 pub struct Worker {
     env: String,
     child: Child,
-    input: BufWriter<ChildStdin>,
+    input: ChildStdin,
     output: BufReader<ChildStdout>,
+    frame: Vec<u8>,
     stderr: Arc<Mutex<VecDeque<u8>>>,
+}
+
+/// Writes all of `buf` to the worker's stdin with SIGPIPE blocked in this thread: writing to a
+/// worker that died gives EPIPE, an error, instead of the signal that would kill the runner
+/// (whose SIGPIPE is the default action, for `transfer-bench plan | head`). A SIGPIPE the write
+/// raised is taken off before the old mask returns. (A socket pair with MSG_NOSIGNAL does the
+/// same but cost 15-20 µs more per step here: `transfer-bench bench-gym`.)
+fn write_all_nosignal(input: &mut ChildStdin, buf: &[u8]) -> std::io::Result<()> {
+    // SAFETY: plain signal-mask calls on local sets; no handler is installed.
+    unsafe {
+        let mut pipe: libc::sigset_t = std::mem::zeroed();
+        let mut old: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut pipe);
+        libc::sigaddset(&mut pipe, libc::SIGPIPE);
+        libc::pthread_sigmask(libc::SIG_BLOCK, &pipe, &mut old);
+        let r = input.write_all(buf);
+        if matches!(&r, Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe) {
+            let none = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+            libc::sigtimedwait(&pipe, std::ptr::null_mut(), &none);
+        }
+        libc::pthread_sigmask(libc::SIG_SETMASK, &old, std::ptr::null_mut());
+        r
+    }
 }
 
 impl Worker {
@@ -92,19 +116,21 @@ impl Worker {
                 }
             });
         }
-        let input = BufWriter::new(child.stdin.take().expect("piped stdin"));
+        let input = child.stdin.take().expect("piped stdin");
         let output = BufReader::new(child.stdout.take().expect("piped stdout"));
-        Ok(Self { env: env.into(), child, input, output, stderr })
+        Ok(Self { env: env.into(), child, input, output, frame: Vec::new(), stderr })
     }
 
     /// Sends one request and reads its reply into `reply`: an error when the worker refused
     /// it or is gone.
     pub fn call(&mut self, tag: u8, payload: &[u8], reply: &mut Vec<u8>) -> Result<(), EnvError> {
         let sent = (|| {
-            self.input.write_all(&[tag])?;
-            self.input.write_all(&(payload.len() as u32).to_le_bytes())?;
-            self.input.write_all(payload)?;
-            self.input.flush()?;
+            // One frame, one send: the worker reads it with one read.
+            self.frame.clear();
+            self.frame.push(tag);
+            self.frame.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+            self.frame.extend_from_slice(payload);
+            write_all_nosignal(&mut self.input, &self.frame)?;
             let mut head = [0u8; 5];
             self.output.read_exact(&mut head)?;
             let n = u32::from_le_bytes(head[1..].try_into().expect("4 bytes")) as usize;
@@ -124,6 +150,11 @@ impl Worker {
             }),
             Err(e) => Err(self.gone(e)),
         }
+    }
+
+    /// The worker's process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
     }
 
     /// An error of this worker's env with the tail of its stderr.
@@ -159,8 +190,7 @@ impl Worker {
 
 impl Drop for Worker {
     fn drop(&mut self) {
-        let _ = self.input.write_all(b"Q\0\0\0\0");
-        let _ = self.input.flush();
+        let _ = write_all_nosignal(&mut self.input, b"Q\0\0\0\0");
         let deadline = Instant::now() + Duration::from_secs(2);
         while Instant::now() < deadline {
             if let Ok(Some(_)) = self.child.try_wait() {
