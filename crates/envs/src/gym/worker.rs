@@ -39,6 +39,7 @@ fn write_atomic(path: &std::path::Path, text: &str) -> std::io::Result<()> {
 /// How much of the worker's stderr is kept for error messages.
 const STDERR_TAIL: usize = 4000;
 
+/// One worker process: its pipes, a reusable frame buffer and the tail of its stderr.
 pub struct Worker {
     env: String,
     child: Child,
@@ -52,7 +53,7 @@ pub struct Worker {
 /// worker that died gives EPIPE, an error, instead of the signal that would kill the runner
 /// (whose SIGPIPE is the default action, for `transfer-bench plan | head`). A SIGPIPE the write
 /// raised is taken off before the old mask returns. (A socket pair with MSG_NOSIGNAL does the
-/// same but cost 15-20 µs more per step here: `transfer-bench bench-gym`.)
+/// same but cost 10-24 µs more per step here: `transfer-bench bench-gym`.)
 fn write_all_nosignal(input: &mut ChildStdin, buf: &[u8]) -> std::io::Result<()> {
     // SAFETY: plain signal-mask calls on local sets; no handler is installed.
     unsafe {
@@ -72,7 +73,7 @@ fn write_all_nosignal(input: &mut ChildStdin, buf: &[u8]) -> std::io::Result<()>
 }
 
 impl Worker {
-    /// Starts the interpreter of [`super::python`] on the worker's source.
+    /// Starts the interpreter of [`super::python`] on the worker's script.
     pub fn start(env: &str) -> Result<Self, EnvError> {
         let python = super::python();
         let script = script().map_err(|e| EnvError::Worker {
