@@ -9,21 +9,16 @@ use pyo3::prelude::*;
 
 use tb_agents::checkpoint::{load_saved_agent, save_agent, AGENT_FILE};
 use tb_agents::{transfer_layers, Agent, AgentConfig, ReplayBuffer, TransferOptions};
-use tb_util::rng::Rng as ChaCha8Rng;
+use tb_util::rng::Rng;
 
 use crate::{runtime_error, value_error};
-
-/// The exploration RNG's seed, from the agent's, as the training loop derives it.
-fn explore_seed(seed: u64) -> u64 {
-    seed ^ 0x005e_ed0f_e8b1_0a7e
-}
 
 /// One agent, its replay buffer and the count of env steps it has acted for.
 #[pyclass(module = "transfer_bench._native", unsendable)]
 pub struct NativeAgent {
     agent: Box<dyn Agent>,
     buffer: ReplayBuffer,
-    rng: ChaCha8Rng,
+    rng: Rng,
     steps: u64,
 }
 
@@ -38,7 +33,8 @@ fn floats<'py>(a: &'py PyReadonlyArray1<'py, f64>, what: &str, n: usize) -> PyRe
 impl NativeAgent {
     fn wrap(agent: Box<dyn Agent>, seed: u64) -> Self {
         let buffer = agent.new_replay_buffer();
-        Self { agent, buffer, rng: tb_agents::rng::seeded(explore_seed(seed)), steps: 0 }
+        // The training loop's own exploration RNG, so that learn() is `train` bit for bit.
+        Self { agent, buffer, rng: tb_bench::train::explore_rng(seed), steps: 0 }
     }
 }
 

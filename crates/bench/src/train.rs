@@ -130,6 +130,11 @@ pub fn max_action(env: &dyn Env) -> Result<Vec<f64>, BenchError> {
     Ok(a.high.clone())
 }
 
+/// The RNG of a phase's exploration (random start actions, action noise), from its seed.
+pub fn explore_rng(seed: u64) -> tb_agents::rng::Rng {
+    tb_agents::rng::seeded(seed ^ 0x005e_ed0f_e8b1_0a7e)
+}
+
 /// `episodes` episodes of `agent`'s policy without exploration noise on `env`, as every
 /// evaluation runs them: the first reset with `seed`, the others continuing its stream. Returns
 /// each episode's return and length.
@@ -175,7 +180,7 @@ impl Trainer {
             episode_steps: 0,
             episode_return: 0.0,
             obs,
-            rng: tb_agents::rng::seeded(seed ^ 0x005e_ed0f_e8b1_0a7e),
+            rng: explore_rng(seed),
             evals: Vec::new(),
             train_rows: Vec::new(),
             window: Window::default(),
@@ -211,13 +216,13 @@ impl Trainer {
             return Ok(());
         }
         let eval = self.evaluate()?;
-        self.state.evals.push(eval.clone());
+        self.state.evals.push(eval);
         if !self.env.restores_exactly() {
             // Saved before it is published: a resumed run never redoes (and changes) an
             // evaluation already recorded, as an env that restarts its episode would.
             observer.checkpoint(self)?;
         }
-        observer.on_eval(&eval)
+        observer.on_eval(self.state.evals.last().expect("just pushed"))
     }
 
     fn train_once(&mut self) -> Result<Option<Outcome>, BenchError> {

@@ -161,7 +161,7 @@ fn a_users_own_gymnasium_env_runs_a_dynamics_change_with_its_adapter() {
         .unwrap());
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("gym:slider_env:Slider-v0") && report.contains("cart.mass*=4"));
-    // A heavier cart is refused nothing, an unknown parameter is refused before training.
+    // An unknown parameter is refused before anything trains.
     let bad = dir.join("bad.toml");
     let text = std::fs::read_to_string(examples.join("slider.toml")).unwrap();
     std::fs::write(&bad, text.replace("cart.mass*=4", "cart.weight*=4")).unwrap();

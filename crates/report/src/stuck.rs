@@ -132,21 +132,11 @@ mod tests {
             global_step: step,
             row: TrainRow {
                 phase_step: step,
-                wall_time: 0.0,
                 episodes: 1,
-                episode_return: None,
                 iterations: 1000,
-                critic_loss: None,
-                actor_loss: None,
-                q_mean: None,
-                q_max: None,
-                target_abs: None,
-                critic_grad_norm: None,
                 actor_grad_norm: grad,
                 steps_per_s: 1.0,
-                action_saturated: None,
-                action_abs: None,
-                dq_da_norm: None,
+                ..TrainRow::default()
             },
         }
     }

@@ -204,24 +204,7 @@ mod tests {
     use crate::{Eval, LoopConfig, NodeStatus};
 
     fn row(phase_step: u64) -> TrainRow {
-        TrainRow {
-            phase_step,
-            wall_time: 0.0,
-            episodes: 0,
-            episode_return: None,
-            iterations: 0,
-            critic_loss: None,
-            actor_loss: None,
-            q_mean: None,
-            q_max: None,
-            target_abs: None,
-            critic_grad_norm: None,
-            actor_grad_norm: None,
-            steps_per_s: 0.0,
-            action_saturated: None,
-            action_abs: None,
-            dq_da_norm: None,
-        }
+        TrainRow { phase_step, ..TrainRow::default() }
     }
 
     /// A folder with one finished node of 100 steps (evaluations every 50, one episode).

@@ -11,7 +11,7 @@ use crate::ResultsError;
 
 /// One row of a node's `train.csv`: means over the training iterations since the last row
 /// (empty when there were none, e.g. during the random start steps).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrainRow {
     /// Env steps of the phase done.
     pub phase_step: u64,

@@ -7,10 +7,11 @@ use std::time::Instant;
 use anyhow::Context;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use tb_envs::make;
+use tb_envs::{make, Env};
 
 /// Env steps/s of Gymnasium envs through the gym: backend (a worker process, one pipe round
-/// trip per step) and stepped in plain Python in the same interpreter, with the overhead.
+/// trip per step) and stepped in plain Python in the same interpreter, with the overhead, and
+/// the protocol's bare round trip.
 #[derive(clap::Args)]
 #[command(
     after_help = "Example:\n  transfer-bench bench-gym --steps 20000\n  transfer-bench bench-gym --env gym:HopperBulletEnv-v0\nNeeds `make pybullet` (or TRANSFER_BENCH_PYTHON). The two sides alternate, --rounds times, in one process; the best of each is kept."
@@ -92,15 +93,28 @@ fn backend_steps_per_s(id: &str, steps: u64) -> anyhow::Result<f64> {
     Ok(steps as f64 / start.elapsed().as_secs_f64())
 }
 
+/// Microseconds of one empty request and reply to a worker (best of the rounds).
+fn round_trip_us(id: &str, calls: u64) -> anyhow::Result<f64> {
+    let mut env = tb_envs::gym::GymEnv::new(id, &[])?;
+    env.reset(Some(0))?;
+    let start = Instant::now();
+    for _ in 0..calls {
+        env.round_trip()?;
+    }
+    Ok(1e6 * start.elapsed().as_secs_f64() / calls as f64)
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let envs: Vec<String> =
         if args.envs.is_empty() { PAPER.map(String::from).to_vec() } else { args.envs.clone() };
     let mut best = vec![(0.0f64, 0.0f64); envs.len()];
+    let mut trip = f64::INFINITY;
     for _ in 0..args.rounds.max(1) {
         for (id, b) in envs.iter().zip(&mut best) {
             b.0 = b.0.max(python_steps_per_s(id, args.steps)?);
             b.1 = b.1.max(backend_steps_per_s(id, args.steps)?);
         }
+        trip = trip.min(round_trip_us(&envs[0], args.steps)?);
     }
     println!(
         "env steps/s, random policy, {} steps per env, best of {} alternating rounds",
@@ -115,5 +129,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             100.0 * (py / backend - 1.0)
         );
     }
+    println!(
+        "bare round trip (an empty request to {}'s worker and its reply): {trip:.1} µs",
+        envs[0]
+    );
     Ok(())
 }

@@ -93,6 +93,7 @@ pub struct GymEnv {
     dt: f64,
     params: Vec<GymParam>,
     rng: String,
+    request: Vec<u8>,
     reply: Vec<u8>,
 }
 
@@ -139,8 +140,14 @@ impl GymEnv {
             dt: s.dt.unwrap_or(f64::NAN),
             params,
             rng: String::new(),
+            request: Vec::new(),
             reply,
         })
+    }
+
+    /// One empty request and its empty reply: what the protocol costs without the env.
+    pub fn round_trip(&mut self) -> Result<(), EnvError> {
+        self.worker.call(b'N', &[], &mut self.reply)
     }
 
     /// The process id of its worker.
@@ -217,8 +224,9 @@ impl Env for GymEnv {
                 self.action_space.dim()
             )));
         }
-        let req: Vec<u8> = action.iter().flat_map(|a| a.to_le_bytes()).collect();
-        self.worker.call(b'S', &req, &mut self.reply)?;
+        self.request.clear();
+        self.request.extend(action.iter().flat_map(|a| a.to_le_bytes()));
+        self.worker.call(b'S', &self.request, &mut self.reply)?;
         let n = self.observation_space.dim();
         if self.reply.len() != 8 * n + 10 {
             return Err(self.worker.error(format!(

@@ -13,6 +13,7 @@ Frames both ways are one tag byte, a little-endian u32 length and the payload:
   V        values of the changeable parameters (after a reset)          -> json {name: value}
   G        the env's RNG state                                           -> json
   P json   put an RNG state back                                         -> empty
+  N        nothing (the protocol's own round trip, for bench-gym)      -> empty
   Q        quit
 A reply's tag is b"O" (ok), b"C" (a change the adapter refuses; the message says why) or b"E"
 (any other error: its message, with the traceback's last frames where it was unexpected).
@@ -202,6 +203,8 @@ def main():
                 _reply(b"O", json.dumps(w.rng_state()).encode())
             elif tag == b"P":
                 w.put_rng_state(json.loads(body))
+                _reply(b"O")
+            elif tag == b"N":
                 _reply(b"O")
             elif tag == b"Q":
                 _reply(b"O")

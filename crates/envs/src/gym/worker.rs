@@ -52,8 +52,8 @@ pub struct Worker {
 /// Writes all of `buf` to the worker's stdin with SIGPIPE blocked in this thread: writing to a
 /// worker that died gives EPIPE, an error, instead of the signal that would kill the runner
 /// (whose SIGPIPE is the default action, for `transfer-bench plan | head`). A SIGPIPE the write
-/// raised is taken off before the old mask returns. (A socket pair with MSG_NOSIGNAL does the
-/// same but cost 10-24 µs more per step here: `transfer-bench bench-gym`.)
+/// raised is taken off before the old mask returns. (A socket pair written with MSG_NOSIGNAL
+/// does the same, but was slower per step in `transfer-bench bench-gym`.)
 fn write_all_nosignal(input: &mut ChildStdin, buf: &[u8]) -> std::io::Result<()> {
     // SAFETY: plain signal-mask calls on local sets; no handler is installed.
     unsafe {
