@@ -10,7 +10,7 @@ use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 use tb_agents::{check_transfer, AgentConfig};
 use tb_results::plan::{
-    DetectionPlan, EnvRef, Kind, Node, PhasePlan, Plan, Role, RunPlan, TransferSpec, Watch,
+    DetectionPlan, EnvRef, Kind, Node, PhasePlan, Plan, Role, RunPlan, Track, TransferSpec, Watch,
 };
 use tb_results::LoopConfig;
 
@@ -151,6 +151,8 @@ impl Builder<'_> {
                     let watch = watch.clone().map(|w| Watch {
                         run_step: offset,
                         refit_after: scaled(w.refit_after, self.scale),
+                        refractory: scaled(w.refractory, self.scale),
+                        track: w.track.map(|t| Track { window: scaled(t.window, self.scale), ..t }),
                         ..w
                     });
                     let mut k = json!({"env": env, "steps": steps, "transfer": transfer_in});

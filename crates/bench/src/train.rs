@@ -280,7 +280,9 @@ impl Trainer {
         }
         self.buffer.add(&s.obs, &action, step.reward, &step.obs, step.terminated);
         let mut signal = match &mut self.watcher {
-            Some(w) => w.transition(&s.obs, &action, step.reward, &step.obs, run_step),
+            Some(w) => {
+                w.transition(&s.obs, &action, step.reward, &step.obs, run_step, &self.buffer)
+            }
             None => Signal::Continue,
         };
         s.episode_steps += 1;

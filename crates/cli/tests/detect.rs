@@ -1,7 +1,8 @@
 //! `detect_change` end to end on InvertedPendulum with a large change (pole mass x4): the
-//! oracle alarms at the change, CUSUM on the dynamics models' scores fires soon after it and
-//! never before nor on the control run, Page-Hinkley runs, the report has its detection
-//! table, and a killed run resumes to the same alarms and scores.
+//! oracle alarms at the change, CUSUM on the dynamics models' scores and MBCD's likelihood
+//! ratio (models that keep learning) fire soon after it and never before nor on the control
+//! run, Page-Hinkley runs, the report has its detection table, and a killed run resumes to
+//! the same alarms and scores.
 
 mod common;
 
@@ -29,8 +30,8 @@ env = "InvertedPendulum-v5"
 changes = ["pole.mass*=4"]
 pre_steps = [3000, 4000]
 post_steps = 2000
-detectors = ["oracle", "cusum", "page_hinkley"]
-model = { members = 3, hidden = [64, 64], iterations = 500, refit_after = 500 }
+detectors = ["oracle", "cusum", "mbcd", "page_hinkley"]
+model = { members = 3, hidden = [64, 64], iterations = 500, refit_after = 500, window = 200, track_iterations = 20, fresh_iterations = 20, refractory = 600 }
 "#;
 
 fn json(p: &Path) -> Value {
@@ -96,25 +97,25 @@ fn detectors_find_a_large_change_and_a_killed_run_resumes_the_same() {
     let runs = alarms(&a);
     assert_eq!(
         runs.len(),
-        5,
-        "oracle, cusum and page_hinkley on the change; cusum and page_hinkley on a control"
+        7,
+        "oracle, cusum, mbcd and page_hinkley on the change; all but the oracle on a control"
     );
     for (detector, change, alarms) in &runs {
         match (detector.as_str(), change) {
             ("oracle", Some(c)) => assert_eq!(alarms, &vec![*c], "the oracle alarms at the change"),
-            ("cusum", Some(c)) => {
+            ("cusum" | "mbcd", Some(c)) => {
                 assert!(
                     alarms.iter().all(|a| a >= c),
-                    "CUSUM alarmed before the change at {c}: {alarms:?}"
+                    "{detector} alarmed before the change at {c}: {alarms:?}"
                 );
                 let first = alarms.first().copied();
                 assert!(
                     first.is_some_and(|f| f - c <= 200),
-                    "CUSUM found the change at {c} late or never: {alarms:?}"
+                    "{detector} found the change at {c} late or never: {alarms:?}"
                 );
             }
-            ("cusum", None) => {
-                assert!(alarms.is_empty(), "CUSUM false alarms on the control run: {alarms:?}")
+            ("cusum" | "mbcd", None) => {
+                assert!(alarms.is_empty(), "{detector} false alarms on the control run: {alarms:?}")
             }
             ("page_hinkley", _) => {}
             other => panic!("unexpected run {other:?}"),
@@ -175,18 +176,21 @@ fn bad_detect_settings_name_the_field_and_the_choices() {
     let spec = dir.join("spec.toml");
     let bad = SPEC
         .replace(
-            r#"detectors = ["oracle", "cusum", "page_hinkley"]"#,
+            r#"detectors = ["oracle", "cusum", "mbcd", "page_hinkley"]"#,
             r#"detectors = ["oracle", "cusm"]
 cusum = { h = -1, kk = 2 }
 on_alarm = "panic""#,
         )
+        .replace("window = 200", r#"window = 5, outputs = "sum""#)
         .replace("pre_steps = [3000, 4000]", "pre_steps = [4000, 3000]");
     std::fs::write(&spec, bad).unwrap();
     let out = bin().arg("plan").arg(&spec).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     for want in [
-        "`experiment[0].detectors[1]`: `\"cusm\"`; valid: oracle, cusum, bocpd, page_hinkley",
+        "`experiment[0].detectors[1]`: `\"cusm\"`; valid: oracle, cusum, mbcd, bocpd, page_hinkley",
+        "`experiment[0].model.outputs`: `sum`; valid: mean, max, reward",
+        "`experiment[0].model.window`: must be at least 10 env steps, not 5",
         "`experiment[0].cusum.kk`: unknown setting; valid: k, h",
         "`experiment[0].cusum`: `h` must be a positive number, not -1",
         "`experiment[0].on_alarm`: `panic`; valid: transfer, none",
@@ -204,7 +208,7 @@ fn a_frozen_policy_stops_learning_at_the_watch_and_detection_only_keeps_it() {
     let text = SPEC
         .replace("start_steps = 100000", "start_steps = 200")
         .replace(
-            r#"detectors = ["oracle", "cusum", "page_hinkley"]"#,
+            r#"detectors = ["oracle", "cusum", "mbcd", "page_hinkley"]"#,
             r#"detectors = ["cusum"]
 training = "frozen"
 on_alarm = "none""#,

@@ -51,6 +51,50 @@ pub struct DetectionRow {
     pub per_million: f64,
     /// Alarms after the detection, summed over the change runs (each one another transfer).
     pub later_alarms: u64,
+    /// The return of the last evaluation after the change minus the oracle's on the same
+    /// seed: mean over seeds with its 95% interval (change runs of other detectors).
+    pub final_vs_oracle: Option<stats::Interval>,
+    /// The mean evaluation return after the change (the area under the curve per
+    /// evaluation) minus the oracle's, likewise.
+    pub area_vs_oracle: Option<stats::Interval>,
+}
+
+/// The return of the last evaluation and the mean of all evaluations of `run`'s last phase.
+fn end_and_area(run: &RunData) -> Option<(f64, f64)> {
+    let c = run.curve(run.last_phase());
+    let last = c.last_mean(1)?;
+    let area = c.points.iter().map(|p| p.value).sum::<f64>() / c.points.len() as f64;
+    Some((last, area))
+}
+
+/// Per seed, `run`'s (final, area) minus the oracle's on the same algorithm, change and seed.
+fn against_oracle(data: &ReportData, exp: &str, run: &RunData) -> Option<(f64, f64)> {
+    let d = run.plan.detection.as_ref()?;
+    d.change_step?;
+    let oracle = data.experiment_runs(exp).find(|o| {
+        o.plan.algo == run.plan.algo
+            && o.plan.seed == run.plan.seed
+            && o.plan
+                .detection
+                .as_ref()
+                .is_some_and(|od| od.detector == "oracle" && od.change == d.change)
+    })?;
+    let ((f, a), (of, oa)) = (end_and_area(run)?, end_and_area(oracle)?);
+    Some((f - of, a - oa))
+}
+
+fn mean_interval(x: &[f64], cfg: &crate::metrics::MetricsConfig) -> Option<stats::Interval> {
+    if x.is_empty() {
+        return None;
+    }
+    let (lo, hi) = stats::stratified_bootstrap_ci(
+        &[x.to_vec()],
+        |s| stats::mean(&s[0]),
+        cfg.bootstrap_reps,
+        cfg.bootstrap_seed,
+        stats::CONFIDENCE,
+    );
+    Some(stats::Interval { point: stats::mean(x), lo, hi })
 }
 
 fn groups(data: &ReportData, exp: &str) -> Vec<(String, String, String)> {
@@ -93,10 +137,17 @@ pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
         .map(|key| {
             let mut outcomes = Vec::new();
             let mut horizon = 0;
+            let (mut finals, mut areas) = (Vec::new(), Vec::new());
             for r in in_group(data, exp, key) {
                 if let Some((d, _)) = outcome(r) {
                     horizon = r.plan.detection.as_ref().map_or(0, |p| p.horizon);
                     outcomes.push(d);
+                }
+                if key.0 != "oracle" {
+                    if let Some((f, a)) = against_oracle(data, exp, r) {
+                        finals.push(f);
+                        areas.push(a);
+                    }
                 }
             }
             let control = key.2 == "control";
@@ -127,6 +178,8 @@ pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
                 false_alarms: outcomes.iter().map(|o| o.false_alarms).sum(),
                 per_million: false_alarms_per_million(&outcomes),
                 later_alarms: outcomes.iter().map(|o| o.later_alarms).sum(),
+                final_vs_oracle: mean_interval(&finals, cfg),
+                area_vs_oracle: mean_interval(&areas, cfg),
             }
         })
         .collect()
@@ -145,15 +198,20 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
         "false alarms",
         "false alarms / 1M steps",
         "alarms after detection",
+        "final return − oracle's [95% CI]",
+        "area after change − oracle's [95% CI]",
     ]
     .map(String::from)
     .to_vec();
     let cells = rows
         .iter()
         .map(|r| {
-            let median = r.median.as_ref().map_or("–".into(), |m| {
-                format!("{} [{}, {}]", num(m.point), num(m.lo), num(m.hi))
-            });
+            let interval = |i: &Option<stats::Interval>| {
+                i.as_ref().map_or("–".into(), |m| {
+                    format!("{} [{}, {}]", num(m.point), num(m.lo), num(m.hi))
+                })
+            };
+            let median = interval(&r.median);
             let control = r.change == "control";
             vec![
                 r.detector.clone(),
@@ -166,6 +224,8 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
                 r.false_alarms.to_string(),
                 num(r.per_million),
                 if control { "–".into() } else { r.later_alarms.to_string() },
+                interval(&r.final_vs_oracle),
+                interval(&r.area_vs_oracle),
             ]
         })
         .collect();

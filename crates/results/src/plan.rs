@@ -255,10 +255,48 @@ pub struct Watch {
     pub on_alarm: Option<TransferSpec>,
     /// The policy does not learn from the start of the watch until an alarm's transfer.
     pub frozen: bool,
+    /// Models that keep learning while they watch (`mbcd` always; none: fitted, then frozen
+    /// until a refit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track: Option<Track>,
+    /// Env steps after an alarm in which no other alarm is raised (0: none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub refractory: u64,
+    /// Model scores are discounted where the members disagree more than on their reference
+    /// data (epistemic gating).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub gate: bool,
+    /// Which outputs the model score reads (`tb_agents::dynamics::Outputs`; none: the mean).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outputs: Option<String>,
     /// The true change happens at this node's first step (the oracle alarms there).
     pub change_here: bool,
     /// Env steps of the run before this node (alarm steps are recorded in run steps).
     pub run_step: u64,
+}
+
+impl Watch {
+    /// Whether the detector compares fresh models with the current ones (`mbcd`).
+    pub fn fresh_models(&self) -> bool {
+        self.track.as_ref().is_some_and(|t| t.fresh_iterations > 0)
+    }
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
+/// How a detector's models follow the agent: in rounds of `window` env steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Track {
+    /// Env steps per round.
+    pub window: u64,
+    /// Adam iterations per member each round on the data so far, half of each batch from
+    /// the round's window (skipped while the rule suspects a change).
+    pub iterations: usize,
+    /// Adam iterations per member fitting a copy of the current models to the round's
+    /// window alone (`mbcd`'s fresh models; 0: none).
+    pub fresh_iterations: usize,
 }
 
 /// One unit of training: a phase of one or more runs.

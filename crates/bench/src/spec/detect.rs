@@ -2,15 +2,15 @@
 //! and what an alarm does.
 
 use serde::{Deserialize, Serialize};
-use tb_agents::dynamics::DynamicsConfig;
+use tb_agents::dynamics::{DynamicsConfig, Outputs};
 use tb_detect::RuleConfig;
-use tb_results::plan::{ScoreSource, TransferSpec, Watch};
+use tb_results::plan::{ScoreSource, Track, TransferSpec, Watch};
 
 use super::{join, Check, Table};
 use crate::spec::{Change, EnvRef};
 
 /// The detectors, in report order.
-pub const DETECTORS: &[&str] = &["oracle", "cusum", "bocpd", "page_hinkley"];
+pub const DETECTORS: &[&str] = &["oracle", "cusum", "mbcd", "bocpd", "page_hinkley"];
 
 /// A `detect_change` experiment, validated.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,20 +51,80 @@ const KEYS: &[&str] = &[
     "threshold_k",
     "model",
     "cusum",
+    "mbcd",
     "bocpd",
     "page_hinkley",
 ];
 
-/// Default rules: CUSUM on per-transition scores (MBCD's), BOCPD on per-episode means, and
-/// Page-Hinkley on standardised returns.
+/// Default rules: CUSUM on per-transition scores, CUSUM on the log-likelihood ratio of a
+/// fresh model to the current one (MBCD's), BOCPD on per-episode means, and Page-Hinkley on
+/// standardised returns.
 fn default_rule(detector: &str) -> Option<RuleConfig> {
     match detector {
         "cusum" => Some(RuleConfig::Cusum { k: 1.0, h: 100.0 }),
+        "mbcd" => Some(RuleConfig::Cusum { k: MBCD_K, h: MBCD_H }),
         "bocpd" => Some(RuleConfig::Bocpd { lambda: 100.0, p: 0.5, window: 10 }),
         "page_hinkley" => Some(RuleConfig::PageHinkley { delta: 0.5, lambda: 20.0 }),
         _ => None,
     }
 }
+
+/// MBCD's CUSUM on the log-likelihood ratio (nats per transition, summed over outputs): the
+/// drift every transition must beat, and the evidence that alarms.
+const MBCD_K: f64 = 1.0;
+const MBCD_H: f64 = 50.0;
+/// MBCD's scores are clipped tighter: when both models are wrong (the first steps after a
+/// change, or states neither has seen) their NLLs are large and their difference is noise of
+/// either sign, so no single transition may count for much.
+const MBCD_CLIP: f64 = 3.0;
+/// Env steps after an alarm before `mbcd` may alarm again: its models learn the new agent's
+/// data for three rounds first (at the default window).
+const MBCD_REFRACTORY: u64 = 3000;
+
+/// The clip of a detector's model scores when the spec sets none.
+fn default_clip(detector: &str) -> f64 {
+    if detector == "mbcd" {
+        MBCD_CLIP
+    } else {
+        10.0
+    }
+}
+
+/// The `[experiment.model]` table: the dynamics models, their refits and how they follow the
+/// agent.
+#[derive(Serialize, Deserialize)]
+struct ModelKeys {
+    #[serde(flatten)]
+    model: DynamicsConfig,
+    refit_after: u64,
+    clip: Option<f64>,
+    track: bool,
+    window: u64,
+    track_iterations: usize,
+    fresh_iterations: usize,
+    refractory: Option<u64>,
+    gate: bool,
+    outputs: String,
+}
+
+impl Default for ModelKeys {
+    fn default() -> Self {
+        Self {
+            model: DynamicsConfig::default(),
+            refit_after: 5000,
+            clip: None,
+            track: false,
+            window: 1000,
+            track_iterations: 50,
+            fresh_iterations: 50,
+            refractory: None,
+            gate: false,
+            outputs: "mean".into(),
+        }
+    }
+}
+
+const MODEL_FIELDS: &str = "members, hidden, iterations, batch, lr, refit_after, clip, track, window, track_iterations, fresh_iterations, refractory, gate, outputs";
 
 impl Check<'_> {
     fn pre_range(&mut self, t: &Table, path: &str) -> Option<(u64, u64)> {
@@ -93,13 +153,13 @@ impl Check<'_> {
     }
 
     /// `[experiment.NAME]` settings table deserialised over `default`, with unknown fields
-    /// named.
+    /// named. `optional` fields have no default of their own (`None`: each detector's).
     fn settings<T: Serialize + for<'de> Deserialize<'de>>(
         &mut self,
         t: &Table,
         path: &str,
         key: &str,
-        default: T,
+        (default, optional): (T, &[&str]),
         fields: &str,
     ) -> T {
         let Some(v) = t.get(key) else { return default };
@@ -110,7 +170,8 @@ impl Check<'_> {
         };
         let mut merged = toml::Value::try_from(&default).expect("settings serialise");
         for (k, v) in table {
-            let known = merged.as_table().is_some_and(|m| m.contains_key(k));
+            let known = optional.contains(&k.as_str())
+                || merged.as_table().is_some_and(|m| m.contains_key(k));
             if !known {
                 self.problem(&join(&p, k), format!("unknown setting; valid: {fields}"));
                 continue;
@@ -221,24 +282,28 @@ pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange
             Vec::new()
         }
     };
-    #[derive(Serialize, Deserialize)]
-    struct ModelKeys {
-        #[serde(flatten)]
-        model: DynamicsConfig,
-        refit_after: u64,
-        clip: f64,
+    let model =
+        c.settings(t, path, "model", (ModelKeys::default(), &["clip", "refractory"]), MODEL_FIELDS);
+    let mp = join(path, "model");
+    if Outputs::parse(&model.outputs).is_none() {
+        c.problem(&join(&mp, "outputs"), format!("`{}`; valid: {}", model.outputs, Outputs::NAMES));
     }
-    let model = c.settings(
-        t,
-        path,
-        "model",
-        ModelKeys { model: DynamicsConfig::default(), refit_after: 5000, clip: 10.0 },
-        "members, hidden, iterations, batch, lr, refit_after, clip",
-    );
-    if !(model.clip.is_finite() && model.clip > 0.0) {
+    if names.iter().any(|n| n == "mbcd") && model.fresh_iterations == 0 {
+        c.problem(
+            &join(&mp, "fresh_iterations"),
+            "must be at least 1: mbcd compares models fitted to the last window with the current ones",
+        );
+    }
+    if model.window < 10 {
+        c.problem(
+            &join(&mp, "window"),
+            format!("must be at least 10 env steps, not {}", model.window),
+        );
+    }
+    if let Some(clip) = model.clip.filter(|c| !(c.is_finite() && *c > 0.0)) {
         c.problem(
             &join(&join(path, "model"), "clip"),
-            format!("must be a positive number, not {}", model.clip),
+            format!("must be a positive number, not {clip}"),
         );
     }
     for p in model.model.problems() {
@@ -267,7 +332,7 @@ pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange
         .map(|d| {
             let score = match d.as_str() {
                 "oracle" => ScoreSource::None,
-                "cusum" => ScoreSource::Transitions,
+                "cusum" | "mbcd" => ScoreSource::Transitions,
                 "bocpd" => ScoreSource::Episodes,
                 _ => ScoreSource::Returns,
             };
@@ -279,7 +344,19 @@ pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange
                 model: uses_model.then(|| serde_json::to_value(&model.model).expect("serialises")),
                 warmup_episodes: if score == ScoreSource::Returns { warmup_episodes } else { 0 },
                 refit_after: if uses_model { model.refit_after } else { 0 },
-                clip: uses_model.then_some(model.clip),
+                clip: uses_model.then(|| model.clip.unwrap_or(default_clip(d))),
+                track: (uses_model && (d == "mbcd" || model.track)).then(|| Track {
+                    window: model.window,
+                    iterations: model.track_iterations,
+                    fresh_iterations: if d == "mbcd" { model.fresh_iterations } else { 0 },
+                }),
+                refractory: if uses_model {
+                    model.refractory.unwrap_or(if d == "mbcd" { MBCD_REFRACTORY } else { 0 })
+                } else {
+                    0
+                },
+                gate: uses_model && model.gate,
+                outputs: (uses_model && model.outputs != "mean").then(|| model.outputs.clone()),
                 on_alarm: on_alarm.clone(),
                 frozen,
                 change_here: false,

@@ -15,6 +15,12 @@ use crate::nn::{Activation, Adam, Mlp};
 use crate::replay::ReplayBuffer;
 use crate::rng::{below, seeded, Rng};
 
+mod online;
+mod rows;
+
+pub use online::{Outputs, Surprise};
+pub use rows::{BufferRows, Rows};
+
 /// Soft upper bound of a member's log-variance (normalised units).
 pub const MAX_LOGVAR: f32 = 0.5;
 /// Soft lower bound of a member's log-variance.
@@ -223,6 +229,13 @@ pub struct EnsembleState {
     pub targets: Normaliser,
     /// Mean and standard deviation of the raw score on the held-out transitions.
     pub calibration: (f64, f64),
+    /// What the raw score reads (states from before it existed read the mean).
+    #[serde(default)]
+    pub outputs: Outputs,
+    /// The members' mean disagreement on the held-out transitions (0: not measured), the
+    /// reference of epistemic gating.
+    #[serde(default)]
+    pub disagreement: f64,
 }
 
 /// A fitted ensemble of Gaussian dynamics models.
@@ -234,6 +247,9 @@ pub struct Ensemble {
     row: Transitions,
     x: Vec<f32>,
     y: Vec<f32>,
+    /// Per-output NLL and mean prediction of the last transition measured.
+    per_output: Vec<f64>,
+    means: Vec<f64>,
 }
 
 impl Ensemble {
@@ -279,9 +295,10 @@ impl Ensemble {
             inputs,
             targets,
             calibration: (0.0, 1.0),
+            outputs: Outputs::Mean,
+            disagreement: 0.0,
         };
-        let mut e =
-            Self { members, state, row: Transitions::default(), x: Vec::new(), y: Vec::new() };
+        let mut e = Self::assemble(members, state);
         let held: Vec<f64> = (n_train..data.len())
             .map(|i| e.raw_nll(&xs[i * di..(i + 1) * di], &ys[i * d..(i + 1) * d]))
             .collect();
@@ -302,7 +319,19 @@ impl Ensemble {
                 m
             })
             .collect();
-        Self { members, state, row: Transitions::default(), x: Vec::new(), y: Vec::new() }
+        Self::assemble(members, state)
+    }
+
+    fn assemble(members: Vec<Mlp>, state: EnsembleState) -> Self {
+        Self {
+            members,
+            state,
+            row: Transitions::default(),
+            x: Vec::new(),
+            y: Vec::new(),
+            per_output: Vec::new(),
+            means: Vec::new(),
+        }
     }
 
     /// The state to save.
@@ -376,7 +405,7 @@ mod tests {
     }
 
     /// `s' = s + A (s, a) + noise`, `r = s_0`, with `A` scaled by `gain`.
-    fn linear_data(n: usize, gain: f64, seed: u64) -> Transitions {
+    pub(super) fn linear_data(n: usize, gain: f64, seed: u64) -> Transitions {
         let mut rng = seeded(seed);
         let mut t = Transitions::new(2, 1);
         for _ in 0..n {
