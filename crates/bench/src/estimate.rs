@@ -5,9 +5,11 @@
 use std::time::Instant;
 
 use tb_agents::AgentConfig;
+use tb_results::plan::Watch;
 use tb_results::Plan;
 
 use crate::train::{max_action, LoopConfig, Silent, Trainer};
+use crate::watch::Watcher;
 use crate::BenchError;
 
 pub use tb_report::format::duration as fmt_duration;
@@ -49,21 +51,100 @@ fn eval_seconds(plan: &Plan, n: &tb_results::Node) -> f64 {
     steps * EVAL_STEP_COST / steps_per_s(&n.algo, &n.env.id)
 }
 
-/// Estimated wall seconds for the whole plan with `jobs` parallel jobs, evaluations included
-/// (a lower bound that ignores waiting on parents), on a machine `speed` times as fast as the
-/// reference table's (1 for the table; [`calibrate`] measures it).
+/// Multiply-adds per second of the dynamics models' Adam iterations (forward and backward,
+/// batch 256) on the machine of [`steps_per_s`]'s table: `transfer-bench bench-detect`'s first
+/// fit, 5 members of 200-200 for 2000 iterations on InvertedPendulum-v5, measured on this
+/// project's AVX2 machine and divided by its [`calibrate`] factor (docs/benchmarks.md).
+const MODEL_MACS_PER_S: f64 = 1.0e11;
+/// A transition scored alone (batch 1) runs this many times slower per multiply-add.
+const SCORE_SLOWDOWN: f64 = 8.0;
+
+/// Observation and action widths of `env` (MuJoCo envs are built to read them; others are
+/// assumed as wide as Ant's).
+fn dims(env: &str) -> (usize, usize) {
+    if tb_envs::registry::find(env).is_ok() {
+        if let Ok(e) = tb_envs::make(env, &[]) {
+            return (e.observation_space().dim(), e.action_space().low.len());
+        }
+    }
+    (27, 8)
+}
+
+/// Estimated seconds of a watched node's detector beyond its training: its models' fit where
+/// the watch starts (and a refit after the alarm of a change, for models that refit), their
+/// scores of every transition, and the rounds of tracking models.
+fn detector_seconds(plan: &Plan, n: &tb_results::Node) -> f64 {
+    let Some(w) = &n.watch else { return 0.0 };
+    let Some(model) = w
+        .model
+        .clone()
+        .and_then(|m| serde_json::from_value::<tb_agents::dynamics::DynamicsConfig>(m).ok())
+    else {
+        return 0.0;
+    };
+    let (obs, act) = dims(&n.env.id);
+    let mut sizes = vec![obs + act];
+    sizes.extend(&model.hidden);
+    sizes.push(2 * (obs + 1));
+    let macs: f64 = sizes.windows(2).map(|p| (p[0] * p[1]) as f64).sum();
+    let iteration = 3.0 * macs * model.batch as f64 / MODEL_MACS_PER_S;
+    let members = model.members as f64;
+    let parent_watched =
+        n.parent.as_ref().and_then(|p| plan.node(p)).is_some_and(|p| p.watch.is_some());
+    let mut fits = if parent_watched { 0.0 } else { 1.0 };
+    if w.change_here && w.track.is_none() && w.refit_after > 0 {
+        fits += 1.0;
+    }
+    let mut seconds = fits * members * model.iterations as f64 * iteration;
+    let scorers = if w.fresh_models() { 2.0 } else { 1.0 };
+    seconds += n.steps as f64 * scorers * members * macs * SCORE_SLOWDOWN / MODEL_MACS_PER_S;
+    if let Some(t) = &w.track {
+        let rounds = n.steps as f64 / t.window.max(1) as f64;
+        seconds += rounds * members * (t.iterations + t.fresh_iterations) as f64 * iteration;
+    }
+    seconds
+}
+
+/// Estimated seconds of one node on the reference machine: its training, its evaluations and
+/// its detector.
+pub fn node_seconds(plan: &Plan, n: &tb_results::Node) -> f64 {
+    n.steps as f64 / steps_per_s(&n.algo, &n.env.id)
+        + eval_seconds(plan, n)
+        + detector_seconds(plan, n)
+}
+
+/// Estimated wall seconds for the whole plan with `jobs` parallel jobs, evaluations and
+/// detectors included (a lower bound that ignores waiting on parents), on a machine `speed`
+/// times as fast as the reference table's (1 for the table; [`calibrate`] measures it).
 pub fn wall_seconds(plan: &Plan, jobs: usize, speed: f64) -> f64 {
-    let total: f64 = plan
-        .nodes
-        .iter()
-        .map(|n| n.steps as f64 / steps_per_s(&n.algo, &n.env.id) + eval_seconds(plan, n))
-        .sum();
+    let total: f64 = plan.nodes.iter().map(|n| node_seconds(plan, n)).sum();
     total / jobs.max(1) as f64 / speed
 }
 
 /// Full-loop env steps per second (env step + one training iteration) of `algo` at its default
 /// config on `env`, measured over `steps` steps after 1000 random start steps (not timed).
 pub fn measure_loop(algo: &str, env: &str, steps: u64, seed: u64) -> Result<f64, BenchError> {
+    let mut t = bench_trainer(algo, env, seed)?;
+    t.run(1000, &mut Silent)?;
+    let start = Instant::now();
+    t.run(1000 + steps, &mut Silent)?;
+    Ok(steps as f64 / start.elapsed().as_secs_f64())
+}
+
+/// What a detector costs while it watches training ([`measure_watched_loop`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WatchCost {
+    /// Seconds of the models' first fit (what every refit costs).
+    pub fit_seconds: f64,
+    /// Full-loop env steps per second while it watches.
+    pub steps_per_s: f64,
+    /// Rounds of tracking models ended while it watched.
+    pub rounds: u64,
+    /// Alarms raised while it watched (detection only: no transfer).
+    pub alarms: usize,
+}
+
+fn bench_trainer(algo: &str, env: &str, seed: u64) -> Result<Trainer, BenchError> {
     let e = tb_envs::make(env, &[])?;
     let max = max_action(e.as_ref())?;
     let agent = AgentConfig::parse(algo, &Default::default())?.build(
@@ -77,11 +158,35 @@ pub fn measure_loop(algo: &str, env: &str, steps: u64, seed: u64) -> Result<f64,
         checkpoint_every: u64::MAX,
         ..LoopConfig::default()
     };
-    let mut t = Trainer::new(e, tb_envs::make(env, &[])?, agent, seed, lc)?;
-    t.run(1000, &mut Silent)?;
+    Trainer::new(e, tb_envs::make(env, &[])?, agent, seed, lc)
+}
+
+/// `algo` at its default config trains `pre` steps on `env`; then `watch` starts (its models
+/// fitted on those `pre` transitions, timed) and watches `steps` more steps (timed).
+pub fn measure_watched_loop(
+    algo: &str,
+    env: &str,
+    pre: u64,
+    steps: u64,
+    watch: Watch,
+    seed: u64,
+) -> Result<WatchCost, BenchError> {
+    let mut t = bench_trainer(algo, env, seed)?;
+    t.run(pre, &mut Silent)?;
     let start = Instant::now();
-    t.run(1000 + steps, &mut Silent)?;
-    Ok(steps as f64 / start.elapsed().as_secs_f64())
+    let watcher = Watcher::start(Watch { run_step: pre, ..watch }, &t.buffer, seed)?;
+    let fit_seconds = start.elapsed().as_secs_f64();
+    t.watcher = Some(watcher);
+    let start = Instant::now();
+    t.run(pre + steps, &mut Silent)?;
+    let steps_per_s = steps as f64 / start.elapsed().as_secs_f64();
+    let w = t.watcher.as_ref().expect("watching");
+    Ok(WatchCost {
+        fit_seconds,
+        steps_per_s,
+        rounds: w.state.round.1,
+        alarms: w.state.record.alarms.len(),
+    })
 }
 
 /// The env and step count [`calibrate`] measures.
@@ -93,4 +198,50 @@ pub fn calibrate() -> Result<(f64, f64), BenchError> {
     let (env, steps) = CALIBRATION;
     let measured = measure_loop("td3", env, steps, 0)?;
     Ok((measured, measured / steps_per_s("td3", env)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::compile;
+    use crate::spec::Spec;
+
+    #[test]
+    fn a_detector_costs_its_fit_scores_and_rounds() {
+        let text = r#"
+name = "d"
+algorithms = ["td3"]
+seeds = [0]
+[[experiment]]
+name = "e"
+kind = "detect_change"
+env = "InvertedPendulum-v5"
+changes = ["pole.mass*=2"]
+pre_steps = 1000
+post_steps = 2000
+detectors = ["cusum", "mbcd"]
+controls = false
+"#;
+        let plan = compile(&Spec::parse(text).unwrap(), 1.0).unwrap().plan;
+        let post = |d: &str| {
+            plan.nodes.iter().find(|n| n.watch.as_ref().is_some_and(|w| w.detector == d)).unwrap()
+        };
+        // InvertedPendulum: 4 observations, 1 action, so members of 5-200-200-10: 43,000
+        // multiply-adds a row. An Adam iteration is 3 x 43,000 x 256 of them.
+        let iteration = 3.0 * 43_000.0 * 256.0 / MODEL_MACS_PER_S;
+        let score = 5.0 * 43_000.0 * SCORE_SLOWDOWN / MODEL_MACS_PER_S;
+        // cusum: a fit where the watch starts (the parent is plain training), a refit after
+        // the change's alarm, and 2000 scores.
+        let fits = 2.0 * 5.0 * 2000.0 * iteration;
+        let want = fits + 2000.0 * score;
+        let got = detector_seconds(&plan, post("cusum"));
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+        // mbcd: one fit, two ensembles scoring, two rounds of 100 + 50 iterations a member.
+        let want = fits / 2.0 + 2000.0 * 2.0 * score + 2.0 * 5.0 * 150.0 * iteration;
+        let got = detector_seconds(&plan, post("mbcd"));
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+        let pre = plan.nodes.iter().find(|n| n.watch.is_none()).unwrap();
+        assert_eq!(detector_seconds(&plan, pre), 0.0);
+        assert!(node_seconds(&plan, post("mbcd")) > node_seconds(&plan, pre) * 2.0);
+    }
 }

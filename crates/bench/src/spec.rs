@@ -18,7 +18,7 @@ use crate::spec_lines::Lines;
 mod claims;
 mod detect;
 use crate::BenchError;
-pub use detect::{DetectChange, DETECTORS};
+pub use detect::{default_watch, DetectChange, DETECTORS};
 use tb_results::{LoopConfig, MetricsConfig};
 
 pub use tb_results::plan::{BufferMode, EnvRef, OptimizerMode, TransferSpec};

@@ -216,15 +216,13 @@ impl Watcher {
         self.state.quiet_until = run_step.saturating_add(self.config.refractory + 1);
         if self.config.track.is_some() {
             // Tracking models need no pause for a refit: they go on learning from the new
-            // agent's data. The fresh models know the new regime, so they become current.
+            // agent's data, and their round goes on. The fresh models know the newer data,
+            // so they become current.
             if let Some(f) = self.fresh.take() {
                 self.state.ensemble = Some(f.state().clone());
                 self.ensemble = Some(f);
             }
             self.state.fresh = None;
-            self.state.round.0 = 0;
-            self.state.round_scores.0.clear();
-            self.state.round_scores.1.clear();
             if let Some(r) = &mut self.state.rule {
                 r.reset();
             }
@@ -316,14 +314,17 @@ impl Watcher {
             _ => false,
         };
         let (raws, spread) = std::mem::take(&mut self.state.round_scores);
+        // The fresh models start from the current ones as they were before this round, so
+        // both see the window as often (half of twice the iterations for the current ones):
+        // what differs is only that the current ones also keep the older data.
+        let before = self.config.fresh_models().then(|| e.clone());
         if !suspected {
             e.train(&window, Some(&BufferRows::all(buffer)), track.iterations, m.batch, m.lr, seed);
             // The fresh models' ratio needs no calibration; the gate's reference does.
             let raws: &[f64] = if self.config.fresh_models() { &[] } else { &raws };
             e.recalibrate(raws, &spread);
         }
-        if self.config.fresh_models() {
-            let mut f = e.clone();
+        if let Some(mut f) = before {
             f.train(&window, None, track.fresh_iterations, m.batch, m.lr, seed ^ 1);
             self.state.fresh = Some(f.state().clone());
             self.fresh = Some(f);

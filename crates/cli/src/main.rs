@@ -30,6 +30,7 @@ enum Command {
     BenchEnvs(commands::bench_envs::Args),
     BenchGym(commands::bench_gym::Args),
     BenchLoop(commands::bench_loop::Args),
+    BenchDetect(commands::bench_detect::Args),
 }
 
 fn main() {
@@ -58,6 +59,7 @@ fn main() {
         Command::BenchEnvs(a) => commands::bench_envs::run(a),
         Command::BenchGym(a) => commands::bench_gym::run(a),
         Command::BenchLoop(a) => commands::bench_loop::run(a),
+        Command::BenchDetect(a) => commands::bench_detect::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

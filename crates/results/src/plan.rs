@@ -292,7 +292,8 @@ pub struct Track {
     /// Env steps per round.
     pub window: u64,
     /// Adam iterations per member each round on the data so far, half of each batch from
-    /// the round's window (skipped while the rule suspects a change).
+    /// the round's window (skipped while the rule suspects a change). At twice
+    /// `fresh_iterations` both see the window as often.
     pub iterations: usize,
     /// Adam iterations per member fitting a copy of the current models to the round's
     /// window alone (`mbcd`'s fresh models; 0: none).

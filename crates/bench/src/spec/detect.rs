@@ -115,7 +115,7 @@ impl Default for ModelKeys {
             clip: None,
             track: false,
             window: 1000,
-            track_iterations: 50,
+            track_iterations: 100,
             fresh_iterations: 50,
             refractory: None,
             gate: false,
@@ -230,6 +230,50 @@ impl Check<'_> {
     }
 }
 
+/// The watch of `detector` with `rule` and the model settings `model`: detection only
+/// (`on_alarm` none), online training.
+fn watch(d: &str, rule: Option<RuleConfig>, model: &ModelKeys, warmup_episodes: u64) -> Watch {
+    let score = match d {
+        "oracle" => ScoreSource::None,
+        "cusum" | "mbcd" => ScoreSource::Transitions,
+        "bocpd" => ScoreSource::Episodes,
+        _ => ScoreSource::Returns,
+    };
+    let uses_model = matches!(score, ScoreSource::Transitions | ScoreSource::Episodes);
+    Watch {
+        detector: d.to_string(),
+        score,
+        rule,
+        model: uses_model.then(|| serde_json::to_value(&model.model).expect("serialises")),
+        warmup_episodes: if score == ScoreSource::Returns { warmup_episodes } else { 0 },
+        refit_after: if uses_model { model.refit_after } else { 0 },
+        clip: uses_model.then(|| model.clip.unwrap_or(default_clip(d))),
+        track: (uses_model && (d == "mbcd" || model.track)).then(|| Track {
+            window: model.window,
+            iterations: model.track_iterations,
+            fresh_iterations: if d == "mbcd" { model.fresh_iterations } else { 0 },
+        }),
+        refractory: if uses_model {
+            model.refractory.unwrap_or(if d == "mbcd" { MBCD_REFRACTORY } else { 0 })
+        } else {
+            0
+        },
+        gate: uses_model && model.gate,
+        outputs: (uses_model && model.outputs != "mean").then(|| model.outputs.clone()),
+        on_alarm: None,
+        frozen: false,
+        change_here: false,
+        run_step: 0,
+    }
+}
+
+/// The watch of `detector` (one of [`DETECTORS`]) at its default settings, detection only;
+/// with `track`, a `cusum` or `bocpd` whose models follow the agent. For benchmarks.
+pub fn default_watch(detector: &str, track: bool) -> Watch {
+    let model = ModelKeys { track, ..ModelKeys::default() };
+    watch(detector, default_rule(detector), &model, 10)
+}
+
 /// Parses the keys of a `detect_change` experiment.
 pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange> {
     c.keys(t, path, KEYS);
@@ -330,38 +374,10 @@ pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange
     let detectors = names
         .iter()
         .map(|d| {
-            let score = match d.as_str() {
-                "oracle" => ScoreSource::None,
-                "cusum" | "mbcd" => ScoreSource::Transitions,
-                "bocpd" => ScoreSource::Episodes,
-                _ => ScoreSource::Returns,
-            };
-            let uses_model = matches!(score, ScoreSource::Transitions | ScoreSource::Episodes);
-            Watch {
-                detector: d.clone(),
-                score,
-                rule: c.rule(t, path, d),
-                model: uses_model.then(|| serde_json::to_value(&model.model).expect("serialises")),
-                warmup_episodes: if score == ScoreSource::Returns { warmup_episodes } else { 0 },
-                refit_after: if uses_model { model.refit_after } else { 0 },
-                clip: uses_model.then(|| model.clip.unwrap_or(default_clip(d))),
-                track: (uses_model && (d == "mbcd" || model.track)).then(|| Track {
-                    window: model.window,
-                    iterations: model.track_iterations,
-                    fresh_iterations: if d == "mbcd" { model.fresh_iterations } else { 0 },
-                }),
-                refractory: if uses_model {
-                    model.refractory.unwrap_or(if d == "mbcd" { MBCD_REFRACTORY } else { 0 })
-                } else {
-                    0
-                },
-                gate: uses_model && model.gate,
-                outputs: (uses_model && model.outputs != "mean").then(|| model.outputs.clone()),
-                on_alarm: on_alarm.clone(),
-                frozen,
-                change_here: false,
-                run_step: 0,
-            }
+            let mut w = watch(d, c.rule(t, path, d), &model, warmup_episodes);
+            w.on_alarm = on_alarm.clone();
+            w.frozen = frozen;
+            w
         })
         .collect();
     Some(DetectChange {

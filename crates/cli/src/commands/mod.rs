@@ -1,6 +1,7 @@
 //! One module per verb.
 
 pub mod algos;
+pub mod bench_detect;
 pub mod bench_envs;
 pub mod bench_gym;
 pub mod bench_loop;
