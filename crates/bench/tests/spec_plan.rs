@@ -236,8 +236,8 @@ fn detect_presets_share_training_up_to_each_branch() {
         let spec = Spec::from_file(&root().join("experiments/detect").join(file)).unwrap();
         let plan = compile(&spec, 1.0).unwrap().plan;
         // Per algorithm and seed: the oracle's 3 change runs, and 3 changes + 1 control for
-        // each of the other three detectors.
-        assert_eq!(plan.runs.len(), 2 * 5 * (3 + 3 * 4), "{file} runs");
+        // each of the other four detectors.
+        assert_eq!(plan.runs.len(), 2 * 5 * (3 + 4 * 4), "{file} runs");
         for algo in ["td3", "ddpg"] {
             for seed in 0..5 {
                 let runs: Vec<_> =
@@ -258,7 +258,7 @@ fn detect_presets_share_training_up_to_each_branch() {
                     assert_eq!(last.env.changes.is_empty(), last.name == "control");
                 }
                 // A detector's watch before the change is one node for its changes and control.
-                for det in ["cusum", "bocpd", "page_hinkley"] {
+                for det in ["cusum", "mbcd", "bocpd", "page_hinkley"] {
                     let watches: std::collections::BTreeSet<_> = runs
                         .iter()
                         .filter(|r| r.detection.as_ref().unwrap().detector == det)
