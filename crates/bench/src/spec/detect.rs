@@ -274,6 +274,75 @@ pub fn default_watch(detector: &str, track: bool) -> Watch {
     watch(detector, default_rule(detector), &model, 10)
 }
 
+impl Check<'_> {
+    /// The `detectors` list: known names, each once (default: all of them).
+    fn detector_names(&mut self, t: &Table, path: &str) -> Vec<String> {
+        match t.get("detectors") {
+            None => DETECTORS.iter().map(|s| s.to_string()).collect(),
+            Some(toml::Value::Array(items)) if !items.is_empty() => {
+                let mut out = Vec::new();
+                for (i, item) in items.iter().enumerate() {
+                    let p = format!("{path}.detectors[{i}]");
+                    match item.as_str() {
+                        Some(d) if DETECTORS.contains(&d) && !out.iter().any(|o| o == d) => {
+                            out.push(d.to_string())
+                        }
+                        Some(d) if DETECTORS.contains(&d) => {
+                            self.problem(&p, format!("`{d}` is listed twice"))
+                        }
+                        _ => self.problem(&p, format!("`{item}`; valid: {}", DETECTORS.join(", "))),
+                    }
+                }
+                out
+            }
+            Some(_) => {
+                self.problem(
+                    &join(path, "detectors"),
+                    format!("expected a list of detectors from: {}", DETECTORS.join(", ")),
+                );
+                Vec::new()
+            }
+        }
+    }
+
+    /// The `[experiment.model]` table, checked (`names`: the detectors listed).
+    fn model_keys(&mut self, t: &Table, path: &str, names: &[String]) -> ModelKeys {
+        let model = self.settings(
+            t,
+            path,
+            "model",
+            (ModelKeys::default(), &["clip", "refractory"]),
+            MODEL_FIELDS,
+        );
+        let mp = join(path, "model");
+        if Outputs::parse(&model.outputs).is_none() {
+            self.problem(
+                &join(&mp, "outputs"),
+                format!("`{}`; valid: {}", model.outputs, Outputs::NAMES),
+            );
+        }
+        if names.iter().any(|n| n == "mbcd") && model.fresh_iterations == 0 {
+            self.problem(
+                &join(&mp, "fresh_iterations"),
+                "must be at least 1: mbcd compares models fitted to the last window with the current ones",
+            );
+        }
+        if model.window < 10 {
+            self.problem(
+                &join(&mp, "window"),
+                format!("must be at least 10 env steps, not {}", model.window),
+            );
+        }
+        if let Some(clip) = model.clip.filter(|c| !(c.is_finite() && *c > 0.0)) {
+            self.problem(&join(&mp, "clip"), format!("must be a positive number, not {clip}"));
+        }
+        for p in model.model.problems() {
+            self.problem(&mp, p);
+        }
+        model
+    }
+}
+
 /// Parses the keys of a `detect_change` experiment.
 pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange> {
     c.keys(t, path, KEYS);
@@ -300,59 +369,8 @@ pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange
             false
         }
     };
-    let names: Vec<String> = match t.get("detectors") {
-        None => DETECTORS.iter().map(|s| s.to_string()).collect(),
-        Some(toml::Value::Array(items)) if !items.is_empty() => {
-            let mut out = Vec::new();
-            for (i, item) in items.iter().enumerate() {
-                let p = format!("{path}.detectors[{i}]");
-                match item.as_str() {
-                    Some(d) if DETECTORS.contains(&d) && !out.iter().any(|o| o == d) => {
-                        out.push(d.to_string())
-                    }
-                    Some(d) if DETECTORS.contains(&d) => {
-                        c.problem(&p, format!("`{d}` is listed twice"))
-                    }
-                    _ => c.problem(&p, format!("`{item}`; valid: {}", DETECTORS.join(", "))),
-                }
-            }
-            out
-        }
-        Some(_) => {
-            c.problem(
-                &join(path, "detectors"),
-                format!("expected a list of detectors from: {}", DETECTORS.join(", ")),
-            );
-            Vec::new()
-        }
-    };
-    let model =
-        c.settings(t, path, "model", (ModelKeys::default(), &["clip", "refractory"]), MODEL_FIELDS);
-    let mp = join(path, "model");
-    if Outputs::parse(&model.outputs).is_none() {
-        c.problem(&join(&mp, "outputs"), format!("`{}`; valid: {}", model.outputs, Outputs::NAMES));
-    }
-    if names.iter().any(|n| n == "mbcd") && model.fresh_iterations == 0 {
-        c.problem(
-            &join(&mp, "fresh_iterations"),
-            "must be at least 1: mbcd compares models fitted to the last window with the current ones",
-        );
-    }
-    if model.window < 10 {
-        c.problem(
-            &join(&mp, "window"),
-            format!("must be at least 10 env steps, not {}", model.window),
-        );
-    }
-    if let Some(clip) = model.clip.filter(|c| !(c.is_finite() && *c > 0.0)) {
-        c.problem(
-            &join(&join(path, "model"), "clip"),
-            format!("must be a positive number, not {clip}"),
-        );
-    }
-    for p in model.model.problems() {
-        c.problem(&join(path, "model"), p);
-    }
+    let names = c.detector_names(t, path);
+    let model = c.model_keys(t, path, &names);
     let warmup_episodes = t
         .get("page_hinkley")
         .and_then(|v| v.get("warmup_episodes"))
