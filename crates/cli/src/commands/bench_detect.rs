@@ -31,15 +31,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "{} on {}: {} steps before the watch, {} watched steps timed, default detector settings (5 members of 200-200, window 1000)",
         a.algo, a.env, a.pre, a.steps
     );
-    let plain = measure_loop(&a.algo, &a.env, a.steps, 0)?;
-    println!("plain training: {plain:.0} steps/s");
+    // Plain training is timed again just before each detector, so that each ratio compares
+    // two measurements taken under the same load of this shared machine.
     println!(
-        "| detector | first fit (s) | watched steps/s | against plain training | rounds | alarms |"
+        "| detector | first fit (s) | plain steps/s | watched steps/s | against plain training | rounds | alarms |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     for (name, detector, track) in
         [("cusum", "cusum", false), ("cusum, track", "cusum", true), ("mbcd", "mbcd", false)]
     {
+        let plain = measure_loop(&a.algo, &a.env, a.steps, 0)?;
         let c = measure_watched_loop(
             &a.algo,
             &a.env,
@@ -49,7 +50,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             0,
         )?;
         println!(
-            "| {name} | {:.1} | {:.0} | {:.2}x | {} | {} |",
+            "| {name} | {:.1} | {plain:.0} | {:.0} | {:.2}x | {} | {} |",
             c.fit_seconds,
             c.steps_per_s,
             c.steps_per_s / plain,
