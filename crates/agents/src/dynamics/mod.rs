@@ -351,16 +351,30 @@ impl Ensemble {
     /// Called on every transition of a watched phase, so it normalises into buffers kept
     /// between calls and allocates nothing once they are sized.
     pub fn score(&mut self, obs: &[f64], action: &[f64], reward: f64, next_obs: &[f64]) -> f64 {
+        let raw = self.on_normalised(obs, action, reward, next_obs, Self::raw_nll);
+        let (m, s) = self.state.calibration;
+        (raw - m) / s
+    }
+
+    /// `f` of one transition normalised as the members read it, into the buffers kept
+    /// between calls.
+    fn on_normalised<R>(
+        &mut self,
+        obs: &[f64],
+        action: &[f64],
+        reward: f64,
+        next_obs: &[f64],
+        f: impl FnOnce(&mut Self, &[f32], &[f32]) -> R,
+    ) -> R {
         self.row.inputs.clear();
         self.row.targets.clear();
         self.row.push(obs, action, reward, next_obs);
         let (mut x, mut y) = (std::mem::take(&mut self.x), std::mem::take(&mut self.y));
         self.state.inputs.apply(&self.row.inputs, &mut x);
         self.state.targets.apply(&self.row.targets, &mut y);
-        let raw = self.raw_nll(&x, &y);
+        let r = f(self, &x, &y);
         (self.x, self.y) = (x, y);
-        let (m, s) = self.state.calibration;
-        (raw - m) / s
+        r
     }
 }
 

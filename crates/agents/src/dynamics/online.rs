@@ -56,15 +56,7 @@ impl Ensemble {
     /// The raw score, the whole NLL and the disagreement of one transition. With
     /// [`Outputs::Mean`] `raw` is exactly what [`Ensemble::score`] standardises.
     pub fn surprise(&mut self, obs: &[f64], action: &[f64], reward: f64, next: &[f64]) -> Surprise {
-        self.row.inputs.clear();
-        self.row.targets.clear();
-        self.row.push(obs, action, reward, next);
-        let (mut x, mut y) = (std::mem::take(&mut self.x), std::mem::take(&mut self.y));
-        self.state.inputs.apply(&self.row.inputs, &mut x);
-        self.state.targets.apply(&self.row.targets, &mut y);
-        let s = self.surprise_normalised(&x, &y);
-        (self.x, self.y) = (x, y);
-        s
+        self.on_normalised(obs, action, reward, next, Self::surprise_normalised)
     }
 
     fn surprise_normalised(&mut self, x: &[f32], y: &[f32]) -> Surprise {
