@@ -52,22 +52,28 @@ fn eval_seconds(plan: &Plan, n: &tb_results::Node) -> f64 {
 }
 
 /// Multiply-adds per second of the dynamics models' Adam iterations (forward and backward,
-/// batch 256) on the machine of [`steps_per_s`]'s table: `transfer-bench bench-detect`'s first
-/// fit, 5 members of 200-200 for 2000 iterations on InvertedPendulum-v5, measured on this
-/// project's AVX2 machine and divided by its [`calibrate`] factor (docs/benchmarks.md).
+/// batch 256) on the machine of [`steps_per_s`]'s table: from `transfer-bench bench-detect`'s
+/// first fit (5 members of 200-200, 2000 iterations, on InvertedPendulum-v5) on this
+/// project's AVX2 machine, over its [`calibrate`] factor (docs/benchmarks.md).
 const MODEL_MACS_PER_S: f64 = 1.0e11;
 /// A transition scored alone (batch 1) runs this many times slower per multiply-add.
 const SCORE_SLOWDOWN: f64 = 8.0;
 
-/// Observation and action widths of `env` (MuJoCo envs are built to read them; others are
-/// assumed as wide as Ant's).
+/// Observation and action widths of `env` (MuJoCo envs are built once to read them; others
+/// are assumed as wide as Ant's).
 fn dims(env: &str) -> (usize, usize) {
-    if tb_envs::registry::find(env).is_ok() {
-        if let Ok(e) = tb_envs::make(env, &[]) {
-            return (e.observation_space().dim(), e.action_space().low.len());
-        }
+    static SEEN: std::sync::Mutex<Vec<(String, (usize, usize))>> =
+        std::sync::Mutex::new(Vec::new());
+    let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, d)) = seen.iter().find(|(id, _)| id == env) {
+        return *d;
     }
-    (27, 8)
+    let d = tb_envs::registry::find(env)
+        .ok()
+        .and_then(|_| tb_envs::make(env, &[]).ok())
+        .map_or((27, 8), |e| (e.observation_space().dim(), e.action_space().low.len()));
+    seen.push((env.to_string(), d));
+    d
 }
 
 /// Estimated seconds of a watched node's detector beyond its training: its models' fit where

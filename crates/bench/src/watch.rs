@@ -301,7 +301,7 @@ impl Watcher {
     /// data so far unless a change is suspected, and `mbcd`'s fresh models are fitted anew to
     /// the window alone.
     fn end_round_if_due(&mut self, buffer: &ReplayBuffer) {
-        let Some(track) = self.config.track.clone() else { return };
+        let Some(track) = self.config.track else { return };
         self.state.round.0 += 1;
         if self.state.round.0 < track.window {
             return;
@@ -313,7 +313,7 @@ impl Watcher {
             (Some(r), Some(c)) => r.statistic() > suspicion(c),
             _ => false,
         };
-        let (raws, spread) = std::mem::take(&mut self.state.round_scores);
+        let (raws, spread) = &mut self.state.round_scores;
         // The fresh models start from the current ones as they were before this round, so
         // both see the window as often (half of twice the iterations for the current ones):
         // what differs is only that the current ones also keep the older data.
@@ -321,9 +321,12 @@ impl Watcher {
         if !suspected {
             e.train(&window, Some(&BufferRows::all(buffer)), track.iterations, m.batch, m.lr, seed);
             // The fresh models' ratio needs no calibration; the gate's reference does.
-            let raws: &[f64] = if self.config.fresh_models() { &[] } else { &raws };
-            e.recalibrate(raws, &spread);
+            let raws: &[f64] = if self.config.fresh_models() { &[] } else { raws };
+            e.recalibrate(raws, spread);
         }
+        // Cleared, not taken: the next round reuses their allocation.
+        raws.clear();
+        spread.clear();
         if let Some(mut f) = before {
             f.train(&window, None, track.fresh_iterations, m.batch, m.lr, seed ^ 1);
             self.state.fresh = Some(f.state().clone());

@@ -287,7 +287,7 @@ fn is_zero(n: &u64) -> bool {
 }
 
 /// How a detector's models follow the agent: in rounds of `window` env steps.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Track {
     /// Env steps per round.
     pub window: u64,
