@@ -432,7 +432,7 @@ mod tests {
         let buffer = ReplayBuffer::new(2, 1, None);
         let run = |clip: Option<f64>| {
             let mut w = Watcher::resume(
-                mbcd(5.0, clip, track.clone(), 0),
+                mbcd(5.0, clip, track, 0),
                 WatchState {
                     rule: Some(RuleConfig::Cusum { k: 1.0, h: 5.0 }.build()),
                     ensemble: None,
