@@ -25,6 +25,7 @@
 #![warn(missing_docs)]
 
 pub mod checkpoint;
+pub mod clips;
 pub mod diagnostics;
 mod error;
 pub mod estimate;
@@ -40,6 +41,7 @@ pub mod spec;
 mod spec_lines;
 pub mod train;
 mod transfer;
+pub mod video;
 pub mod watch;
 
 pub use error::BenchError;

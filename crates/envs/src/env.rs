@@ -182,4 +182,6 @@ pub trait Joints {
     /// Sets joint positions and velocities, as Gymnasium's `MujocoEnv.set_state`, and returns
     /// the observation of that state. The step counter is left as it is.
     fn set_qpos_qvel(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<Vec<f64>, EnvError>;
+    /// The simulation itself (what [`crate::render::Renderer`] draws).
+    fn sim(&mut self) -> &mut crate::sim::Sim;
 }

@@ -33,6 +33,7 @@ mod mujoco_env;
 pub mod noise;
 mod numpy;
 pub mod registry;
+pub mod render;
 mod rng;
 pub mod sim;
 

@@ -203,6 +203,10 @@ impl<T: Task> Env for MujocoEnv<T> {
 }
 
 impl<T: Task> Joints for MujocoEnv<T> {
+    fn sim(&mut self) -> &mut Sim {
+        &mut self.sim
+    }
+
     fn qpos_qvel(&self) -> (Vec<f64>, Vec<f64>) {
         let d = self.sim.data();
         (d.qpos().to_vec(), d.qvel().to_vec())

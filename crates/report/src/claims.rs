@@ -288,6 +288,7 @@ mod tests {
             metrics_config: Default::default(),
             runs: Vec::new(),
             wall_s: 0.0,
+            clips: Default::default(),
         }
     }
 

@@ -63,6 +63,8 @@ pub struct ReportData {
     pub runs: Vec<RunData>,
     /// Training wall time over all nodes, seconds.
     pub wall_s: f64,
+    /// The clips `transfer-bench report` drew (`[report] videos = true`), else none.
+    pub clips: crate::clips::ClipIndex,
 }
 
 /// One metric of one run, as a row of `metrics.csv`.
@@ -157,7 +159,12 @@ impl ReportData {
         for n in &plan.nodes {
             wall_s += store.node_status(&n.id)?.wall_s;
         }
-        Ok(ReportData { plan, spec_text, metrics_config, runs, wall_s })
+        let clips = if metrics_config.videos {
+            crate::clips::ClipIndex::read(dir)
+        } else {
+            Default::default()
+        };
+        Ok(ReportData { plan, spec_text, metrics_config, runs, wall_s, clips })
     }
 
     /// Runs of `experiment`.

@@ -296,6 +296,13 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
             };
             let _ = write!(h, "<div class=\"fig\">{seeds}<figure>{}<figcaption>{} <a href=\"plots/{id}.png\">PNG</a> <a href=\"plots/{id}.svg\">SVG</a></figcaption></figure></div>", f.svg_raw, prose(&f.caption));
         }
+        for c in data.clips.of(&exp) {
+            let (file, caption) = (esc(&c.file), prose(&crate::clips::ClipIndex::caption(c)));
+            let _ = write!(h, "<div class=\"fig\"><figure><img src=\"{file}\" alt=\"{}\" loading=\"lazy\"><figcaption>{caption}</figcaption></figure></div>", esc(&c.run));
+        }
+        for l in data.clips.skipped_lines(&exp) {
+            let _ = write!(h, "<p>{}</p>", prose(&l));
+        }
         h.push_str(&html_table(&header, &rows));
         for p in improvement(data, &exp).into_iter().chain(crate::profile::iqm_lines(data, &exp)) {
             let _ = write!(h, "<p>{}</p>", prose(&p));
@@ -357,6 +364,18 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
         let _ = writeln!(m, "## Experiment `{exp}` ({kind})\n");
         for f in figs.iter().filter(|f| f.experiment == exp) {
             let _ = writeln!(m, "![{}](plots/{}.png)\n\n{}\n", f.name, f.name, f.caption);
+        }
+        for c in data.clips.of(&exp) {
+            let _ = writeln!(
+                m,
+                "![{}]({})\n\n{}\n",
+                c.run,
+                c.file,
+                crate::clips::ClipIndex::caption(c)
+            );
+        }
+        for l in data.clips.skipped_lines(&exp) {
+            let _ = writeln!(m, "{l}\n");
         }
         m.push_str(&markdown_table(&header, &rows));
         for p in improvement(data, &exp).into_iter().chain(crate::profile::iqm_lines(data, &exp)) {

@@ -14,6 +14,7 @@
 #![warn(missing_docs)]
 
 pub mod claims;
+pub mod clips;
 pub mod curve;
 mod data;
 mod detection;

@@ -113,6 +113,33 @@ pub struct MetricsConfig {
     /// older plan.json files and not used; a spec that sets it is told so.
     #[serde(default, skip_serializing, rename = "stuck_tolerance")]
     pub legacy_stuck_tolerance: Option<f64>,
+    /// Clips of the policies in the report, rendered from the runs' checkpoints by
+    /// `transfer-bench report` (docs/video.md). Off: plan.json then reads as before.
+    #[serde(skip_serializing_if = "is_false")]
+    pub videos: bool,
+    /// Seconds per clip (at most).
+    #[serde(skip_serializing_if = "is_default_video_seconds")]
+    pub video_seconds: f64,
+    /// Width and height of one panel of a clip, in pixels.
+    #[serde(skip_serializing_if = "is_default_video_size")]
+    pub video_size: u32,
+}
+
+/// Default of [`MetricsConfig::video_seconds`].
+pub const VIDEO_SECONDS: f64 = 10.0;
+/// Default of [`MetricsConfig::video_size`].
+pub const VIDEO_SIZE: u32 = 200;
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_default_video_seconds(s: &f64) -> bool {
+    *s == VIDEO_SECONDS
+}
+
+fn is_default_video_size(s: &u32) -> bool {
+    *s == VIDEO_SIZE
 }
 
 impl Default for MetricsConfig {
@@ -126,6 +153,9 @@ impl Default for MetricsConfig {
             bootstrap_seed: 0,
             stuck_evals: 3,
             legacy_stuck_tolerance: None,
+            videos: false,
+            video_seconds: VIDEO_SECONDS,
+            video_size: VIDEO_SIZE,
         }
     }
 }
@@ -158,6 +188,12 @@ impl MetricsConfig {
                 self.stuck_evals
             ));
         }
+        if !(self.video_seconds > 0.0 && self.video_seconds <= 600.0) {
+            p.push(format!("video_seconds must be in (0, 600], got {}", self.video_seconds));
+        }
+        if !(16..=480).contains(&self.video_size) {
+            p.push(format!("video_size must be 16 to 480 pixels, got {}", self.video_size));
+        }
         if self.legacy_stuck_tolerance.is_some() {
             p.push("stuck_tolerance is no longer used: a phase is stuck when its last `stuck_evals` evaluations are identical or its actor's gradient is exactly 0 over them (docs/metrics.md); set stuck_evals instead".into());
         }
@@ -172,7 +208,7 @@ pub const MAX_EVAL_EPISODES: usize = 10_000;
 pub const LOOP_FIELDS: &str = "eval_every, eval_episodes, updates (per_step | episode_end), checkpoint_every, eval_seed_offset, log_every, tensorboard";
 
 /// The field names of [`MetricsConfig`], for error messages.
-pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_evals";
+pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_evals, videos, video_seconds, video_size";
 
 #[cfg(test)]
 mod tests {

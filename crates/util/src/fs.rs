@@ -91,6 +91,12 @@ pub fn write_dir_atomic<E: From<io::Error>>(
     Ok(())
 }
 
+/// A temp name beside `path` for a file written piece by piece (a stream, another program's
+/// output) and then renamed to `path`; a killed writer's is cleaned like the others.
+pub fn temp_beside(path: &Path) -> PathBuf {
+    temp_path(path, TMP)
+}
+
 /// Whether a file name is one of this module's temp names.
 pub fn is_temp_name(name: &str) -> bool {
     name.starts_with('.') && (name.contains(TMP) || name.contains(OLD))

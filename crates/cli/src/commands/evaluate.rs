@@ -56,11 +56,11 @@ pub struct Args {
 }
 
 /// Where the policy is, and what the phase it comes from ran on.
-struct Source {
-    agent_dir: PathBuf,
-    label: String,
-    env: Option<(String, Vec<String>)>,
-    seed: u64,
+pub(super) struct Source {
+    pub agent_dir: PathBuf,
+    pub label: String,
+    pub env: Option<(String, Vec<String>)>,
+    pub seed: u64,
 }
 
 /// The checkpoint of a run's phase in a results folder.
@@ -74,40 +74,66 @@ fn from_results(dir: &Path, run: Option<&str>, phase: Option<&str>) -> anyhow::R
     })
 }
 
-fn source(a: &Args) -> anyhow::Result<Source> {
-    if a.path.join("plan.json").exists() {
-        return from_results(&a.path, a.run.as_deref(), a.phase.as_deref());
+/// The policy at `path`: a results folder's run and phase, or a checkpoint folder.
+pub(super) fn source(
+    path: &Path,
+    run: Option<&str>,
+    phase: Option<&str>,
+) -> anyhow::Result<Source> {
+    if path.join("plan.json").exists() {
+        return from_results(path, run, phase);
     }
-    if a.run.is_some() || a.phase.is_some() {
+    if run.is_some() || phase.is_some() {
         bail!(
             "{}: --run and --phase pick from a results folder (one with plan.json)",
-            a.path.display()
+            path.display()
         );
     }
-    for dir in [a.path.join("agent"), a.path.clone()] {
+    for dir in [path.join("agent"), path.to_path_buf()] {
         if dir.join(AGENT_FILE).exists() {
-            let label = a.path.display().to_string();
+            let label = path.display().to_string();
             return Ok(Source { agent_dir: dir, label, env: None, seed: 100 });
         }
     }
     bail!(
         "{}: neither a results folder (plan.json) nor a checkpoint (agent/{AGENT_FILE})",
-        a.path.display()
+        path.display()
     )
+}
+
+/// The env to act in: `--env` and `--change` over the phase's own (`--change` replaces its
+/// changes; `--env` alone has none), checked without training anything.
+pub(super) fn env_of(
+    src: &Source,
+    env: Option<&str>,
+    changes: &[String],
+) -> anyhow::Result<(String, Vec<Change>)> {
+    let (id, changes) = match (env, &src.env) {
+        (Some(id), _) => (id.to_string(), parse_changes(changes)?),
+        (None, Some((id, own))) if changes.is_empty() => (id.clone(), parse_changes(own)?),
+        (None, Some((id, _))) => (id.clone(), parse_changes(changes)?),
+        (None, None) => bail!("{}: a bare checkpoint does not say its env; give --env", src.label),
+    };
+    validate(&id, &changes)?;
+    Ok((id, changes))
+}
+
+/// `Hopper-v5`, or `Hopper-v5[foot.length*=0.5]` with changes.
+pub(super) fn env_label(id: &str, changes: &[Change]) -> String {
+    let list: Vec<String> = changes.iter().map(ToString::to_string).collect();
+    if list.is_empty() {
+        id.to_string()
+    } else {
+        format!("{id}[{}]", list.join(";"))
+    }
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     if a.episodes == 0 {
         bail!("--episodes 0: evaluate at least one episode");
     }
-    let src = source(&a)?;
-    let (env_id, changes): (String, Vec<Change>) = match (&a.env, &src.env) {
-        (Some(id), _) => (id.clone(), parse_changes(&a.changes)?),
-        (None, Some((id, own))) if a.changes.is_empty() => (id.clone(), parse_changes(own)?),
-        (None, Some((id, _))) => (id.clone(), parse_changes(&a.changes)?),
-        (None, None) => bail!("{}: a bare checkpoint does not say its env; give --env", src.label),
-    };
-    validate(&env_id, &changes)?;
+    let src = source(&a.path, a.run.as_deref(), a.phase.as_deref())?;
+    let (env_id, changes) = env_of(&src, a.env.as_deref(), &a.changes)?;
     let mut agent = load_saved_agent(&src.agent_dir)?;
     let mut env = make(&env_id, &changes)?;
     let (obs, act) = (env.observation_space().dim(), env.action_space().dim());
@@ -125,14 +151,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let episodes: Vec<(f64, u32)> = returns.iter().copied().zip(lengths).collect();
     let mean = tb_report::stats::mean(&returns);
     let sd = if returns.len() > 1 { tb_report::stats::std_dev(&returns) } else { 0.0 };
-    let env_label = {
-        let list: Vec<String> = changes.iter().map(ToString::to_string).collect();
-        if list.is_empty() {
-            env_id.clone()
-        } else {
-            format!("{env_id}[{}]", list.join(";"))
-        }
-    };
+    let env_label = env_label(&env_id, &changes);
     if let Some(path) = &a.csv {
         let mut text = String::from("episode,return,length\n");
         for (i, (r, l)) in episodes.iter().enumerate() {

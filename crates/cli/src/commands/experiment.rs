@@ -121,8 +121,25 @@ pub struct ReportArgs {
     allow_damaged: bool,
 }
 
+/// Draws the report's clips when the spec asks for them (`[report] videos = true`); a
+/// failure is said and the report written without them.
+fn clips(dir: &Path) {
+    match tb_bench::clips::write_clips(dir) {
+        Ok(w) if w.drawn + w.kept + w.skipped > 0 => {
+            let why = if w.skipped > 0 { " (the report says why)" } else { "" };
+            eprintln!(
+                "clips: {} drawn, {} unchanged, {} runs without one{why}",
+                w.drawn, w.kept, w.skipped
+            )
+        }
+        Ok(_) => {}
+        Err(e) => eprintln!("could not draw the report's clips: {e}"),
+    }
+}
+
 pub fn report(a: ReportArgs) -> anyhow::Result<()> {
     warn_unknown_nodes(&Store::new(&a.dir))?;
+    clips(&a.dir);
     let r = tb_report::write_report_with(&a.dir, a.allow_damaged)?;
     eprintln!("report of {} runs ({} not done): {}", r.runs, r.unfinished, r.html.display());
     Ok(())
@@ -259,6 +276,7 @@ pub fn execute(
     // A shard writes the report only once every shard has finished (the last one does).
     let all_ended = shard.is_none() || all_nodes_ended(&store, plan)?;
     if all_ended {
+        clips(out);
         match tb_report::write_report(out) {
             Ok(r) => eprintln!("report: {}", r.html.display()),
             Err(e) => eprintln!("could not write the report: {e}"),

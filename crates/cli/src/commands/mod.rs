@@ -15,3 +15,4 @@ mod signals;
 pub mod slurm;
 pub mod status;
 pub mod train;
+pub mod video;

@@ -1,0 +1,209 @@
+//! The report's clips (`[report] videos = true`): for each experiment, condition and
+//! algorithm, the done run of the lowest seed with two phases or more, drawn from its
+//! checkpoints. A dynamics change shows the policy before the change, the same policy in the
+//! changed physics (what the change does before any training), and the policy after the
+//! transfer at the end; other kinds show each phase's final policy in its env. One episode
+//! each from the run's evaluation seed, at most `video_seconds`, into
+//! `plots/clips/RUN.gif`, indexed for the report ([`tb_report::clips`]). A clip whose
+//! checkpoints and settings are unchanged is not drawn again.
+
+use std::path::Path;
+
+use tb_agents::checkpoint::load_saved_agent;
+use tb_envs::{make, Change};
+use tb_report::clips::{Clip, ClipIndex, ClipPanel, Skipped, CLIPS_DIR, INDEX_FILE};
+use tb_results::{Kind, RunPlan, Status, Store};
+
+use crate::saved::{find, SavedPhase};
+use crate::video::{frame_steps, record, ClipOptions, Panel};
+use crate::BenchError;
+
+/// What [`write_clips`] did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ClipsWritten {
+    /// Clips drawn now.
+    pub drawn: usize,
+    /// Clips kept from before (unchanged).
+    pub kept: usize,
+    /// Runs without a clip.
+    pub skipped: usize,
+}
+
+/// Draws the clips of results folder `dir` when its spec asks for them (else does nothing).
+pub fn write_clips(dir: &Path) -> Result<ClipsWritten, BenchError> {
+    let store = Store::new(dir);
+    let plan = store.plan()?;
+    let cfg = &plan.report;
+    if !cfg.videos {
+        return Ok(ClipsWritten::default());
+    }
+    let old = ClipIndex::read(dir);
+    let mut index = ClipIndex::default();
+    let mut written = ClipsWritten::default();
+    for run in chosen(&plan.runs) {
+        let skip = |reason: String| Skipped {
+            run: run.id.clone(),
+            experiment: run.experiment.clone(),
+            reason,
+        };
+        let status = store.run_status(run)?.0;
+        if status != Status::Done {
+            index.skipped.push(skip(format!("the run is {status}")));
+            continue;
+        }
+        let phases: Result<Vec<SavedPhase>, BenchError> =
+            run.phases.iter().map(|p| find(dir, Some(&run.id), Some(&p.name))).collect();
+        let phases = match phases {
+            Ok(p) => p,
+            Err(_) => {
+                index.skipped.push(skip("its folder keeps no checkpoints".into()));
+                continue;
+            }
+        };
+        let shows = panels_of(run, &phases);
+        let file = format!("{CLIPS_DIR}/{}.gif", run.id);
+        let key = key_of(dir, &shows, cfg.video_seconds, cfg.video_size);
+        if let Some(c) = old.clips.iter().find(|c| c.run == run.id && c.key == key) {
+            if dir.join(&file).exists() {
+                index.clips.push(c.clone());
+                written.kept += 1;
+                continue;
+            }
+        }
+        match draw(&shows, phases[0].eval_seed, cfg.video_seconds, cfg.video_size, &dir.join(&file))
+        {
+            Ok((seconds, panels)) => {
+                let experiment = run.experiment.clone();
+                index.clips.push(Clip {
+                    run: run.id.clone(),
+                    experiment,
+                    file,
+                    seconds,
+                    panels,
+                    key,
+                });
+                written.drawn += 1;
+            }
+            // No OpenGL, or a backend that does not render: said in the report, not fatal.
+            Err(e) => index.skipped.push(skip(e.to_string())),
+        }
+    }
+    written.skipped = index.skipped.len();
+    let json = serde_json::to_vec_pretty(&index).expect("serialises");
+    let path = dir.join(CLIPS_DIR).join(INDEX_FILE);
+    tb_util::fs::write_atomic(&path, &json).map_err(BenchError::File)?;
+    Ok(written)
+}
+
+/// Per experiment, condition and algorithm, the run of the lowest seed with several phases.
+fn chosen(runs: &[RunPlan]) -> Vec<&RunPlan> {
+    let mut out: Vec<&RunPlan> = Vec::new();
+    for r in runs.iter().filter(|r| r.phases.len() >= 2) {
+        let same = |o: &&RunPlan| {
+            (o.experiment.as_str(), o.condition.as_str(), o.algo.as_str())
+                == (r.experiment.as_str(), r.condition.as_str(), r.algo.as_str())
+        };
+        match out.iter().position(same) {
+            Some(i) if out[i].seed > r.seed => out[i] = r,
+            Some(_) => {}
+            None => out.push(r),
+        }
+    }
+    out
+}
+
+/// One panel to draw: a title, the phase whose final policy acts, and the env it acts in.
+struct Show<'a> {
+    title: String,
+    policy: &'a SavedPhase,
+    env: (&'a str, &'a [String]),
+}
+
+fn panels_of<'a>(run: &RunPlan, phases: &'a [SavedPhase]) -> Vec<Show<'a>> {
+    let env = |p: &'a SavedPhase| (p.env.as_str(), p.changes.as_slice());
+    if run.kind == Kind::DynamicsChange && phases.len() == 2 {
+        let (pre, post) = (&phases[0], &phases[1]);
+        return vec![
+            Show { title: "before the change".into(), policy: pre, env: env(pre) },
+            Show { title: "the change, no training".into(), policy: pre, env: env(post) },
+            Show { title: "after the transfer".into(), policy: post, env: env(post) },
+        ];
+    }
+    let name = |p: &SavedPhase| p.label.rsplit(' ').next().unwrap_or_default().to_string();
+    phases
+        .iter()
+        .map(|p| Show { title: format!("end of {}", name(p)), policy: p, env: env(p) })
+        .collect()
+}
+
+/// The checkpoints' agent files with their sizes and times, and the settings.
+fn key_of(dir: &Path, shows: &[Show], seconds: f64, size: u32) -> String {
+    let mut key = format!("{seconds} {size}");
+    for s in shows {
+        let f = s.policy.agent_dir.join(tb_agents::checkpoint::AGENT_FILE);
+        let meta = std::fs::metadata(&f).ok();
+        let stamp = meta
+            .as_ref()
+            .and_then(|m| m.modified().ok())
+            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok().map(|d| d.as_nanos()));
+        let len = meta.map_or(0, |m| m.len());
+        key.push_str(&format!(
+            " | {} {len} {stamp:?} {}[{}]",
+            f.strip_prefix(dir).unwrap_or(&f).display(),
+            s.env.0,
+            s.env.1.join(";")
+        ));
+    }
+    key
+}
+
+fn draw(
+    shows: &[Show],
+    seed: u64,
+    seconds: f64,
+    size: u32,
+    out: &Path,
+) -> Result<(f64, Vec<ClipPanel>), BenchError> {
+    let mut panels = Vec::with_capacity(shows.len());
+    for s in shows {
+        let changes: Vec<Change> = s
+            .env
+            .1
+            .iter()
+            .map(|c| c.parse().map_err(|e| BenchError::Invalid(format!("{c}: {e}"))))
+            .collect::<Result<_, _>>()?;
+        let agent = load_saved_agent(&s.policy.agent_dir)?;
+        panels.push(Panel { agent, env: make(s.env.0, &changes)?, label: s.title.clone() });
+    }
+    let dt = panels[0].env.dt();
+    let period = frame_steps(dt, 25.0) as f64 * dt;
+    let opts = ClipOptions {
+        episodes: 1,
+        seed,
+        width: size,
+        height: size,
+        fps: 25.0,
+        max_frames: Some(((seconds / period).ceil() as usize).max(1)),
+        captions: true,
+    };
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(BenchError::File)?;
+    }
+    let summary = record(&mut panels, &opts, out)?;
+    let shown = summary.frames as f64 * summary.frame_seconds;
+    let panels = shows
+        .iter()
+        .zip(&summary.panels)
+        .map(|(s, p)| ClipPanel {
+            title: s.title.clone(),
+            phase: s.policy.label.rsplit(' ').next().unwrap_or_default().to_string(),
+            env: if s.env.1.is_empty() {
+                s.env.0.to_string()
+            } else {
+                format!("{}[{}]", s.env.0, s.env.1.join(";"))
+            },
+            episode_return: p.returns.first().copied(),
+        })
+        .collect();
+    Ok((shown, panels))
+}
