@@ -16,19 +16,25 @@ test: setup
 	$(CARGO) test --workspace --release
 	$(MAKE) test-python
 
-# The Python package: a venv with maturin and the test tools, the wheel built and installed.
+# The Python package: a venv with maturin and the test tools, the wheel built, given its
+# manylinux tag by auditwheel (MuJoCo's library left out: it comes from PyPI's mujoco package,
+# docs/python.md "Install"), and installed.
 PYVENV := python/.venv
 WHEEL_DIR := target/wheels
 python: setup
 	bash tools/make_venv.sh python/requirements-dev.txt $(PYVENV)
+	rm -rf target/wheels-raw $(WHEEL_DIR)/transfer_bench-*.whl
 	CARGO_TARGET_DIR=target/python $(PYVENV)/bin/maturin build --release -m python/Cargo.toml \
-		--auditwheel skip -o $(WHEEL_DIR) -i $(PYVENV)/bin/python
+		--auditwheel skip -o target/wheels-raw -i $(PYVENV)/bin/python
+	PATH="$(CURDIR)/$(PYVENV)/bin:$$PATH" auditwheel repair --exclude 'libmujoco.so.*' \
+		-w $(WHEEL_DIR) target/wheels-raw/transfer_bench-*.whl
 	$(PYVENV)/bin/pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/transfer_bench-*.whl
 
 # pytest against the installed wheel (uses target/release/transfer-bench for mixed folders).
 test-python: python
 	$(CARGO) build --release -p transfer-bench
 	cd python/tests && ../.venv/bin/python -m pytest -q -p no:cacheprovider
+	bash tools/check_wheel.sh $(WHEEL_DIR)
 
 # The sweep on a real single-node Slurm (installs and starts it: scripts/slurm-up.sh).
 test-slurm: setup

@@ -14,14 +14,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 
 import numpy as np
 
 import transfer_bench as tb
-
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 
 
 class LinearAgent:
@@ -67,20 +64,20 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="results/fig4a-mine")
     ap.add_argument("--scale", type=float, default=0.02)
-    ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "transfer-bench"))
     args = ap.parse_args()
 
-    plan = tb.load_plan(os.path.join(ROOT, "experiments/paper/fig4a.toml"), scale=args.scale, external=["my_linear"])
+    # A preset shipped in the package (tb.presets() lists them); a spec file works the same.
+    plan = tb.load_plan("paper/fig4a", scale=args.scale, external=["my_linear"])
     with tb.Recorder(args.out, plan, "my_linear") as rec:
         todo = rec.todo()
         print(f"{plan.name}: {len(plan.runs)} runs; my_linear has {len(todo)} nodes to record")
         for node in todo:
             train_node(rec, node)
             print(f"  {node.id}: {rec.status(node)['status']}")
-    # The built-in algorithms of the same plan, into the same folder.
-    cmd = [args.bin, "run", os.path.join(args.out, "spec.toml"), "--out", args.out, "--scale", f"{args.scale:g}", "--quiet"]
-    print("running", " ".join(cmd))
-    subprocess.run(cmd, check=True)
+    # The built-in algorithms of the same plan, into the same folder (as `transfer-bench run
+    # OUT/spec.toml --out OUT --scale SCALE` would).
+    counts = tb.run(os.path.join(args.out, "spec.toml"), args.out, scale=args.scale, jobs=2)
+    print(f"built-in algorithms: {counts['done']} phases done, {counts['external']} left to my_linear")
     html = tb.report(args.out)
     metrics = tb.load_metrics(args.out)
     print(metrics.groupby("algorithm").size().to_string())

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 
 import numpy as np
 import torch
@@ -25,7 +24,6 @@ from torch import nn
 import transfer_bench as tb
 from transfer_bench.torch_layers import copy_layers
 
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
@@ -169,17 +167,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="results/fig4a-sac")
     ap.add_argument("--scale", type=float, default=0.1)
-    ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "transfer-bench"))
     args = ap.parse_args()
     torch.set_num_threads(1)
-    plan = tb.load_plan(os.path.join(ROOT, "experiments/paper/fig4a.toml"), scale=args.scale, external=["my_sac"])
+    plan = tb.load_plan("paper/fig4a", scale=args.scale, external=["my_sac"])
     with tb.Recorder(args.out, plan, "my_sac") as rec:
         for node in rec.todo():
             train_node(rec, node, start_steps=max(1, round(5000 * args.scale)))
             print(f"{node.id}: {rec.status(node)['status']}, last eval {rec.status(node)['phase_step']}", flush=True)
-        command = rec.builtin_command()
-    print("running", " ".join(command))
-    subprocess.run([args.bin, *command[1:], "--quiet"], check=True)
+    tb.run(os.path.join(args.out, "spec.toml"), args.out, scale=args.scale, jobs=2)
     print("report:", tb.report(args.out))
     m = tb.load_metrics(args.out)
     m = m[(m.convention == "weak") & m.metric.isin(["threshold", "jumpstart", "asymptotic", "time_to_threshold"])]

@@ -208,8 +208,7 @@ fn envs_json() -> PyResult<String> {
 #[pyo3(signature = (path, scale=1.0, external=Vec::new()))]
 fn plan_json(path: &str, scale: f64, external: Vec<String>) -> PyResult<(String, String)> {
     let file = std::path::Path::new(path);
-    let spec = tb_bench::spec::Spec::from_file(file).map_err(value_error)?;
-    let mut text = std::fs::read_to_string(file).map_err(value_error)?;
+    let (spec, mut text) = tb_bench::presets::read_spec(file).map_err(value_error)?;
     let spec = if external.is_empty() || external.iter().all(|e| spec.external.contains(e)) {
         spec
     } else {
@@ -486,8 +485,64 @@ fn evals_json(dir: &str) -> PyResult<String> {
 /// path of report.html.
 #[pyfunction]
 fn write_report(dir: &str) -> PyResult<String> {
-    let r = tb_report::write_report(std::path::Path::new(dir)).map_err(runtime_error)?;
+    let dir = std::path::Path::new(dir);
+    // The clips (`[report] videos = true`) are an extra: the report says why one is missing.
+    let _ = tb_bench::clips::write_clips(dir);
+    let r = tb_report::write_report(dir).map_err(runtime_error)?;
     Ok(r.html.display().to_string())
+}
+
+/// The presets compiled in (the repository's experiments/, without `.toml`).
+#[pyfunction]
+fn presets() -> Vec<&'static str> {
+    tb_bench::presets::names()
+}
+
+/// The text of preset `name`, or `None`.
+#[pyfunction]
+fn preset_text(name: &str) -> Option<&'static str> {
+    tb_bench::presets::text(name)
+}
+
+/// Trains the built-in algorithms' phases of `spec` (a file or a preset) into `out` at
+/// `scale`, as `transfer-bench run` does (resuming what is unfinished), then writes the report;
+/// returns the counts as JSON. The GIL is released while it trains.
+#[pyfunction]
+#[pyo3(signature = (spec, out, scale=1.0, jobs=1, force=false))]
+fn run_spec(
+    py: Python<'_>,
+    spec: &str,
+    out: &str,
+    scale: f64,
+    jobs: usize,
+    force: bool,
+) -> PyResult<String> {
+    use tb_bench::runner;
+    let (parsed, text) =
+        tb_bench::presets::read_spec(std::path::Path::new(spec)).map_err(value_error)?;
+    let compiled = tb_bench::plan::compile(&parsed, scale).map_err(value_error)?;
+    let out_dir = std::path::PathBuf::from(out);
+    let s = py
+        .detach(|| -> Result<runner::RunSummary, tb_bench::BenchError> {
+            let store = tb_results::Store::new(&out_dir);
+            let _lock = runner::lock(&out_dir, None)?;
+            runner::prepare(&store, &compiled.plan, &text, force, None)?;
+            let phases = compiled.plan.nodes.len().max(1);
+            let opts = runner::RunOptions {
+                jobs: jobs.clamp(1, phases),
+                progress: false,
+                stop: Default::default(),
+                only: None,
+            };
+            runner::run(&compiled, &store, &opts)
+        })
+        .map_err(runtime_error)?;
+    let failed: Vec<String> = s.failed.iter().map(|(n, e)| format!("{n}: {e}")).collect();
+    let v = serde_json::json!({
+        "done": s.done, "diverged": s.diverged, "blocked": s.blocked, "failed": failed,
+        "unfinished": s.unfinished, "external": s.external, "wall_s": s.wall_s,
+    });
+    Ok(v.to_string())
 }
 
 #[pymodule]
@@ -500,6 +555,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_report, m)?)?;
     m.add_function(wrap_pyfunction!(evals_json, m)?)?;
     m.add_function(wrap_pyfunction!(max_episode_steps, m)?)?;
+    m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(preset_text, m)?)?;
+    m.add_function(wrap_pyfunction!(run_spec, m)?)?;
     m.add("ENV_IDS", env_ids())?;
     Ok(())
 }

@@ -46,5 +46,15 @@ def test_external_algorithms_join_the_plan_and_the_cli_compiles_the_same(tmp_pat
     assert json.loads(out.stdout) == mine.raw
     with pytest.raises(ValueError, match="built-in algorithm"):
         tb.load_plan(spec, external=["td3"])
-    with pytest.raises(ValueError, match="no such file|cannot|No such"):
+    with pytest.raises(ValueError, match="missing.toml: no such spec file, nor a preset; presets: "):
         tb.load_plan(tmp_path / "missing.toml")
+
+
+def test_the_presets_ship_in_the_package_and_compile_as_their_files():
+    assert {"paper/fig4a", "paper/fig2a-10seeds", "pybullet/fig4a", "suite/dynamics"} <= set(tb.presets())
+    from_file = tb.load_plan(ROOT / "experiments" / "paper" / "fig4a.toml", scale=0.1)
+    from_preset = tb.load_plan("paper/fig4a", scale=0.1)
+    assert from_preset.raw == from_file.raw
+    assert tb.preset_text("paper/fig4a") == (ROOT / "experiments" / "paper" / "fig4a.toml").read_text()
+    with pytest.raises(ValueError, match="no preset 'paper/fig9'; presets: "):
+        tb.preset_text("paper/fig9")

@@ -31,7 +31,7 @@ from ._agents import DDPG, SAC, TD3, copy_layers, load_agent  # noqa: E402
 from ._env import TransferBenchEnv, envs, make, register_envs  # noqa: E402
 from ._evaluate import evaluate  # noqa: E402
 from ._plan import Node, Phase, Plan, Run, Transfer, load_plan  # noqa: E402
-from ._results import load_evals, load_metrics, report  # noqa: E402
+from ._results import load_evals, load_metrics, preset_text, presets, report, run  # noqa: E402
 from ._recorder import Recorder  # noqa: E402
 
 ENV_IDS: list[str] = list(_native.ENV_IDS)
@@ -59,5 +59,8 @@ __all__ = [
     "load_metrics",
     "load_plan",
     "make",
+    "preset_text",
+    "presets",
     "report",
+    "run",
 ]

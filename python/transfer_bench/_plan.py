@@ -165,7 +165,8 @@ class Plan:
 
 
 def load_plan(spec: str | os.PathLike[str], scale: float = 1.0, external: list[str] | None = None) -> Plan:
-    """Compiles spec file ``spec`` at ``scale`` exactly as ``transfer-bench run --scale`` does.
+    """Compiles spec file ``spec`` (or a preset name such as ``"paper/fig4a"``, see
+    ``presets()``) at ``scale`` exactly as ``transfer-bench run --scale`` does.
 
     ``external`` names your own algorithms (e.g. ``["my_sac"]``): the plan then holds their
     runs beside the built-in ones (as if the spec had ``external_algorithms = [...]``), and a

@@ -6,6 +6,7 @@ import json
 import os
 from typing import Any
 
+from . import _native
 from ._native import evals_json, write_report
 
 
@@ -44,3 +45,33 @@ def load_metrics(dir: str | os.PathLike[str]) -> Any:
     if not os.path.exists(path):
         report(dir)
     return pd.read_csv(path)
+
+
+def presets() -> list[str]:
+    """The spec presets shipped in the package (the repository's experiments/ folder): the
+    paper's figures (``paper/fig4a``, ``paper/fig2a-10seeds``, ...), their PyBullet versions
+    (``pybullet/...``), the detection and suite specs. ``load_plan`` and ``run`` take these
+    names where they take a spec file."""
+    return list(_native.presets())
+
+
+def preset_text(name: str) -> str:
+    """The TOML text of preset ``name`` (see ``presets()``), e.g. to write and edit a copy."""
+    text = _native.preset_text(name)
+    if text is None:
+        raise ValueError(f"no preset {name!r}; presets: {', '.join(presets())}")
+    return text
+
+
+def run(spec: str | os.PathLike[str], out: str | os.PathLike[str], scale: float = 1.0,
+        jobs: int = 1, force: bool = False) -> dict[str, Any]:
+    """Trains the built-in algorithms (TD3, DDPG, SAC) of ``spec`` (a spec file, e.g. the
+    ``spec.toml`` a ``Recorder`` wrote, or a preset name) into results folder ``out`` at
+    ``scale``, exactly as ``transfer-bench run SPEC --out OUT --scale SCALE --jobs JOBS`` does:
+    finished phases are skipped, unfinished ones resume from their checkpoint, phases of
+    external algorithms are left to you. Then writes the report. Returns the counts (done,
+    diverged, blocked, failed, unfinished, external, wall_s). No binary is needed: the
+    runner is in the package."""
+    counts = json.loads(_native.run_spec(os.fspath(spec), os.fspath(out), float(scale), int(jobs), bool(force)))
+    write_report(os.fspath(out))
+    return counts

@@ -32,6 +32,7 @@ pub mod estimate;
 pub mod limits;
 pub mod node;
 pub mod plan;
+pub mod presets;
 mod progress;
 pub mod runner;
 pub mod saved;

@@ -417,12 +417,16 @@ impl Spec {
     /// Reads and validates a spec file.
     pub fn from_file(path: &Path) -> Result<Self, BenchError> {
         let text = std::fs::read_to_string(path).map_err(|e| BenchError::io(path, e))?;
-        Self::parse(&text).map_err(|problems| {
-            let list: Vec<String> =
-                problems.iter().map(|p| format!("  {}:{p}", path.display())).collect();
+        Self::parse_named(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates spec text from `label` (a file, a preset), every problem named
+    /// `label:line: message`.
+    pub fn parse_named(text: &str, label: &str) -> Result<Self, BenchError> {
+        Self::parse(text).map_err(|problems| {
+            let list: Vec<String> = problems.iter().map(|p| format!("  {label}:{p}")).collect();
             BenchError::invalid(format!(
-                "{} has {} problem(s):\n{}",
-                path.display(),
+                "{label} has {} problem(s):\n{}",
                 problems.len(),
                 list.join("\n")
             ))

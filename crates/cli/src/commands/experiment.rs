@@ -4,12 +4,11 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
-use anyhow::{bail, Context};
+use anyhow::bail;
 use tb_bench::estimate::{fmt_duration, wall_seconds};
 use tb_bench::plan::{self, Compiled};
 use tb_bench::runner::{self, RunOptions};
 use tb_bench::shard::{self, Shard};
-use tb_bench::spec::Spec;
 use tb_results::{Plan, Status, Store};
 
 use super::signals::stop_flag;
@@ -201,9 +200,7 @@ fn same_file_in(path: &Path, dir: &Path, names: &[&str]) -> bool {
 }
 
 pub fn load_plan(spec: &Path, scale: f64) -> anyhow::Result<(Compiled, String)> {
-    let text = std::fs::read_to_string(spec)
-        .with_context(|| format!("cannot read spec {}", spec.display()))?;
-    let spec = Spec::from_file(spec)?;
+    let (spec, text) = tb_bench::presets::read_spec(spec)?;
     let compiled = plan::compile(&spec, scale)?;
     for w in compiled.warnings() {
         eprintln!("warning: {w}");
