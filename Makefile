@@ -2,7 +2,7 @@
 # Each target does the set-up it needs first (scripts/setup.sh is idempotent).
 CARGO ?= cargo
 
-.PHONY: setup demo test test-slurm test-python python bench lint gym-venv pybullet
+.PHONY: test-sb3 setup demo test test-slurm test-python python bench lint gym-venv pybullet
 
 setup:
 	@bash scripts/setup.sh
@@ -35,6 +35,13 @@ test-python: python
 	$(CARGO) build --release -p transfer-bench
 	cd python/tests && ../.venv/bin/python -m pytest -q -p no:cacheprovider
 	bash tools/check_wheel.sh $(WHEEL_DIR)
+
+# The Stable-Baselines3 integration with the real package, in its own cached venv (torch is
+# ~5 GB; tools/make_sb3_venv.sh keeps it outside the clone, keyed by its requirements).
+test-sb3: python
+	venv=$$(bash tools/make_sb3_venv.sh | tail -1) && \
+	$$venv/bin/pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/transfer_bench-*.whl && \
+	cd python/tests_sb3 && $$venv/bin/python -m pytest -q -p no:cacheprovider
 
 # The sweep on a real single-node Slurm (installs and starts it: scripts/slurm-up.sh).
 test-slurm: setup

@@ -1,0 +1,1 @@
+"""Other RL libraries through the benchmark's procedures: ``sb3`` (Stable-Baselines3)."""
