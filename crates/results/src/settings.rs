@@ -123,6 +123,10 @@ pub struct MetricsConfig {
     /// Width and height of one panel of a clip, in pixels.
     #[serde(skip_serializing_if = "is_default_video_size")]
     pub video_size: u32,
+    /// A Weights & Biases project: `transfer-bench report` (and `run`) logs every done run
+    /// there, through Python (docs/python.md, "W&B").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wandb: Option<String>,
 }
 
 /// Default of [`MetricsConfig::video_seconds`].
@@ -156,6 +160,7 @@ impl Default for MetricsConfig {
             videos: false,
             video_seconds: VIDEO_SECONDS,
             video_size: VIDEO_SIZE,
+            wandb: None,
         }
     }
 }
@@ -191,6 +196,9 @@ impl MetricsConfig {
         if !(self.video_seconds > 0.0 && self.video_seconds <= 600.0) {
             p.push(format!("video_seconds must be in (0, 600], got {}", self.video_seconds));
         }
+        if self.wandb.as_deref().is_some_and(|p| p.trim().is_empty() || p.contains('/')) {
+            p.push("wandb must be a W&B project name (no `/`; the entity comes from your W&B settings)".into());
+        }
         if !(16..=480).contains(&self.video_size) {
             p.push(format!("video_size must be 16 to 480 pixels, got {}", self.video_size));
         }
@@ -208,7 +216,7 @@ pub const MAX_EVAL_EPISODES: usize = 10_000;
 pub const LOOP_FIELDS: &str = "eval_every, eval_episodes, updates (per_step | episode_end), checkpoint_every, eval_seed_offset, log_every, tensorboard";
 
 /// The field names of [`MetricsConfig`], for error messages.
-pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_evals, videos, video_seconds, video_size";
+pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_evals, videos, video_seconds, video_size, wandb";
 
 #[cfg(test)]
 mod tests {

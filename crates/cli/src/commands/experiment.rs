@@ -65,6 +65,10 @@ pub struct RunArgs {
     /// JOB_COMPLETION_INDEX; Slurm's array count is read from SLURM_ARRAY_TASK_COUNT).
     #[arg(long, value_name = "N", conflicts_with = "shard", value_parser = at_least_one)]
     shards: Option<usize>,
+    /// Also log every done run to this Weights & Biases project once the report is written
+    /// (as the spec's `[report] wandb`; through Python: docs/python.md, "W&B").
+    #[arg(long, value_name = "PROJECT")]
+    wandb: Option<String>,
 }
 
 /// Print the runs and phases of a spec, the training steps and a wall-time estimate.
@@ -118,6 +122,9 @@ pub struct ReportArgs {
     /// Report even if some finished phases' results are damaged (their runs count as not done).
     #[arg(long)]
     allow_damaged: bool,
+    /// Also log every done run to this Weights & Biases project (as the spec's `[report] wandb`).
+    #[arg(long, value_name = "PROJECT")]
+    wandb: Option<String>,
 }
 
 /// Draws the report's clips when the spec asks for them (`[report] videos = true`); a
@@ -136,11 +143,41 @@ fn clips(dir: &Path) {
     }
 }
 
+/// Logs the folder's done runs to W&B when a project is named (here or in the spec), through
+/// Python's `transfer_bench.integrations.wandb`; a failure is said, not fatal.
+fn wandb(dir: &Path, project: Option<&str>) {
+    let spec_project = Store::new(dir).plan().ok().and_then(|p| p.report.wandb);
+    let Some(project) = project.map(str::to_string).or(spec_project) else { return };
+    let python = std::env::var("TRANSFER_BENCH_WANDB_PYTHON").unwrap_or_else(|_| "python3".into());
+    let out = std::process::Command::new(&python)
+        .args(["-m", "transfer_bench.integrations.wandb"])
+        .arg(dir)
+        .args(["--project", &project])
+        .output();
+    match out {
+        Ok(o) if o.status.success() => eprint!("{}", String::from_utf8_lossy(&o.stdout)),
+        Ok(o) => {
+            let err = String::from_utf8_lossy(&o.stderr);
+            let tail: Vec<&str> = err.lines().rev().take(3).collect();
+            eprintln!(
+                "could not log to W&B with {python} ({}): {}\nW&B logging needs a Python with transfer_bench and wandb (pip install transfer_bench-*.whl wandb); set TRANSFER_BENCH_WANDB_PYTHON to it, then rerun `transfer-bench report {} --wandb {project}`",
+                o.status,
+                tail.into_iter().rev().collect::<Vec<_>>().join(" | "),
+                dir.display()
+            );
+        }
+        Err(e) => eprintln!(
+            "could not log to W&B: cannot start {python} ({e}); set TRANSFER_BENCH_WANDB_PYTHON to a Python with transfer_bench and wandb"
+        ),
+    }
+}
+
 pub fn report(a: ReportArgs) -> anyhow::Result<()> {
     warn_unknown_nodes(&Store::new(&a.dir))?;
     clips(&a.dir);
     let r = tb_report::write_report_with(&a.dir, a.allow_damaged)?;
     eprintln!("report of {} runs ({} not done): {}", r.runs, r.unfinished, r.html.display());
+    wandb(&a.dir, a.wandb.as_deref());
     Ok(())
 }
 
@@ -218,15 +255,27 @@ pub fn default_out(plan: &Plan) -> PathBuf {
 
 /// Runs a plan (or one shard of it) into `out`, printing a summary; the error lists failed
 /// phases. Exits with [`EXIT_UNFINISHED`] when a signal stopped it before the end.
+/// How `execute` runs a plan.
+pub struct Execution<'a> {
+    /// Parallel jobs.
+    pub jobs: usize,
+    /// Run even if the folder holds results of another spec.
+    pub force: bool,
+    /// Progress bars.
+    pub progress: bool,
+    /// Only this shard.
+    pub shard: Option<Shard>,
+    /// Log the done runs to this W&B project after the report.
+    pub wandb: Option<&'a str>,
+}
+
 pub fn execute(
     compiled: &Compiled,
     spec_text: &str,
     out: &Path,
-    jobs: usize,
-    force: bool,
-    progress: bool,
-    shard: Option<Shard>,
+    how: &Execution,
 ) -> anyhow::Result<()> {
+    let Execution { jobs, force, progress, shard, wandb: wandb_project } = *how;
     let plan = &compiled.plan;
     let store = Store::new(out);
     let only = shard.map(|s| shard::work(plan, s).nodes);
@@ -278,6 +327,7 @@ pub fn execute(
             Ok(r) => eprintln!("report: {}", r.html.display()),
             Err(e) => eprintln!("could not write the report: {e}"),
         }
+        wandb(out, wandb_project);
     } else {
         eprintln!(
             "other shards are not done: `transfer-bench report {}` once they are",
@@ -326,7 +376,9 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let (compiled, text) = load_plan(&a.spec, a.scale)?;
     let out = a.out.unwrap_or_else(|| default_out(&compiled.plan));
     let jobs = a.jobs.unwrap_or_else(default_jobs);
-    execute(&compiled, &text, &out, jobs, a.force, !a.quiet, shard)
+    let how =
+        Execution { jobs, force: a.force, progress: !a.quiet, shard, wandb: a.wandb.as_deref() };
+    execute(&compiled, &text, &out, &how)
 }
 
 /// Prints how `plan` splits into `n` shards, estimated on a machine `speed` times the

@@ -10,7 +10,7 @@ use tb_bench::settings::Settings;
 use tb_bench::spec::{EnvRef, Experiment, ExperimentKind, Spec};
 use tb_results::{Plan, Store};
 
-use super::experiment::execute;
+use super::experiment::{execute, Execution};
 use super::rollout::parse_changes;
 
 /// Train one agent (any registered algorithm, see `transfer-bench algos`) on one env, with a progress bar; writes DIR/evals.csv and checkpoints.
@@ -167,7 +167,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if !a.force {
         refuse_other_settings(&Store::new(&a.out), &compiled.plan)?;
     }
-    execute(&compiled, &spec_text(&a, &settings), &a.out, 1, a.force, !a.quiet, None)?;
+    let how = Execution { jobs: 1, force: a.force, progress: !a.quiet, shard: None, wandb: None };
+    execute(&compiled, &spec_text(&a, &settings), &a.out, &how)?;
     let store = Store::new(&a.out);
     let run = &compiled.plan.runs[0];
     let rows = store.run_rows(run)?;
