@@ -39,7 +39,7 @@ test-python: python
 # The Stable-Baselines3 integration with the real package, in its own cached venv (torch is
 # ~5 GB; tools/make_sb3_venv.sh keeps it outside the clone, keyed by its requirements).
 test-sb3: python
-	venv=$$(bash tools/make_sb3_venv.sh | tail -1) && \
+	venv=$$(bash tools/make_sb3_venv.sh) && test -n "$$venv" && \
 	$$venv/bin/pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/transfer_bench-*.whl && \
 	cd python/tests_sb3 && $$venv/bin/python -m pytest -q -p no:cacheprovider
 

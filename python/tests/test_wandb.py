@@ -90,7 +90,9 @@ def test_every_done_run_is_logged_once_with_the_tensorboard_scalars(folder, monk
         assert got["train/critic_loss"] == pytest.approx(float(row["critic_loss"]))
         assert got["train/steps_per_s"] == pytest.approx(float(row["steps_per_s"]))
     assert sorted(steps) == sorted({0, 200, 400, 600} | {int(r["global_step"]) for r in train})
-    # Logged once: the same folder again logs nothing.
+    # Logged once: the same folder again logs nothing there; another project or mode, again.
+    assert tb_wandb.log_folder(folder, "tb-test", mode="offline") == []
+    assert tb_wandb.log_folder(folder, "tb-other", mode="offline") == ["train.baseline.td3.s0"]
     assert tb_wandb.log_folder(folder, "tb-test", mode="offline") == []
 
 

@@ -87,7 +87,8 @@ def test_paper_kwargs_are_the_plans_td3_settings():
     assert kw["policy_kwargs"] == {"net_arch": [400, 300]} and kw["batch_size"] == 100
     assert (kw["learning_rate"], kw["tau"], kw["gamma"], kw["learning_starts"]) == (1e-3, 0.005, 0.99, 1000)
     assert (kw["policy_delay"], kw["target_policy_noise"], kw["target_noise_clip"]) == (2, 0.2, 0.5)
-    assert np.allclose(kw["action_noise"]._sigma, [0.1 * 3.0])  # 0.1 of InvertedPendulum's max action 3
+    # SB3 adds it in its [-1, 1] action space: 0.1 there is 0.1 of the max action.
+    assert np.allclose(kw["action_noise"]._sigma, [0.1])
     with pytest.raises(ValueError, match="no sac runs"):
         sb3.paper_kwargs(plan, "sac", tb.make("InvertedPendulum-v5"))
 

@@ -67,10 +67,11 @@ def run(spec: str | os.PathLike[str], out: str | os.PathLike[str], scale: float 
         jobs: int = 1, force: bool = False) -> dict[str, Any]:
     """Trains the built-in algorithms (TD3, DDPG, SAC) of ``spec`` (a spec file, e.g. the
     ``spec.toml`` a ``Recorder`` wrote, or a preset name) into results folder ``out`` at
-    ``scale``, exactly as ``transfer-bench run SPEC --out OUT --scale SCALE --jobs JOBS`` does:
+    ``scale``, as ``transfer-bench run SPEC --out OUT --scale SCALE --jobs JOBS`` does:
     finished phases are skipped, unfinished ones resume from their checkpoint, phases of
     external algorithms are left to you. Then writes the report. Returns the counts (done,
-    diverged, blocked, failed, unfinished, external, wall_s). No binary is needed: the
+    diverged, blocked, failed with their errors, unfinished, external, wall_s) where the CLI
+    would exit non-zero on a failure: check ``counts["failed"]``. No binary is needed: the
     runner is in the package."""
     counts = json.loads(_native.run_spec(os.fspath(spec), os.fspath(out), float(scale), int(jobs), bool(force)))
     write_report(os.fspath(out))

@@ -40,17 +40,33 @@ pub fn write_clips(dir: &Path) -> Result<ClipsWritten, BenchError> {
     let old = ClipIndex::read(dir);
     let mut index = ClipIndex::default();
     let mut written = ClipsWritten::default();
-    for run in chosen(&plan.runs) {
+    let mut done = Vec::new();
+    for r in &plan.runs {
+        if store.run_status(r)?.0 == Status::Done {
+            done.push(r.clone());
+        }
+    }
+    let done = chosen(&done);
+    for lowest in chosen(&plan.runs) {
+        // The lowest seed among the done runs of this experiment, condition and algorithm.
+        let same = |r: &&RunPlan| {
+            (&r.experiment, &r.condition, &r.algo)
+                == (&lowest.experiment, &lowest.condition, &lowest.algo)
+        };
+        let Some(run) = done.iter().copied().find(same) else {
+            let status = store.run_status(lowest)?.0;
+            index.skipped.push(Skipped {
+                run: lowest.id.clone(),
+                experiment: lowest.experiment.clone(),
+                reason: format!("none of its seeds is done (seed {} is {status})", lowest.seed),
+            });
+            continue;
+        };
         let skip = |reason: String| Skipped {
             run: run.id.clone(),
             experiment: run.experiment.clone(),
             reason,
         };
-        let status = store.run_status(run)?.0;
-        if status != Status::Done {
-            index.skipped.push(skip(format!("the run is {status}")));
-            continue;
-        }
         let phases: Result<Vec<SavedPhase>, BenchError> =
             run.phases.iter().map(|p| find(dir, Some(&run.id), Some(&p.name))).collect();
         let phases = match phases {

@@ -95,7 +95,7 @@ pub struct PanelSummary {
 pub struct ClipSummary {
     /// Frames in the file.
     pub frames: usize,
-    /// Seconds between frames.
+    /// Seconds between frames as the file plays them (a GIF's are whole centiseconds).
     pub frame_seconds: f64,
     /// Per panel, in order.
     pub panels: Vec<PanelSummary>,
@@ -169,6 +169,7 @@ pub fn record(
     let (w, h) = (opts.width * panels.len() as u32, opts.height);
     let tmp = tb_util::fs::temp_beside(out);
     let mut writer = Writer::new(format, &tmp, w, h, period)?;
+    let frame_seconds = writer.frame_seconds(period);
     let mut frames = 0;
     let result = (|| loop {
         for ((p, r), s) in panels.iter_mut().zip(&mut renderers).zip(&mut playing) {
@@ -180,25 +181,30 @@ pub fn record(
         let tiles: Vec<&Frame> = playing.iter().filter_map(|s| s.last.as_ref()).collect();
         writer.push(&tile(&tiles))?;
         frames += 1;
-        if playing.iter().all(|s| s.done) || opts.max_frames.is_some_and(|m| frames >= m) {
+        if opts.max_frames.is_some_and(|m| frames >= m) {
             return Ok(());
         }
         for ((p, s), k) in panels.iter_mut().zip(&mut playing).zip(&steps) {
             advance(p.agent.as_mut(), p.env.as_mut(), s, *k, opts.episodes)?;
         }
-    })();
-    match result.and_then(|()| writer.finish()) {
-        Ok(()) => std::fs::rename(&tmp, out).map_err(|e| io_err(out, e))?,
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e);
+        // Every panel has shown its last episode's last frame.
+        if playing.iter().all(|s| s.done) {
+            return Ok(());
         }
+    })();
+    let written = match result {
+        Ok(()) => writer.finish(),
+        Err(e) => {
+            writer.abandon();
+            Err(e)
+        }
+    };
+    if let Err(e) = written.and_then(|()| std::fs::rename(&tmp, out).map_err(|e| io_err(out, e))) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
     }
-    Ok(ClipSummary {
-        frames,
-        frame_seconds: period,
-        panels: playing.into_iter().map(|s| s.summary).collect(),
-    })
+    let panels = playing.into_iter().map(|s| s.summary).collect();
+    Ok(ClipSummary { frames, frame_seconds, panels })
 }
 
 fn caption(opts: &ClipOptions, s: &Playing) -> String {
@@ -297,7 +303,8 @@ impl Writer {
                 let child = Command::new("ffmpeg")
                     .args(["-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24"])
                     .args(["-s", &format!("{w}x{h}"), "-framerate", &format!("{}", 1.0 / period)])
-                    .args(["-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p"])
+                    .args(["-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264"])
+                    .args(["-pix_fmt", "yuv420p"])
                     .args(["-f", "mp4"])
                     .arg(path)
                     .stdin(Stdio::piped())
@@ -329,8 +336,36 @@ impl Writer {
             }
             Self::Mp4 { child, path } => {
                 let stdin = child.stdin.as_mut().expect("piped");
-                stdin.write_all(&frame.rgb).map_err(|e| io_err(path, format!("ffmpeg: {e}")))
+                if let Err(e) = stdin.write_all(&frame.rgb) {
+                    // ffmpeg ended early: its own words say why.
+                    drop(child.stdin.take());
+                    let mut err = String::new();
+                    if let Some(mut s) = child.stderr.take() {
+                        let _ = std::io::Read::read_to_string(&mut s, &mut err);
+                    }
+                    let _ = child.wait();
+                    return Err(io_err(path, format!("ffmpeg: {e}: {}", err.trim())));
+                }
+                Ok(())
             }
+        }
+    }
+
+    /// The seconds between frames the file will play: a GIF's delay is whole centiseconds.
+    fn frame_seconds(&self, period: f64) -> f64 {
+        match self {
+            Self::Gif { delay, .. } => f64::from(*delay) / 100.0,
+            Self::Mp4 { .. } => period,
+        }
+    }
+
+    /// Stops writing after an error: ffmpeg is killed and waited for, so that it writes
+    /// nothing after the temp file is removed.
+    fn abandon(self) {
+        if let Self::Mp4 { mut child, .. } = self {
+            drop(child.stdin.take());
+            let _ = child.kill();
+            let _ = child.wait();
         }
     }
 

@@ -114,7 +114,7 @@ pub struct MetricsConfig {
     #[serde(default, skip_serializing, rename = "stuck_tolerance")]
     pub legacy_stuck_tolerance: Option<f64>,
     /// Clips of the policies in the report, rendered from the runs' checkpoints by
-    /// `transfer-bench report` (docs/video.md). Off: plan.json then reads as before.
+    /// `transfer-bench report` (docs/spec.md, "Watching what was trained"). Off: plan.json then reads as before.
     #[serde(skip_serializing_if = "is_false")]
     pub videos: bool,
     /// Seconds per clip (at most).

@@ -118,7 +118,6 @@ def paper_kwargs(plan: tb.Plan, algorithm: str, env: Any) -> dict[str, Any]:
     if cfg["actor_lr"] != cfg["critic_lr"]:
         raise ValueError(f"{algorithm}: actor_lr {cfg['actor_lr']} and critic_lr {cfg['critic_lr']} differ; SB3 has one learning_rate")
     act = env.action_space.shape[0]
-    high = float(np.max(env.action_space.high))
     kw: dict[str, Any] = {
         "policy_kwargs": {"net_arch": list(cfg["hidden"])},
         "learning_rate": cfg["actor_lr"],
@@ -126,7 +125,9 @@ def paper_kwargs(plan: tb.Plan, algorithm: str, env: Any) -> dict[str, Any]:
         "tau": cfg["tau"],
         "gamma": cfg["gamma"],
         "learning_starts": cfg["start_steps"],
-        "action_noise": NormalActionNoise(np.zeros(act), np.full(act, cfg["expl_noise"] * high)),
+        # SB3 adds the noise in its rescaled [-1, 1] action space: expl_noise there is
+        # expl_noise * max_action in the env's units, as the Rust agents draw it.
+        "action_noise": NormalActionNoise(np.zeros(act), np.full(act, cfg["expl_noise"])),
         "train_freq": 1,
         "gradient_steps": 1,
         "device": "cpu",
@@ -157,23 +158,24 @@ def _children(plan: tb.Plan, node: tb.Node) -> list[tb.Node]:
 
 def train_node(rec: tb.Recorder, node: tb.Node, make_model: Callable[[Any, int], BaseAlgorithm]) -> None:
     """Trains one node: a fresh model from ``make_model(env, seed)``, given its parent's layers
-    (or, for a node that continues its parent without a transfer, the parent model and buffer
-    themselves), evaluated at ``rec.plan.eval_steps(node)``, saved for its children."""
+    through the node's transfer (buffer kept when it says so), evaluated at
+    ``rec.plan.eval_steps(node)``, saved for its children. Nodes watched by a change detector
+    (``detect_change``) are refused: the integration runs no detector."""
+    raw = next(n for n in rec.plan.raw["nodes"] if n["id"] == node.id)
+    if raw.get("watch") is not None:
+        raise ValueError(f"node {node.id} is watched by a change detector (detect_change): the SB3 integration does not run detectors; use a dynamics_change or multi_task spec")
     env = tb.make(node.env_id, changes=node.changes)
     model = make_model(env, node.seed)
-    if node.parent is not None:
+    if node.parent is not None and node.transfer is not None:
+        # A node with a parent and no transfer starts from scratch, as the runner's does.
         parent_dir = rec.node_dir(node.parent)
         t = node.transfer
-        if t is None:  # continue the parent (a watched node): its model and buffer
-            model = type(model).load(os.path.join(parent_dir, MODEL_FILE), env=env, device="cpu")
+        if t.optimizer != "reset":
+            raise ValueError(f"node {node.id}: optimizer = {t.optimizer!r}; the SB3 integration resets the optimizer (a fresh model), so use optimizer = \"reset\"")
+        parent = type(model).load(os.path.join(parent_dir, MODEL_FILE), device="cpu")
+        copy_layers(parent, model, t.layers, t.targets)
+        if t.buffer == "keep":
             model.load_replay_buffer(os.path.join(parent_dir, BUFFER_FILE))
-        else:
-            if t.optimizer != "reset":
-                raise ValueError(f"node {node.id}: optimizer = {t.optimizer!r}; the SB3 integration resets the optimizer (a fresh model), so use optimizer = \"reset\"")
-            parent = type(model).load(os.path.join(parent_dir, MODEL_FILE), device="cpu")
-            copy_layers(parent, model, t.layers, t.targets)
-            if t.buffer == "keep":
-                model.load_replay_buffer(os.path.join(parent_dir, BUFFER_FILE))
     evals = set(rec.plan.eval_steps(node))
 
     def act(obs: np.ndarray) -> np.ndarray:
@@ -184,7 +186,7 @@ def train_node(rec: tb.Recorder, node: tb.Node, make_model: Callable[[Any, int],
         model.learn(total_timesteps=node.steps, callback=_Evaluations(n, evals - {0}, act), reset_num_timesteps=True, progress_bar=False)
         model.save(os.path.join(n.dir, MODEL_FILE))
         kids = _children(rec.plan, node)
-        if any(c.transfer is None or c.transfer.buffer == "keep" for c in kids):
+        if any(c.transfer is not None and c.transfer.buffer == "keep" for c in kids):
             model.save_replay_buffer(os.path.join(n.dir, BUFFER_FILE))
     env.close()
 

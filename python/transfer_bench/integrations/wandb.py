@@ -5,8 +5,8 @@ The same scalars as the folder's TensorBoard events (``runs/<run>/tensorboard``)
 q_mean, steps_per_s, ...), on the run's step axis (earlier phases included), one W&B run per
 results run, named by its id, grouped by its experiment, with the run's manifest as config
 (algorithm, seed, condition, agent config, loop). Each run is logged once it is done, and once
-only: ``runs/<run>/wandb.json`` records what was logged, and a run whose rows are unchanged is
-not logged again::
+per entity, project and mode: ``runs/<run>/wandb.json`` records what was logged where, and a
+run whose rows are unchanged is not logged there again::
 
     from transfer_bench.integrations import wandb as tb_wandb
     tb_wandb.log_folder("results/fig4a", project="fig4a")      # mode="offline" without an account
@@ -86,20 +86,25 @@ def log_folder(dir: str | os.PathLike[str], project: str, *, entity: str | None 
             continue
         digest = _digest(run_dir)
         marker = os.path.join(run_dir, MARKER)
+        # Logged once per (entity, project, mode): offline first, online later still uploads.
+        where = {"entity": entity, "project": project, "mode": mode or os.environ.get("WANDB_MODE") or "online"}
+        done: list[dict[str, Any]] = []
         if os.path.exists(marker):
             with open(marker) as f:
-                old = json.load(f)
-            if old.get("project") == project and old.get("digest") == digest:
-                continue
-        wid = f"{plan['hash'][:8]}-{digest[:8]}"
+                done = json.load(f).get("logged", [])
+        key = {**where, "digest": digest}
+        if any(all(d.get(k) == v for k, v in key.items()) for d in done):
+            continue
+        wid = hashlib.sha256(f"{plan['hash']} {run['id']} {digest} {where}".encode()).hexdigest()[:16]
         w = wandb.init(project=project, entity=entity, mode=mode, id=wid, name=run["id"], group=run["experiment"],
                        job_type=run["condition"], config=manifest, dir=dir, reinit="create_new")
         for step, values in scalars(run_dir):
             w.log(values, step=step)
         w.finish()
+        done = [d for d in done if {k: d.get(k) for k in where} != where] + [{**where, "digest": digest, "id": wid}]
         tmp = marker + ".tmp"
         with open(tmp, "w") as f:
-            json.dump({"project": project, "id": wid, "digest": digest, "mode": mode}, f)
+            json.dump({"logged": done}, f)
         os.replace(tmp, marker)
         logged.append(run["id"])
     if logged:

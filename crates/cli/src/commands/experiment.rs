@@ -237,6 +237,9 @@ fn same_file_in(path: &Path, dir: &Path, names: &[&str]) -> bool {
 }
 
 pub fn load_plan(spec: &Path, scale: f64) -> anyhow::Result<(Compiled, String)> {
+    if !spec.exists() && tb_bench::presets::text(&spec.to_string_lossy()).is_some() {
+        eprintln!("note: {} is not a file here: the built-in preset of that name", spec.display());
+    }
     let (spec, text) = tb_bench::presets::read_spec(spec)?;
     let compiled = plan::compile(&spec, scale)?;
     for w in compiled.warnings() {

@@ -83,7 +83,11 @@ impl Renderer {
         let model = sim.model();
         let global = &model.ffi().vis.global;
         let (max_w, max_h) = (global.offwidth as u32, global.offheight as u32);
-        if width > max_w || height > max_h || width == 0 || height == 0 {
+        if width == 0 || height == 0 {
+            let msg = format!("a {width}x{height} frame: give a width and height of at least 1");
+            return Err(RenderError::Gl(msg));
+        }
+        if width > max_w || height > max_h {
             return Err(RenderError::TooLarge { env: id, width, height, max_w, max_h });
         }
         let gl = osmesa::Context::new(width as i32, height as i32)?;
@@ -127,10 +131,8 @@ impl Renderer {
         self.scene.render(&self.viewport, &self.context);
         if !caption.is_empty() {
             // MuJoCo's fonts hold printable ASCII only.
-            let text: String = caption
-                .chars()
-                .map(|c| if c.is_ascii() && c != '\x7f' { c } else { '?' })
-                .collect();
+            let keep = |c: char| c == '\n' || (c.is_ascii() && !c.is_ascii_control());
+            let text: String = caption.chars().map(|c| if keep(c) { c } else { '?' }).collect();
             let (font, pos) = (MjtFont::mjFONT_NORMAL, MjtGridPos::mjGRID_TOPLEFT);
             self.context.overlay(font, pos, self.viewport, &text, None);
         }
