@@ -26,20 +26,8 @@ evaluation seed, so the defaults reproduce the run's last recorded evaluation wh
 is its eval_episodes. Checkpoints are kept in results folders made here; the committed
 reproduction/ folders hold none (train one with `transfer-bench train`).")]
 pub struct Args {
-    /// A results folder, or a checkpoint folder.
-    path: PathBuf,
-    /// The run of a results folder (`transfer-bench status DIR` lists them).
-    #[arg(long)]
-    run: Option<String>,
-    /// The phase of the run (default: its last).
-    #[arg(long)]
-    phase: Option<String>,
-    /// Env id (default: the phase's env).
-    #[arg(long)]
-    env: Option<String>,
-    /// A dynamics change (repeatable; replaces the phase's changes).
-    #[arg(long = "change", value_name = "C")]
-    changes: Vec<String>,
+    #[command(flatten)]
+    policy: PolicyArgs,
     /// Episodes.
     #[arg(long, default_value_t = 10)]
     episodes: usize,
@@ -53,6 +41,34 @@ pub struct Args {
     /// Also write one CSV row per episode (episode, return, length) to FILE.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+}
+
+/// Which policy, and the env it acts in: what `evaluate` and `video` share.
+#[derive(clap::Args)]
+pub(super) struct PolicyArgs {
+    /// A results folder, or a checkpoint folder.
+    pub path: PathBuf,
+    /// The run of a results folder (`transfer-bench status DIR` lists them).
+    #[arg(long)]
+    pub run: Option<String>,
+    /// The phase of the run (default: its last).
+    #[arg(long)]
+    pub phase: Option<String>,
+    /// Env id (default: the phase's env).
+    #[arg(long)]
+    pub env: Option<String>,
+    /// A dynamics change (repeatable; replaces the phase's changes).
+    #[arg(long = "change", value_name = "C")]
+    pub changes: Vec<String>,
+}
+
+impl PolicyArgs {
+    /// The policy's source and its env (checked).
+    pub fn resolve(&self) -> anyhow::Result<(Source, String, Vec<Change>)> {
+        let src = source(&self.path, self.run.as_deref(), self.phase.as_deref())?;
+        let (id, changes) = env_of(&src, self.env.as_deref(), &self.changes)?;
+        Ok((src, id, changes))
+    }
 }
 
 /// Where the policy is, and what the phase it comes from ran on.
@@ -132,8 +148,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if a.episodes == 0 {
         bail!("--episodes 0: evaluate at least one episode");
     }
-    let src = source(&a.path, a.run.as_deref(), a.phase.as_deref())?;
-    let (env_id, changes) = env_of(&src, a.env.as_deref(), &a.changes)?;
+    let (src, env_id, changes) = a.policy.resolve()?;
     let mut agent = load_saved_agent(&src.agent_dir)?;
     let mut env = make(&env_id, &changes)?;
     let (obs, act) = (env.observation_space().dim(), env.action_space().dim());

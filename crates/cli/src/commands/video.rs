@@ -8,7 +8,7 @@ use tb_agents::checkpoint::load_saved_agent;
 use tb_bench::video::{record, ClipOptions, Format, Panel};
 use tb_envs::{make, validate};
 
-use super::evaluate::{env_label, env_of, source};
+use super::evaluate::{env_label, PolicyArgs};
 use super::rollout::parse_changes;
 
 /// Render a checkpoint's policy (no exploration noise) to a GIF or MP4, headless; side by side with other physics.
@@ -25,20 +25,8 @@ that ends first holds its last frame. The caption shows the env, episode, step a
 Needs Mesa's off-screen OpenGL (Debian/Ubuntu: apt-get install libosmesa6); .mp4 also needs
 ffmpeg on PATH. The file is written whole or not at all.")]
 pub struct Args {
-    /// A results folder, or a checkpoint folder.
-    path: PathBuf,
-    /// The run of a results folder.
-    #[arg(long)]
-    run: Option<String>,
-    /// The phase of the run (default: its last).
-    #[arg(long)]
-    phase: Option<String>,
-    /// Env id (default: the phase's env).
-    #[arg(long)]
-    env: Option<String>,
-    /// A dynamics change (repeatable; replaces the phase's changes).
-    #[arg(long = "change", value_name = "C")]
-    changes: Vec<String>,
+    #[command(flatten)]
+    policy: PolicyArgs,
     /// Another panel with these changes (`a;b`, or `none`); repeatable.
     #[arg(long, value_name = "CHANGES")]
     beside: Vec<String>,
@@ -76,8 +64,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if a.seconds.is_some_and(|s| s.is_nan() || s <= 0.0) {
         bail!("--seconds must be positive");
     }
-    let src = source(&a.path, a.run.as_deref(), a.phase.as_deref())?;
-    let (env_id, changes) = env_of(&src, a.env.as_deref(), &a.changes)?;
+    let (src, env_id, changes) = a.policy.resolve()?;
     let mut sets = vec![changes];
     for text in &a.beside {
         let list: Vec<String> = match text.trim() {
