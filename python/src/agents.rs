@@ -137,6 +137,49 @@ impl NativeAgent {
         Ok(Some(stats.critic_loss))
     }
 
+    /// `learn()`'s loop for an env made by `tb.make`, in Rust: `steps` times act (with
+    /// exploration), step `env`, observe and train as `observe` does, and reset the env at an
+    /// episode's end (terminated, the env's truncation, or `elapsed` reaching `max_steps`, the
+    /// time limit's count). Returns the last observation and the time limit's new count. The
+    /// GIL is released throughout.
+    #[allow(clippy::too_many_arguments)]
+    fn learn_native<'py>(
+        &mut self,
+        py: Python<'py>,
+        mut env: PyRefMut<'py, crate::NativeEnv>,
+        obs: PyReadonlyArray1<'py, f64>,
+        steps: u64,
+        elapsed: u64,
+        max_steps: u64,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, u64)> {
+        let mut o = floats(&obs, "the observation", self.agent.obs_dim())?.to_vec();
+        let env = &mut env.env;
+        let Self { agent, buffer, rng, steps: done } = self;
+        let mut elapsed = elapsed;
+        let result = py.detach(|| -> Result<(), String> {
+            for _ in 0..steps {
+                let a = agent.act(&o, *done, rng);
+                let s = env.step(&a).map_err(|e| e.to_string())?;
+                elapsed += 1;
+                buffer.add(&o, &a, s.reward, &s.obs, s.terminated);
+                let trained = *done >= agent.start_steps();
+                *done += 1;
+                if trained {
+                    agent.train(buffer).map_err(|e| e.to_string())?;
+                }
+                if s.terminated || s.truncated || elapsed >= max_steps {
+                    o = env.reset(None).map_err(|e| e.to_string())?;
+                    elapsed = 0;
+                } else {
+                    o = s.obs;
+                }
+            }
+            Ok(())
+        });
+        result.map_err(runtime_error)?;
+        Ok((o.to_pyarray(py), elapsed))
+    }
+
     /// Copies the layers that `layers` selects (the spec's grammar, e.g. "l1,l2") from `src`
     /// into this agent, their target copies too; the Adam state is reset, as a transfer does.
     fn copy_layers_from(&mut self, src: &NativeAgent, layers: &str) -> PyResult<Vec<String>> {

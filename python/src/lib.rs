@@ -37,8 +37,8 @@ fn env_config(id: &str, kwargs_json: &str) -> PyResult<EnvConfig> {
 
 /// One env: a Gymnasium v5 env on MuJoCo 3.17 with dynamics changes applied.
 #[pyclass(module = "transfer_bench._native", unsendable)]
-struct NativeEnv {
-    env: Box<dyn Env>,
+pub(crate) struct NativeEnv {
+    pub(crate) env: Box<dyn Env>,
     config: EnvConfig,
     changes: Vec<Change>,
 }

@@ -106,3 +106,22 @@ def test_a_bad_config_names_the_valid_fields_and_any_gymnasium_env_trains():
     plain = gymnasium.make("Pendulum-v1")
     agent = tb.DDPG(plain, seed=0, **{**SMALL, "start_steps": 50}).learn(120)
     assert agent.num_timesteps == 120 and agent.predict(plain.reset(seed=0)[0])[0].shape == (1,)
+
+
+def test_learn_in_rust_equals_the_python_loop_and_keeps_the_time_limit():
+    # tb.make's env runs learn()'s loop in Rust; under another wrapper (which changes no
+    # number) the same loop runs in Python. Both end with the same policy and episode count.
+    import gymnasium
+
+    from transfer_bench._agents import _native_chain
+
+    fast_env = tb.make("InvertedPendulum-v5")
+    slow_env = gymnasium.wrappers.RecordEpisodeStatistics(tb.make("InvertedPendulum-v5"))
+    assert _native_chain(fast_env) is not None and _native_chain(slow_env) is None
+    cfg = dict(seed=3, hidden=[16, 16], start_steps=100)
+    fast = tb.TD3(fast_env, **cfg).learn(700).learn(650)
+    slow = tb.TD3(slow_env, **cfg).learn(700).learn(650)
+    obs = np.linspace(-0.5, 0.5, 4)
+    assert np.array_equal(fast.predict(obs)[0], slow.predict(obs)[0])
+    assert fast_env._elapsed_steps == slow_env.env._elapsed_steps
+    assert np.array_equal(fast._obs, slow._obs)

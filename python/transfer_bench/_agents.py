@@ -52,6 +52,15 @@ class _Agent:
         if self._obs is None:
             self._obs, _ = self.env.reset(seed=self.seed)
         obs = np.asarray(self._obs, dtype=np.float64)
+        fast = _native_chain(self.env)
+        if fast is not None:
+            # An env of tb.make with Gymnasium's usual wrappers: the same loop, all in Rust.
+            native, limit = fast
+            obs, limit._elapsed_steps = self._native.learn_native(
+                native, obs, int(total_timesteps), int(limit._elapsed_steps), int(limit._max_episode_steps)
+            )
+            self._obs = obs
+            return self
         for _ in range(int(total_timesteps)):
             action = self._native.act(obs)
             next_obs, reward, terminated, truncated, _ = self.env.step(action)
@@ -153,3 +162,23 @@ def copy_layers(src: _Agent, dst: _Agent, layers: str) -> list[str]:
     from ``src`` into ``dst``, with their target copies, and resets ``dst``'s Adam state, as a
     transfer in a spec does. Returns the destination layers written."""
     return list(dst._native.copy_layers_from(src._native, layers))
+
+
+def _native_chain(env: Any) -> tuple[Any, Any] | None:
+    """(the native env, the TimeLimit) when ``env`` is a ``tb.make`` env under only Gymnasium's
+    TimeLimit, OrderEnforcing and PassiveEnvChecker (which change no number), else None."""
+    from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
+
+    from ._env import TransferBenchEnv
+
+    limit = None
+    while True:
+        if type(env) is TransferBenchEnv:
+            return (env._native, limit) if limit is not None else None
+        if type(env) is TimeLimit and limit is None:
+            limit = env
+        elif type(env) not in (OrderEnforcing, PassiveEnvChecker):
+            return None
+        env = getattr(env, "env", None)
+        if env is None:
+            return None
