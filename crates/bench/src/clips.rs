@@ -10,12 +10,14 @@
 use std::path::Path;
 
 use tb_agents::checkpoint::load_saved_agent;
-use tb_envs::{make, Change};
+use tb_envs::make;
 use tb_report::clips::{Clip, ClipIndex, ClipPanel, Skipped, CLIPS_DIR, INDEX_FILE};
+use tb_results::plan::EnvRef;
 use tb_results::{Kind, RunPlan, Status, Store};
 
+use crate::node::changes;
 use crate::saved::{find, SavedPhase};
-use crate::video::{frame_steps, record, ClipOptions, Panel};
+use crate::video::{record, ClipOptions, Panel};
 use crate::BenchError;
 
 /// What [`write_clips`] did.
@@ -131,25 +133,27 @@ fn chosen(runs: &[RunPlan]) -> Vec<&RunPlan> {
 /// One panel to draw: a title, the phase whose final policy acts, and the env it acts in.
 struct Show<'a> {
     title: String,
+    phase: &'a str,
     policy: &'a SavedPhase,
-    env: (&'a str, &'a [String]),
+    env: &'a EnvRef,
 }
 
-fn panels_of<'a>(run: &RunPlan, phases: &'a [SavedPhase]) -> Vec<Show<'a>> {
-    let env = |p: &'a SavedPhase| (p.env.as_str(), p.changes.as_slice());
-    if run.kind == Kind::DynamicsChange && phases.len() == 2 {
-        let (pre, post) = (&phases[0], &phases[1]);
+fn panels_of<'a>(run: &'a RunPlan, saved: &'a [SavedPhase]) -> Vec<Show<'a>> {
+    let show = |title: String, policy: usize, env: usize| Show {
+        title,
+        phase: &run.phases[policy].name,
+        policy: &saved[policy],
+        env: &run.phases[env].env,
+    };
+    if run.kind == Kind::DynamicsChange && run.phases.len() == 2 {
         return vec![
-            Show { title: "before the change".into(), policy: pre, env: env(pre) },
-            Show { title: "the change, no training".into(), policy: pre, env: env(post) },
-            Show { title: "after the transfer".into(), policy: post, env: env(post) },
+            show("before the change".into(), 0, 0),
+            show("the change, no training".into(), 0, 1),
+            show("after the transfer".into(), 1, 1),
         ];
     }
-    let name = |p: &SavedPhase| p.label.rsplit(' ').next().unwrap_or_default().to_string();
-    phases
-        .iter()
-        .map(|p| Show { title: format!("end of {}", name(p)), policy: p, env: env(p) })
-        .collect()
+    let names = run.phases.iter().map(|p| format!("end of {}", p.name));
+    names.enumerate().map(|(i, title)| show(title, i, i)).collect()
 }
 
 /// The checkpoints' agent files with their sizes and times, and the settings.
@@ -163,12 +167,8 @@ fn key_of(dir: &Path, shows: &[Show], seconds: f64, size: u32) -> String {
             .and_then(|m| m.modified().ok())
             .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok().map(|d| d.as_nanos()));
         let len = meta.map_or(0, |m| m.len());
-        key.push_str(&format!(
-            " | {} {len} {stamp:?} {}[{}]",
-            f.strip_prefix(dir).unwrap_or(&f).display(),
-            s.env.0,
-            s.env.1.join(";")
-        ));
+        let file = f.strip_prefix(dir).unwrap_or(&f).display();
+        key.push_str(&format!(" | {file} {len} {stamp:?} {}", s.env.label()));
     }
     key
 }
@@ -182,25 +182,17 @@ fn draw(
 ) -> Result<(f64, Vec<ClipPanel>), BenchError> {
     let mut panels = Vec::with_capacity(shows.len());
     for s in shows {
-        let changes: Vec<Change> = s
-            .env
-            .1
-            .iter()
-            .map(|c| c.parse().map_err(|e| BenchError::Invalid(format!("{c}: {e}"))))
-            .collect::<Result<_, _>>()?;
         let agent = load_saved_agent(&s.policy.agent_dir)?;
-        panels.push(Panel { agent, env: make(s.env.0, &changes)?, label: s.title.clone() });
+        let env = make(&s.env.id, &changes(s.env)?)?;
+        panels.push(Panel { agent, env, label: s.title.clone() });
     }
-    let dt = panels[0].env.dt();
-    let period = frame_steps(dt, 25.0) as f64 * dt;
     let opts = ClipOptions {
         episodes: 1,
         seed,
         width: size,
         height: size,
-        fps: 25.0,
-        max_frames: Some(((seconds / period).ceil() as usize).max(1)),
-        captions: true,
+        max_seconds: Some(seconds),
+        ..ClipOptions::default()
     };
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(BenchError::File)?;
@@ -212,12 +204,8 @@ fn draw(
         .zip(&summary.panels)
         .map(|(s, p)| ClipPanel {
             title: s.title.clone(),
-            phase: s.policy.label.rsplit(' ').next().unwrap_or_default().to_string(),
-            env: if s.env.1.is_empty() {
-                s.env.0.to_string()
-            } else {
-                format!("{}[{}]", s.env.0, s.env.1.join(";"))
-            },
+            phase: s.phase.to_string(),
+            env: s.env.label(),
             episode_return: p.returns.first().copied(),
         })
         .collect();

@@ -20,7 +20,7 @@ use crate::watch::Watcher;
 use crate::{checkpoint, BenchError};
 
 /// The changes of a stored env, parsed (they were written in canonical form).
-fn changes(env: &EnvRef) -> Result<Vec<Change>, BenchError> {
+pub(crate) fn changes(env: &EnvRef) -> Result<Vec<Change>, BenchError> {
     env.changes
         .iter()
         .map(|c| {

@@ -36,8 +36,8 @@ pub struct ClipOptions {
     pub height: u32,
     /// Frames per second wanted (the actual rate is `1 / (k * dt)`, see [`frame_steps`]).
     pub fps: f64,
-    /// Stop after this many frames (the clip's length cap); `None` for whole episodes.
-    pub max_frames: Option<usize>,
+    /// Stop after this many seconds of the clip; `None` for whole episodes.
+    pub max_seconds: Option<f64>,
     /// Draw the caption (label, episode, step, return).
     pub captions: bool,
 }
@@ -50,7 +50,7 @@ impl Default for ClipOptions {
             width: 480,
             height: 480,
             fps: 25.0,
-            max_frames: None,
+            max_seconds: None,
             captions: true,
         }
     }
@@ -148,6 +148,7 @@ pub fn record(
         }
     }
     let period = frame_steps(panels[0].env.dt(), opts.fps) as f64 * panels[0].env.dt();
+    let max_frames = opts.max_seconds.map(|t| ((t / period).ceil() as usize).max(1));
     let steps: Vec<usize> =
         panels.iter().map(|p| ((period / p.env.dt()).round() as usize).max(1)).collect();
     let mut renderers = Vec::with_capacity(panels.len());
@@ -181,7 +182,7 @@ pub fn record(
         let tiles: Vec<&Frame> = playing.iter().filter_map(|s| s.last.as_ref()).collect();
         writer.push(&tile(&tiles))?;
         frames += 1;
-        if opts.max_frames.is_some_and(|m| frames >= m) {
+        if max_frames.is_some_and(|m| frames >= m) {
             return Ok(());
         }
         for ((p, s), k) in panels.iter_mut().zip(&mut playing).zip(&steps) {

@@ -80,15 +80,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let (agent, env) = (load_saved_agent(&src.agent_dir)?, make(&env_id, changes)?);
         panels.push(Panel { agent, env, label: env_label(&env_id, changes) });
     }
-    let period =
-        tb_bench::video::frame_steps(panels[0].env.dt(), a.fps) as f64 * panels[0].env.dt();
     let opts = ClipOptions {
         episodes: a.episodes,
         seed: a.seed.unwrap_or(src.seed),
         width: a.width,
         height: a.height,
         fps: a.fps,
-        max_frames: a.seconds.map(|s| ((s / period).ceil() as usize).max(1)),
+        max_seconds: a.seconds,
         captions: !a.no_captions,
     };
     let algorithm = panels[0].agent.algorithm().to_string();
