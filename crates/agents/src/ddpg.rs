@@ -75,10 +75,10 @@ impl ActorCriticAlgorithm for Ddpg {
     fn config(&self) -> &DdpgConfig {
         &self.config
     }
-    fn parts(&self) -> &ActorCritic {
+    fn actor_critic(&self) -> &ActorCritic {
         &self.ac
     }
-    fn parts_mut(&mut self) -> &mut ActorCritic {
+    fn actor_critic_mut(&mut self) -> &mut ActorCritic {
         &mut self.ac
     }
 

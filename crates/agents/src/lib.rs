@@ -8,6 +8,8 @@
 //!   operations, soft target updates, PyTorch's default `nn.Linear` initialisation.
 //! - [`agent`]: the object-safe [`Agent`] trait; [`params`]: parameters by name, all that
 //!   transfer and checkpoints see of an agent; [`registry`]: algorithms by name, typed configs.
+//! - [`off_policy`]: what every off-policy agent shares (sizes, bounds, generator, counter,
+//!   sampling, checks) and the one implementation of [`Agent`] on it ([`OffPolicy`]).
 //! - [`td3`], [`ddpg`]: the TD3 paper's TD3 and "Our DDPG", each with a typed config; what they
 //!   share is in [`actor_critic`] and [`config`] ([`CommonConfig`]). [`sac`]: SAC with CleanRL's
 //!   defaults, through the registry like any user's algorithm.
@@ -63,6 +65,7 @@ pub mod error;
 pub mod io;
 pub mod nets;
 pub mod nn;
+pub mod off_policy;
 pub mod params;
 pub mod registry;
 pub mod replay;
@@ -75,6 +78,7 @@ pub use agent::{Agent, TrainState, TrainStats};
 pub use config::{CommonConfig, Hyperparameters};
 pub use ddpg::{Ddpg, DdpgConfig};
 pub use error::{AgentError, Result};
+pub use off_policy::{Core, OffPolicy};
 pub use params::{Param, ParamMut};
 pub use rand_core;
 pub use registry::{AgentConfig, Algorithm};

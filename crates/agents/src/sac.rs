@@ -11,15 +11,16 @@
 
 use rand_core::RngCore;
 
-use crate::agent::{check_dims, check_weights, finite, Agent, TrainState, TrainStats};
+use crate::agent::{finite, Agent, TrainStats};
 use crate::config::{non_negative, CommonConfig};
 use crate::error::{AgentError, Result};
 use crate::nets::Critic;
 use crate::nn::{Activation, Adam, Mlp};
+use crate::off_policy::{Core, OffPolicy};
 use crate::params::{mlp_params, mlp_params_mut, OptimState, OptimStateMut, Param, ParamMut};
 use crate::registry::Algorithm;
-use crate::replay::{Batch, ReplayBuffer};
-use crate::rng::{seeded, standard_normal, Rng};
+use crate::replay::Batch;
+use crate::rng::standard_normal;
 use crate::saturation::ActionStats;
 
 crate::hyperparameters! {
@@ -145,13 +146,7 @@ pub struct Sac {
     critic_adams: [Adam; 2],
     log_alpha: Vec<f32>,
     alpha_adam: Adam,
-    rng: Rng,
-    total_it: u64,
-    obs_dim: usize,
-    bounds: Vec<f64>,
-    max_action: Vec<f64>,
-    max32: Vec<f32>,
-    batch: Batch,
+    core: Core,
     noise: Vec<Vec<f32>>,
     target_q: Vec<f32>,
     scratch: Sample,
@@ -162,16 +157,15 @@ impl Sac {
     /// the actor's trunk and heads, then each critic, initialised from `seed` in that order.
     pub fn new(obs_dim: usize, max_action: &[f64], config: SacConfig, seed: u64) -> Result<Self> {
         config.validate()?;
-        check_dims(obs_dim, max_action)?;
+        let mut core = Core::new(obs_dim, max_action, config.common.batch_size, seed)?;
         let (h, b, na) = (&config.common.hidden, config.common.batch_size, max_action.len());
-        let mut rng = seeded(seed);
+        let rng = &mut core.rng;
         let mut sizes = vec![obs_dim];
         sizes.extend_from_slice(h);
-        let trunk = Mlp::new(&sizes, Activation::Relu, Activation::Relu, b, &mut rng);
+        let trunk = Mlp::new(&sizes, Activation::Relu, Activation::Relu, b, rng);
         let last = *h.last().expect("validated");
-        let mean = Mlp::new(&[last, na], Activation::Identity, Activation::Identity, b, &mut rng);
-        let log_std =
-            Mlp::new(&[last, na], Activation::Identity, Activation::Identity, b, &mut rng);
+        let mean = Mlp::new(&[last, na], Activation::Identity, Activation::Identity, b, rng);
+        let log_std = Mlp::new(&[last, na], Activation::Identity, Activation::Identity, b, rng);
         let lr = config.common.actor_lr;
         let policy = Policy {
             trunk_adam: Adam::new(lr, trunk.tensor_ranges()),
@@ -181,8 +175,7 @@ impl Sac {
             mean,
             log_std,
         };
-        let critics =
-            [Critic::new(obs_dim, na, h, b, &mut rng), Critic::new(obs_dim, na, h, b, &mut rng)];
+        let critics = [Critic::new(obs_dim, na, h, b, rng), Critic::new(obs_dim, na, h, b, rng)];
         let qlr = config.common.critic_lr;
         let critic_adams = [
             Adam::new(qlr, critics[0].net.tensor_ranges()),
@@ -195,13 +188,7 @@ impl Sac {
             log_alpha: vec![0.0],
             alpha_adam: Adam::new(config.alpha_lr, std::iter::once(0..1).collect()),
             policy,
-            rng,
-            total_it: 0,
-            obs_dim,
-            bounds: max_action.to_vec(),
-            max_action: max_action.iter().map(|&m| m as f32 as f64).collect(),
-            max32: max_action.iter().map(|&m| m as f32).collect(),
-            batch: Batch::new(b, obs_dim, na),
+            core,
             noise: Vec::new(),
             target_q: vec![0.0; b],
             scratch: Sample::default(),
@@ -244,7 +231,7 @@ impl Sac {
     fn sample(&mut self, obs: &[f32], b: usize, eps: &[f32], s: &mut Sample) {
         let mut mu = Vec::new();
         self.heads(obs, b, &mut mu, s);
-        let na = self.max32.len();
+        let na = self.core.act_dim();
         s.y.clear();
         s.action.clear();
         s.log_prob.clear();
@@ -257,7 +244,7 @@ impl Sac {
                 let std = s.log_std[k].exp();
                 let x = mu[k] + eps[k] * std;
                 let y = x.tanh();
-                let scale = self.max32[j];
+                let scale = self.core.scale()[j];
                 // torch: Normal(mu, std).log_prob(x) - log(scale * (1 - y^2) + 1e-6)
                 let d = x - mu[k];
                 let normal = -(d * d) / (2.0 * (std * std)) - std.ln() - half_log_2pi;
@@ -273,14 +260,19 @@ impl Sac {
     /// PyTorch's). Iterations 1, 1 + policy_freq, ... update the actor: with the loop's training
     /// from step `start_steps` on, that is CleanRL's `global_step % policy_frequency == 0` when
     /// `start_steps` is a multiple of `policy_freq` (as the defaults are).
-    pub fn update_with(&mut self, batch: &Batch, it: u64, noise: &Noise) -> Result<TrainStats> {
+    pub fn update_with_noise(
+        &mut self,
+        batch: &Batch,
+        it: u64,
+        noise: &Noise,
+    ) -> Result<TrainStats> {
         if it == 0 || (self.config.autotune && noise.alpha.len() < noise.actor.len()) {
             return Err(AgentError::Dimension(
-                "update_with: iterations count from 1, and autotune needs a temperature noise per actor update".into(),
+                "update_with_noise: iterations count from 1, and autotune needs a temperature noise per actor update".into(),
             ));
         }
         let b = batch.size;
-        let na = self.max32.len();
+        let na = self.core.act_dim();
         let Batch { obs: state, action, reward, next_obs: next_state, not_done, .. } = batch;
         let gamma = self.config.common.gamma as f32;
         let alpha = self.alpha() as f32;
@@ -353,7 +345,7 @@ impl Sac {
         obs: &[f32],
         eps: &[f32],
     ) -> (f64, Vec<(String, Vec<f32>)>) {
-        let b = obs.len() / self.obs_dim;
+        let b = obs.len() / self.core.obs_dim();
         let mut s = std::mem::take(&mut self.scratch);
         let (loss, _, _) = self.actor_pass(obs, b, eps, &mut s, false);
         self.scratch = s;
@@ -392,7 +384,7 @@ impl Sac {
         s: &mut Sample,
         step: bool,
     ) -> (f64, f64, ActionStats) {
-        let na = self.max32.len();
+        let na = self.core.act_dim();
         let alpha = self.alpha() as f32;
         self.sample(state, b, eps, s);
         let n = b as f32;
@@ -423,7 +415,7 @@ impl Sac {
         // is left out: dQ/da is what the actor learns from the critic).
         s.dq.clear();
         s.dq.extend(g1.iter().zip(g2).map(|(a, c)| a + c));
-        let action_stats = ActionStats::measure(&s.action, &self.max32, &s.dq);
+        let action_stats = ActionStats::measure(&s.action, self.core.scale(), &s.dq);
         // Back through a = scale * y, y = tanh(x), x = mu + std * eps, std = exp(log_std),
         // log_std = lo + 0.5 (hi - lo) (t + 1), t = tanh(raw); with log pi's own terms:
         // -log(std) and -log(scale (1 - y^2) + 1e-6) (the Gaussian term's gradient is 0).
@@ -435,7 +427,7 @@ impl Sac {
         for i in 0..b {
             for j in 0..na {
                 let k = i * na + j;
-                let (y, scale) = (s.y[k], self.max32[j]);
+                let (y, scale) = (s.y[k], self.core.scale()[j]);
                 let d_y = (g1[k] + g2[k]) * scale
                     + a_n * (2.0 * y * scale) / (scale * (1.0 - y * y) + 1e-6);
                 let d_x = d_y * (1.0 - y * y);
@@ -536,49 +528,37 @@ impl Algorithm for Sac {
     }
 }
 
-impl Agent for Sac {
-    fn algorithm(&self) -> &'static str {
-        Self::NAME
+impl OffPolicy for Sac {
+    fn config(&self) -> &SacConfig {
+        &self.config
     }
-    fn config_json(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).expect("configs serialise")
+    fn core(&self) -> &Core {
+        &self.core
     }
-    fn obs_dim(&self) -> usize {
-        self.obs_dim
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
     }
-    fn max_action(&self) -> &[f64] {
-        &self.max_action
-    }
-    fn start_steps(&self) -> u64 {
-        self.config.common.start_steps
-    }
-    fn buffer_capacity(&self) -> Option<usize> {
-        self.config.common.buffer_capacity
-    }
-    fn select_action(&mut self, obs: &[f64]) -> Vec<f64> {
+    fn policy_action(&mut self, obs: &[f64]) -> Vec<f64> {
         // The deterministic action: tanh(mean) * scale.
         let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
         let h = self.policy.trunk.forward(&x, 1);
         let mu = self.policy.mean.forward(h, 1);
-        mu.iter()
-            .zip(&self.max32)
-            .zip(&self.bounds)
-            .map(|((m, s), b)| ((m.tanh() * s) as f64).clamp(-b, *b))
-            .collect()
+        let a: Vec<f32> = mu.iter().zip(self.core.scale()).map(|(m, s)| m.tanh() * s).collect();
+        self.core.clamp(&a)
     }
-    fn explore_action(&mut self, obs: &[f64], rng: &mut dyn RngCore) -> Vec<f64> {
+    fn exploring_action(&mut self, obs: &[f64], rng: &mut dyn RngCore) -> Vec<f64> {
         let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
-        let eps: Vec<f32> = (0..self.max32.len()).map(|_| standard_normal(rng) as f32).collect();
+        let eps: Vec<f32> = (0..self.core.act_dim()).map(|_| standard_normal(rng) as f32).collect();
         let mut s = std::mem::take(&mut self.scratch);
         self.sample(&x, 1, &eps, &mut s);
-        let a = s.action.iter().zip(&self.bounds).map(|(&a, b)| (a as f64).clamp(-b, *b)).collect();
+        let a = self.core.clamp(&s.action);
         self.scratch = s;
         a
     }
-    fn params(&self) -> Vec<Param<'_>> {
+    fn tensors(&self) -> Vec<Param<'_>> {
         self.net_params()
     }
-    fn params_mut(&mut self) -> Vec<ParamMut<'_>> {
+    fn tensors_mut(&mut self) -> Vec<ParamMut<'_>> {
         let p = &mut self.policy;
         let mut v = mlp_params_mut("actor", &mut p.trunk, Some(&mut p.trunk_adam));
         v.extend(head_params_mut("actor.mean", &mut p.mean, &mut p.mean_adam));
@@ -603,33 +583,10 @@ impl Agent for Sac {
         });
         v
     }
-    fn train_state(&self) -> TrainState {
-        TrainState { iterations: self.total_it, rng: self.rng.clone() }
-    }
-    fn set_train_state(&mut self, state: TrainState) {
-        self.total_it = state.iterations;
-        self.rng = state.rng;
-    }
-    fn train(&mut self, buffer: &ReplayBuffer) -> Result<TrainStats> {
-        let mut batch = std::mem::take(&mut self.batch);
-        let sampled = buffer.sample(&mut self.rng, &mut batch);
-        let stats = sampled.and_then(|_| self.train_batch(&batch));
-        self.batch = batch;
-        stats
-    }
-    fn train_batch(&mut self, batch: &Batch) -> Result<TrainStats> {
-        let b = self.config.common.batch_size;
-        if batch.size != b {
-            return Err(AgentError::Dimension(format!(
-                "batch of {} rows, config batch_size is {b}",
-                batch.size
-            )));
-        }
-        self.total_it += 1;
-        let it = self.total_it;
-        // Noise drawn in CleanRL's order: a' ~ pi(s'), then per actor update pi(s) and the
-        // temperature's pi(s).
-        let n = b * self.max32.len();
+    /// Draws the iteration's noise in CleanRL's order (a' ~ pi(s'), then per actor update
+    /// pi(s) and the temperature's pi(s)), then [`Sac::update_with_noise`].
+    fn update(&mut self, batch: &Batch, it: u64) -> Result<TrainStats> {
+        let n = batch.size * self.core.act_dim();
         let updates = if (it - 1).is_multiple_of(self.config.policy_freq) {
             self.config.policy_freq as usize
         } else {
@@ -641,7 +598,7 @@ impl Agent for Sac {
         noise.resize_with(count, Vec::new);
         for v in noise.iter_mut().take(count) {
             v.clear();
-            v.extend((0..n).map(|_| standard_normal(&mut self.rng) as f32));
+            v.extend((0..n).map(|_| standard_normal(&mut self.core.rng) as f32));
         }
         let actor: Vec<&[f32]> =
             (0..updates).map(|k| noise[1 + k * per_update].as_slice()).collect();
@@ -650,16 +607,14 @@ impl Agent for Sac {
         } else {
             Vec::new()
         };
-        let result =
-            self.update_with(batch, it, &Noise { next: &noise[0], actor: &actor, alpha: &alpha });
+        let result = self.update_with_noise(
+            batch,
+            it,
+            &Noise { next: &noise[0], actor: &actor, alpha: &alpha },
+        );
         drop((actor, alpha));
         self.noise = noise;
-        let stats = result?;
-        let every = self.config.common.check_weights_every;
-        if every > 0 && it.is_multiple_of(every) {
-            check_weights(self, it)?;
-        }
-        Ok(stats)
+        result
     }
 }
 

@@ -96,10 +96,10 @@ impl ActorCriticAlgorithm for Td3 {
     fn config(&self) -> &Td3Config {
         &self.config
     }
-    fn parts(&self) -> &ActorCritic {
+    fn actor_critic(&self) -> &ActorCritic {
         &self.ac
     }
-    fn parts_mut(&mut self) -> &mut ActorCritic {
+    fn actor_critic_mut(&mut self) -> &mut ActorCritic {
         &mut self.ac
     }
 
@@ -111,7 +111,7 @@ impl ActorCriticAlgorithm for Td3 {
             actor_target,
             actor_optimizer,
             critics,
-            rng,
+            core,
             target_q,
             common,
             ..
@@ -125,7 +125,7 @@ impl ActorCriticAlgorithm for Td3 {
         for ((a, &pi), (m, (sd, clip))) in
             self.next_action.iter_mut().zip(pi_next).zip(max.zip(per_dim))
         {
-            let noise = (standard_normal(rng) as f32 * sd).clamp(-clip, *clip);
+            let noise = (standard_normal(&mut core.rng) as f32 * sd).clamp(-clip, *clip);
             *a = (pi + noise).clamp(-m, *m);
         }
         // Clipped double-Q target: y = r + gamma * not_done * min(Q1'(s', a'), Q2'(s', a')).

@@ -95,8 +95,9 @@ fn one_iteration_matches_pytorch() {
     );
     let actor: Vec<&[f32]> = actor.iter().map(Vec::as_slice).collect();
     let alpha: Vec<&[f32]> = alpha.iter().map(Vec::as_slice).collect();
-    let stats =
-        agent.update_with(&batch, 1, &Noise { next: &next, actor: &actor, alpha: &alpha }).unwrap();
+    let stats = agent
+        .update_with_noise(&batch, 1, &Noise { next: &next, actor: &actor, alpha: &alpha })
+        .unwrap();
     close(
         stats.critic_loss,
         doc["critic_loss"].as_f64().unwrap(),

@@ -6,10 +6,8 @@ use std::path::Path;
 use std::sync::Once;
 
 use tb_agents::params::{OptimStateMut, Param, ParamMut};
-use tb_agents::rng::{seeded, standard_normal, uniform, Rng};
-use tb_agents::{
-    Agent, Algorithm, Batch, CommonConfig, ReplayBuffer, Result, TrainState, TrainStats,
-};
+use tb_agents::rng::{standard_normal, uniform};
+use tb_agents::{Agent, Algorithm, Batch, CommonConfig, Core, OffPolicy, Result, TrainStats};
 use tb_bench::plan;
 use tb_bench::runner::{self, RunOptions};
 use tb_bench::spec::Spec;
@@ -29,13 +27,10 @@ tb_agents::hyperparameters! {
 /// target copy `policy_target.l1.*` that never moves.
 struct RandomWalk {
     config: WalkConfig,
-    obs_dim: usize,
-    max_action: Vec<f64>,
+    core: Core,
     w: Vec<f32>,
     b: Vec<f32>,
     target: Vec<f32>,
-    rng: Rng,
-    iterations: u64,
     // An optimizer-like state, so that checkpoints carry one.
     m: Vec<f32>,
     v: Vec<f32>,
@@ -51,64 +46,51 @@ impl Algorithm for RandomWalk {
         tb_agents::AgentError::from_list(p.into_iter().map(tb_agents::AgentError::Config).collect())
     }
     fn build(c: &WalkConfig, obs_dim: usize, max: &[f64], seed: u64) -> Result<Box<dyn Agent>> {
-        let mut rng = seeded(seed);
+        let mut core = Core::new(obs_dim, max, c.common.batch_size, seed)?;
         let n = obs_dim * max.len();
-        let w: Vec<f32> = (0..n).map(|_| uniform(&mut rng, -0.1, 0.1) as f32).collect();
+        let w: Vec<f32> = (0..n).map(|_| uniform(&mut core.rng, -0.1, 0.1) as f32).collect();
         Ok(Box::new(RandomWalk {
             config: c.clone(),
-            obs_dim,
-            max_action: max.to_vec(),
+            core,
             target: w.clone(),
             b: vec![0.0; max.len()],
             m: vec![0.0; n],
             v: vec![0.0; n],
             w,
-            rng,
-            iterations: 0,
             step: 0,
         }))
     }
 }
 
-impl Agent for RandomWalk {
-    fn algorithm(&self) -> &'static str {
-        Self::NAME
+impl OffPolicy for RandomWalk {
+    fn config(&self) -> &WalkConfig {
+        &self.config
     }
-    fn config_json(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap()
+    fn core(&self) -> &Core {
+        &self.core
     }
-    fn obs_dim(&self) -> usize {
-        self.obs_dim
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
     }
-    fn max_action(&self) -> &[f64] {
-        &self.max_action
-    }
-    fn start_steps(&self) -> u64 {
-        self.config.common.start_steps
-    }
-    fn buffer_capacity(&self) -> Option<usize> {
-        self.config.common.buffer_capacity
-    }
-    fn select_action(&mut self, obs: &[f64]) -> Vec<f64> {
-        (0..self.max_action.len())
+    fn policy_action(&mut self, obs: &[f64]) -> Vec<f64> {
+        let o = self.core.obs_dim();
+        let a: Vec<f32> = (0..self.core.act_dim())
             .map(|i| {
-                let z: f64 = (0..self.obs_dim)
-                    .map(|j| self.w[i * self.obs_dim + j] as f64 * obs[j])
-                    .sum::<f64>()
-                    + self.b[i] as f64;
-                self.max_action[i] * z.tanh()
+                let z: f32 = (0..o).map(|j| self.w[i * o + j] * obs[j] as f32).sum();
+                self.core.scale()[i] * (z + self.b[i]).tanh()
             })
-            .collect()
+            .collect();
+        self.core.clamp(&a)
     }
-    fn explore_action(
+    fn exploring_action(
         &mut self,
         obs: &[f64],
         _rng: &mut dyn tb_agents::rand_core::RngCore,
     ) -> Vec<f64> {
-        self.select_action(obs)
+        self.policy_action(obs)
     }
-    fn params(&self) -> Vec<Param<'_>> {
-        let (o, a) = (self.obs_dim, self.max_action.len());
+    fn tensors(&self) -> Vec<Param<'_>> {
+        let (o, a) = (self.core.obs_dim(), self.core.act_dim());
         vec![
             Param {
                 name: "policy.l1.weight".into(),
@@ -129,8 +111,8 @@ impl Agent for RandomWalk {
             },
         ]
     }
-    fn params_mut(&mut self) -> Vec<ParamMut<'_>> {
-        let (o, a) = (self.obs_dim, self.max_action.len());
+    fn tensors_mut(&mut self) -> Vec<ParamMut<'_>> {
+        let (o, a) = (self.core.obs_dim(), self.core.act_dim());
         vec![
             ParamMut {
                 name: "policy.l1.weight".into(),
@@ -156,27 +138,12 @@ impl Agent for RandomWalk {
             },
         ]
     }
-    fn train_state(&self) -> TrainState {
-        TrainState { iterations: self.iterations, rng: self.rng.clone() }
-    }
-    fn set_train_state(&mut self, s: TrainState) {
-        self.iterations = s.iterations;
-        self.rng = s.rng;
-    }
-    fn train(&mut self, _buffer: &ReplayBuffer) -> Result<TrainStats> {
-        self.iterations += 1;
+    fn update(&mut self, _batch: &Batch, it: u64) -> Result<TrainStats> {
         self.step += 1;
         for w in &mut self.w {
-            *w += (standard_normal(&mut self.rng) * self.config.step_size) as f32;
+            *w += (standard_normal(&mut self.core.rng) * self.config.step_size) as f32;
         }
-        Ok(TrainStats {
-            iteration: self.iterations,
-            q_mean: self.iterations as f64,
-            ..Default::default()
-        })
-    }
-    fn train_batch(&mut self, _batch: &Batch) -> Result<TrainStats> {
-        self.train(&ReplayBuffer::new(1, 1, None))
+        Ok(TrainStats { iteration: it, q_mean: it as f64, ..Default::default() })
     }
 }
 
