@@ -186,193 +186,212 @@ fn curves_figure(data: &ReportData, exp: &str) -> Figure {
             ..Default::default()
         };
         match kind {
-            Some(Kind::MultiTask) => {
-                let tr: Vec<&RunData> = runs
-                    .iter()
-                    .copied()
-                    .filter(|r| {
-                        r.plan.algo == *algo && matches!(r.plan.role, Role::Transfer { .. })
-                    })
-                    .collect();
-                let bl = references(data, &tr);
-                let col = color(ai);
-                if let Some(r) = tr.first() {
-                    let env = &r.plan.phases[1].env;
-                    p.title = format!(
-                        "{} -> {} ({})",
-                        r.plan.phases[0].env.label(),
-                        env.label(),
-                        algo.to_uppercase()
-                    );
-                    p.vlines.push(Rule {
-                        at: r.plan.phases[1].step_offset as f64,
-                        label: format!(
-                            "transfer ({})",
-                            r.plan.phases[1].transfer_in.as_ref().map_or("", |t| t.layers.as_str())
-                        ),
-                        color: "#555".into(),
-                    });
-                }
-                p.series.extend(mean_and_seeds(
-                    &tr,
-                    |r| r.plan.phases[0].name.clone(),
-                    Series {
-                        label: "source task (with transfer)".into(),
-                        color: "#999999".into(),
-                        width: 1.2,
-                        dash: "4 3".into(),
-                        ..Default::default()
-                    },
-                ));
-                p.series.extend(mean_and_seeds(
-                    &tr,
-                    |r| r.last_phase().to_string(),
-                    Series {
-                        label: format!("{algo} transfer (n={})", tr.len()),
-                        color: col.clone(),
-                        width: 2.2,
-                        ..Default::default()
-                    },
-                ));
-                p.series.extend(mean_and_seeds(
-                    &bl,
-                    |r| r.last_phase().to_string(),
-                    Series {
-                        label: format!("{algo} baseline, from scratch (n={})", bl.len()),
-                        color: "#444444".into(),
-                        width: 1.8,
-                        dash: "7 4".into(),
-                        ..Default::default()
-                    },
-                ));
-                flagged(&mut p.series, &tr, &col);
-                flagged(&mut p.series, &bl, "#444444");
-            }
+            Some(Kind::MultiTask) => multi_task_curves(&mut p, data, &runs, algo, ai),
             Some(Kind::DynamicsChange | Kind::DetectChange) => {
-                let conds: Vec<String> = {
-                    let mut v: Vec<String> = Vec::new();
-                    for r in runs.iter().filter(|r| {
-                        r.plan.algo == *algo && matches!(r.plan.role, Role::Change { .. })
-                    }) {
-                        if !v.contains(&r.plan.condition) {
-                            v.push(r.plan.condition.clone());
-                        }
-                    }
-                    v
-                };
-                p.x_label = "env steps (before and after the change)".into();
-                if let Some(first) =
-                    conds.first().and_then(|c| group(&runs, c, algo).first().copied())
-                {
-                    let (pre_phase, k) = match &first.plan.role {
-                        Role::Change { threshold_phase, threshold_k, .. } => {
-                            (first.plan.phases[*threshold_phase].name.clone(), *threshold_k)
-                        }
-                        _ => unreachable!("conditions of Change runs"),
-                    };
-                    let pre_runs = group(&runs, first.plan.condition.as_str(), algo);
-                    p.series.extend(mean_and_seeds(
-                        &pre_runs,
-                        |_| pre_phase.clone(),
-                        Series {
-                            label: "before the change".into(),
-                            color: "#444444".into(),
-                            width: 2.0,
-                            ..Default::default()
-                        },
-                    ));
-                    flagged_phase(&mut p.series, &pre_runs, &pre_phase, "#444444");
-                    let th: Vec<f64> =
-                        pre_runs.iter().filter_map(|r| r.curve(&pre_phase).last_mean(k)).collect();
-                    if !th.is_empty() {
-                        p.hlines.push(Rule {
-                            at: stats::mean(&th),
-                            label: format!("threshold (last {k} evals)"),
-                            color: "#444444".into(),
-                        });
-                    }
-                    // The paper's definition, when it differs: the last pre-change evaluation.
-                    let paper: Vec<f64> =
-                        pre_runs.iter().filter_map(|r| r.curve(&pre_phase).last_mean(1)).collect();
-                    if k != 1 && !paper.is_empty() {
-                        p.hlines.push(Rule {
-                            at: stats::mean(&paper),
-                            label: "paper's threshold (last eval)".into(),
-                            color: "#8a5a00".into(),
-                        });
-                    }
-                    p.vlines.push(Rule {
-                        at: first.plan.evaluated_phase().step_offset as f64,
-                        label: "change".into(),
-                        color: "#555".into(),
-                    });
-                }
-                for c in &conds {
-                    let g = group(&runs, c, algo);
-                    let (line, band) = mean_band(
-                        &g.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>(),
-                    );
-                    let col = color(colors[c]);
-                    p.series.push(Series {
-                        label: format!("{c} (n={})", g.len()),
-                        color: col.clone(),
-                        width: 2.0,
-                        points: line,
-                        band,
-                        ..Default::default()
-                    });
-                    flagged(&mut p.series, &g, &col);
-                    let sc = references(data, &g);
-                    if !sc.is_empty() {
-                        p.series.extend(mean_and_seeds(
-                            &sc,
-                            |r| r.last_phase().to_string(),
-                            Series {
-                                label: format!("{c} from scratch"),
-                                color: col,
-                                width: 1.2,
-                                dash: "7 4".into(),
-                                ..Default::default()
-                            },
-                        ));
-                    }
-                }
+                change_curves(&mut p, data, &runs, algo, &colors)
             }
-            _ => {
-                let mut conds: Vec<String> = Vec::new();
-                for r in runs.iter().filter(|r| r.plan.algo == *algo) {
-                    if !conds.contains(&r.plan.condition) {
-                        conds.push(r.plan.condition.clone());
-                    }
-                }
-                for (ci, c) in conds.iter().enumerate() {
-                    let g = group(&runs, c, algo);
-                    for (pi, ph) in g[0].plan.phases.iter().enumerate() {
-                        p.series.extend(mean_and_seeds(
-                            &g,
-                            |_| ph.name.clone(),
-                            Series {
-                                label: format!("{} {} (n={})", ph.name, ph.env.label(), g.len()),
-                                color: color(ci + pi),
-                                width: 2.0,
-                                ..Default::default()
-                            },
-                        ));
-                        if pi > 0 {
-                            p.vlines.push(Rule {
-                                at: ph.step_offset as f64,
-                                label: "transfer".into(),
-                                color: "#555".into(),
-                            });
-                        }
-                        flagged_phase(&mut p.series, &g, &ph.name, &color(ci + pi));
-                    }
-                }
-            }
+            _ => chain_curves(&mut p, &runs, algo),
         }
         panels.push(p);
     }
     Figure { title: format!("{}: {exp}", data.plan.name), panels }
+}
+
+/// A multi-task panel: the source task, the target task after the transfer, the baseline.
+fn multi_task_curves(p: &mut Panel, data: &ReportData, runs: &[&RunData], algo: &str, ai: usize) {
+    let tr: Vec<&RunData> = runs
+        .iter()
+        .copied()
+        .filter(|r| r.plan.algo == *algo && matches!(r.plan.role, Role::Transfer { .. }))
+        .collect();
+    let bl = references(data, &tr);
+    let col = color(ai);
+    if let Some(r) = tr.first() {
+        let env = &r.plan.phases[1].env;
+        p.title = format!(
+            "{} -> {} ({})",
+            r.plan.phases[0].env.label(),
+            env.label(),
+            algo.to_uppercase()
+        );
+        p.vlines.push(Rule {
+            at: r.plan.phases[1].step_offset as f64,
+            label: format!(
+                "transfer ({})",
+                r.plan.phases[1].transfer_in.as_ref().map_or("", |t| t.layers.as_str())
+            ),
+            color: "#555".into(),
+        });
+    }
+    p.series.extend(mean_and_seeds(
+        &tr,
+        |r| r.plan.phases[0].name.clone(),
+        Series {
+            label: "source task (with transfer)".into(),
+            color: "#999999".into(),
+            width: 1.2,
+            dash: "4 3".into(),
+            ..Default::default()
+        },
+    ));
+    p.series.extend(mean_and_seeds(
+        &tr,
+        |r| r.last_phase().to_string(),
+        Series {
+            label: format!("{algo} transfer (n={})", tr.len()),
+            color: col.clone(),
+            width: 2.2,
+            ..Default::default()
+        },
+    ));
+    p.series.extend(mean_and_seeds(
+        &bl,
+        |r| r.last_phase().to_string(),
+        Series {
+            label: format!("{algo} baseline, from scratch (n={})", bl.len()),
+            color: "#444444".into(),
+            width: 1.8,
+            dash: "7 4".into(),
+            ..Default::default()
+        },
+    ));
+    flagged(&mut p.series, &tr, &col);
+    flagged(&mut p.series, &bl, "#444444");
+}
+
+/// A dynamics-change panel: the performance before the change and its threshold, then each
+/// changed condition after the transfer, beside its from-scratch reference.
+fn change_curves(
+    p: &mut Panel,
+    data: &ReportData,
+    runs: &[&RunData],
+    algo: &str,
+    colors: &BTreeMap<String, usize>,
+) {
+    let conds: Vec<String> = {
+        let mut v: Vec<String> = Vec::new();
+        for r in runs
+            .iter()
+            .filter(|r| r.plan.algo == *algo && matches!(r.plan.role, Role::Change { .. }))
+        {
+            if !v.contains(&r.plan.condition) {
+                v.push(r.plan.condition.clone());
+            }
+        }
+        v
+    };
+    p.x_label = "env steps (before and after the change)".into();
+    if let Some(first) = conds.first().and_then(|c| group(runs, c, algo).first().copied()) {
+        before_the_change(p, runs, first, algo);
+    }
+    for c in &conds {
+        let g = group(runs, c, algo);
+        let (line, band) =
+            mean_band(&g.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>());
+        let col = color(colors[c]);
+        p.series.push(Series {
+            label: format!("{c} (n={})", g.len()),
+            color: col.clone(),
+            width: 2.0,
+            points: line,
+            band,
+            ..Default::default()
+        });
+        flagged(&mut p.series, &g, &col);
+        let sc = references(data, &g);
+        if !sc.is_empty() {
+            p.series.extend(mean_and_seeds(
+                &sc,
+                |r| r.last_phase().to_string(),
+                Series {
+                    label: format!("{c} from scratch"),
+                    color: col,
+                    width: 1.2,
+                    dash: "7 4".into(),
+                    ..Default::default()
+                },
+            ));
+        }
+    }
+}
+
+/// The curve before the change, its threshold (and the paper's, when it differs) and the
+/// change's step, from `first`'s condition.
+fn before_the_change(p: &mut Panel, runs: &[&RunData], first: &RunData, algo: &str) {
+    let (pre_phase, k) = match &first.plan.role {
+        Role::Change { threshold_phase, threshold_k, .. } => {
+            (first.plan.phases[*threshold_phase].name.clone(), *threshold_k)
+        }
+        _ => unreachable!("conditions of Change runs"),
+    };
+    let pre_runs = group(runs, first.plan.condition.as_str(), algo);
+    p.series.extend(mean_and_seeds(
+        &pre_runs,
+        |_| pre_phase.clone(),
+        Series {
+            label: "before the change".into(),
+            color: "#444444".into(),
+            width: 2.0,
+            ..Default::default()
+        },
+    ));
+    flagged_phase(&mut p.series, &pre_runs, &pre_phase, "#444444");
+    let th: Vec<f64> = pre_runs.iter().filter_map(|r| r.curve(&pre_phase).last_mean(k)).collect();
+    if !th.is_empty() {
+        p.hlines.push(Rule {
+            at: stats::mean(&th),
+            label: format!("threshold (last {k} evals)"),
+            color: "#444444".into(),
+        });
+    }
+    // The paper's definition, when it differs: the last pre-change evaluation.
+    let paper: Vec<f64> =
+        pre_runs.iter().filter_map(|r| r.curve(&pre_phase).last_mean(1)).collect();
+    if k != 1 && !paper.is_empty() {
+        p.hlines.push(Rule {
+            at: stats::mean(&paper),
+            label: "paper's threshold (last eval)".into(),
+            color: "#8a5a00".into(),
+        });
+    }
+    p.vlines.push(Rule {
+        at: first.plan.evaluated_phase().step_offset as f64,
+        label: "change".into(),
+        color: "#555".into(),
+    });
+}
+
+/// A chain panel: every phase of every condition.
+fn chain_curves(p: &mut Panel, runs: &[&RunData], algo: &str) {
+    let mut conds: Vec<String> = Vec::new();
+    for r in runs.iter().filter(|r| r.plan.algo == *algo) {
+        if !conds.contains(&r.plan.condition) {
+            conds.push(r.plan.condition.clone());
+        }
+    }
+    for (ci, c) in conds.iter().enumerate() {
+        let g = group(runs, c, algo);
+        for (pi, ph) in g[0].plan.phases.iter().enumerate() {
+            p.series.extend(mean_and_seeds(
+                &g,
+                |_| ph.name.clone(),
+                Series {
+                    label: format!("{} {} (n={})", ph.name, ph.env.label(), g.len()),
+                    color: color(ci + pi),
+                    width: 2.0,
+                    ..Default::default()
+                },
+            ));
+            if pi > 0 {
+                p.vlines.push(Rule {
+                    at: ph.step_offset as f64,
+                    label: "transfer".into(),
+                    color: "#555".into(),
+                });
+            }
+            flagged_phase(&mut p.series, &g, &ph.name, &color(ci + pi));
+        }
+    }
 }
 
 /// Metric estimates with 95% intervals: one row per condition and algorithm, one panel per

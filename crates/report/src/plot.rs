@@ -225,52 +225,90 @@ impl Figure {
     }
 }
 
+/// Where a panel sits and what data range it shows: the scales from data to SVG coordinates.
+#[derive(Clone, Copy)]
+struct Frame {
+    x0: f64,
+    y0: f64,
+    pw: f64,
+    xlo: f64,
+    xhi: f64,
+    ylo: f64,
+    yhi: f64,
+}
+
+impl Frame {
+    /// The frame of panel `p` at `(x0, y0)`, `pw` wide: its data's finite range, padded.
+    fn fit(p: &Panel, x0: f64, y0: f64, pw: f64) -> Frame {
+        let mut xs: Vec<f64> = Vec::new();
+        let mut ys: Vec<f64> = Vec::new();
+        for se in &p.series {
+            xs.extend(se.points.iter().map(|q| q.0));
+            ys.extend(se.points.iter().map(|q| q.1));
+            ys.extend(se.band.iter().flat_map(|b| [b.1, b.2]));
+        }
+        xs.extend(p.vlines.iter().map(|r| r.at));
+        ys.extend(p.hlines.iter().map(|r| r.at));
+        let finite = |v: &Vec<f64>| v.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>();
+        let (xs, ys) = (finite(&xs), finite(&ys));
+        let (mut xlo, mut xhi) = (
+            xs.iter().copied().fold(f64::INFINITY, f64::min),
+            xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        let (mut ylo, mut yhi) = (
+            ys.iter().copied().fold(f64::INFINITY, f64::min),
+            ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        // Empty or non-finite data (a panel with only NaN values) gets a unit range.
+        if !xlo.is_finite() {
+            (xlo, xhi) = (0.0, 1.0);
+        }
+        if !ylo.is_finite() || !yhi.is_finite() {
+            (ylo, yhi) = (0.0, 1.0);
+        }
+        if xhi <= xlo {
+            xhi = xlo + 1.0;
+        }
+        if yhi <= ylo {
+            (ylo, yhi) = (ylo - 1.0, yhi + 1.0);
+        }
+        let pad = 0.05 * (yhi - ylo);
+        let (ylo, yhi) = if p.y_categories.is_empty() {
+            (ylo - pad, yhi + pad)
+        } else {
+            (-0.6, p.y_categories.len() as f64 - 0.4)
+        };
+        if !p.y_categories.is_empty() {
+            // Forest plots: room around the dots.
+            let xpad = 0.06 * (xhi - xlo).max(1e-9);
+            (xlo, xhi) = (xlo - xpad, xhi + xpad);
+        }
+        Frame { x0, y0, pw, xlo, xhi, ylo, yhi }
+    }
+
+    fn sx(&self, x: f64) -> f64 {
+        self.x0 + (x - self.xlo) / (self.xhi - self.xlo) * self.pw
+    }
+
+    fn sy(&self, y: f64) -> f64 {
+        self.y0 + PH - (y.clamp(self.ylo, self.yhi) - self.ylo) / (self.yhi - self.ylo) * PH
+    }
+}
+
 fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64, pw: f64) {
-    let mut xs: Vec<f64> = Vec::new();
-    let mut ys: Vec<f64> = Vec::new();
+    let f = Frame::fit(p, x0, y0, pw);
+    draw_axes(s, p, &f);
+    draw_bands(s, p, &f);
+    draw_rules(s, p, &f);
     for se in &p.series {
-        xs.extend(se.points.iter().map(|q| q.0));
-        ys.extend(se.points.iter().map(|q| q.1));
-        ys.extend(se.band.iter().flat_map(|b| [b.1, b.2]));
+        draw_series(s, se, &f);
     }
-    xs.extend(p.vlines.iter().map(|r| r.at));
-    ys.extend(p.hlines.iter().map(|r| r.at));
-    let finite = |v: &Vec<f64>| v.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>();
-    let (xs, ys) = (finite(&xs), finite(&ys));
-    let (mut xlo, mut xhi) = (
-        xs.iter().copied().fold(f64::INFINITY, f64::min),
-        xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-    let (mut ylo, mut yhi) = (
-        ys.iter().copied().fold(f64::INFINITY, f64::min),
-        ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-    // Empty or non-finite data (a panel with only NaN values) gets a unit range.
-    if !xlo.is_finite() {
-        (xlo, xhi) = (0.0, 1.0);
-    }
-    if !ylo.is_finite() || !yhi.is_finite() {
-        (ylo, yhi) = (0.0, 1.0);
-    }
-    if xhi <= xlo {
-        xhi = xlo + 1.0;
-    }
-    if yhi <= ylo {
-        (ylo, yhi) = (ylo - 1.0, yhi + 1.0);
-    }
-    let pad = 0.05 * (yhi - ylo);
-    let (ylo, yhi) = if p.y_categories.is_empty() {
-        (ylo - pad, yhi + pad)
-    } else {
-        (-0.6, p.y_categories.len() as f64 - 0.4)
-    };
-    if !p.y_categories.is_empty() {
-        // Forest plots: room around the dots.
-        let xpad = 0.06 * (xhi - xlo).max(1e-9);
-        (xlo, xhi) = (xlo - xpad, xhi + xpad);
-    }
-    let sx = |x: f64| x0 + (x - xlo) / (xhi - xlo) * pw;
-    let sy = |y: f64| y0 + PH - (y.clamp(ylo, yhi) - ylo) / (yhi - ylo) * PH;
+}
+
+/// Title, frame, grid lines with their tick or category labels, and the axis labels.
+fn draw_axes(s: &mut String, p: &Panel, f: &Frame) {
+    let Frame { x0, y0, pw, xlo, xhi, ylo, yhi } = *f;
+    let (sx, sy) = (|x| f.sx(x), |y| f.sy(y));
     let _ = write!(
         s,
         r#"<text x="{}" y="{}" font-size="14" text-anchor="middle">{}</text>"#,
@@ -325,6 +363,11 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64, pw: f64) {
             esc(&p.y_label)
         );
     }
+}
+
+/// The shaded intervals behind the lines.
+fn draw_bands(s: &mut String, p: &Panel, f: &Frame) {
+    let (sx, sy) = (|x| f.sx(x), |y| f.sy(y));
     for se in &p.series {
         if se.band.len() > 1 {
             let mut d = String::new();
@@ -342,6 +385,12 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64, pw: f64) {
             );
         }
     }
+}
+
+/// The vertical and horizontal rules with their labels.
+fn draw_rules(s: &mut String, p: &Panel, f: &Frame) {
+    let Frame { x0, y0, pw, .. } = *f;
+    let (sx, sy) = (|x| f.sx(x), |y| f.sy(y));
     // Rule labels never overlap each other, nor cross a rule: a vertical line's label goes at
     // the top beside the line (at the bottom when a horizontal line passes there); a
     // horizontal line's label goes at the first free place among: right end, beside a vertical
@@ -403,74 +452,77 @@ fn draw_panel(s: &mut String, p: &Panel, x0: f64, y0: f64, pw: f64) {
             esc(&r.label)
         );
     }
-    for se in &p.series {
-        if !se.class.is_empty() {
-            let _ = write!(s, r#"<g class="{}">"#, esc(&se.class));
-        }
-        let pts: Vec<String> = se
-            .points
-            .iter()
-            .filter(|q| q.1.is_finite())
-            .map(|q| format!("{:.2},{:.2}", sx(q.0), sy(q.1)))
-            .collect();
-        if !pts.is_empty() {
+}
+
+/// One series: its line, dots, hover values and end marker.
+fn draw_series(s: &mut String, se: &Series, f: &Frame) {
+    let (sx, sy) = (|x| f.sx(x), |y| f.sy(y));
+    if !se.class.is_empty() {
+        let _ = write!(s, r#"<g class="{}">"#, esc(&se.class));
+    }
+    let pts: Vec<String> = se
+        .points
+        .iter()
+        .filter(|q| q.1.is_finite())
+        .map(|q| format!("{:.2},{:.2}", sx(q.0), sy(q.1)))
+        .collect();
+    if !pts.is_empty() {
+        let _ = write!(
+            s,
+            r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-dasharray="{}" stroke-linejoin="round"/>"#,
+            pts.join(" "),
+            se.color,
+            se.width,
+            se.dash
+        );
+    }
+    if se.dots {
+        for q in se.points.iter().filter(|q| q.1.is_finite() && q.0.is_finite()) {
             let _ = write!(
                 s,
-                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-dasharray="{}" stroke-linejoin="round"/>"#,
-                pts.join(" "),
-                se.color,
-                se.width,
-                se.dash
-            );
-        }
-        if se.dots {
-            for q in se.points.iter().filter(|q| q.1.is_finite() && q.0.is_finite()) {
-                let _ = write!(
-                    s,
-                    r#"<circle cx="{:.2}" cy="{:.2}" r="4" fill="{}"/>"#,
-                    sx(q.0),
-                    sy(q.1),
-                    se.color
-                );
-            }
-        }
-        // Hover values: a small dot per point with its `<title>`.
-        if se.titles.len() == se.points.len() {
-            for (q, t) in
-                se.points.iter().zip(&se.titles).filter(|(q, _)| q.0.is_finite() && q.1.is_finite())
-            {
-                let _ = write!(
-                    s,
-                    r#"<circle cx="{:.2}" cy="{:.2}" r="{}" fill="{}" fill-opacity="0.7"><title>{}</title></circle>"#,
-                    sx(q.0),
-                    sy(q.1),
-                    (se.width * 0.9).clamp(1.6, 3.0),
-                    se.color,
-                    esc(t)
-                );
-            }
-        }
-        if let (Some('x'), Some(last)) =
-            (se.end_marker, se.points.iter().rev().find(|q| q.1.is_finite()))
-        {
-            let (x, y) = (sx(last.0), sy(last.1));
-            let _ = write!(
-                s,
-                r#"<path d="M{},{} L{},{} M{},{} L{},{}" stroke="{}" stroke-width="2.5"/>"#,
-                x - 6.0,
-                y - 6.0,
-                x + 6.0,
-                y + 6.0,
-                x - 6.0,
-                y + 6.0,
-                x + 6.0,
-                y - 6.0,
+                r#"<circle cx="{:.2}" cy="{:.2}" r="4" fill="{}"/>"#,
+                sx(q.0),
+                sy(q.1),
                 se.color
             );
         }
-        if !se.class.is_empty() {
-            s.push_str("</g>");
+    }
+    // Hover values: a small dot per point with its `<title>`.
+    if se.titles.len() == se.points.len() {
+        for (q, t) in
+            se.points.iter().zip(&se.titles).filter(|(q, _)| q.0.is_finite() && q.1.is_finite())
+        {
+            let _ = write!(
+                s,
+                r#"<circle cx="{:.2}" cy="{:.2}" r="{}" fill="{}" fill-opacity="0.7"><title>{}</title></circle>"#,
+                sx(q.0),
+                sy(q.1),
+                (se.width * 0.9).clamp(1.6, 3.0),
+                se.color,
+                esc(t)
+            );
         }
+    }
+    if let (Some('x'), Some(last)) =
+        (se.end_marker, se.points.iter().rev().find(|q| q.1.is_finite()))
+    {
+        let (x, y) = (sx(last.0), sy(last.1));
+        let _ = write!(
+            s,
+            r#"<path d="M{},{} L{},{} M{},{} L{},{}" stroke="{}" stroke-width="2.5"/>"#,
+            x - 6.0,
+            y - 6.0,
+            x + 6.0,
+            y + 6.0,
+            x - 6.0,
+            y + 6.0,
+            x + 6.0,
+            y - 6.0,
+            se.color
+        );
+    }
+    if !se.class.is_empty() {
+        s.push_str("</g>");
     }
 }
 
