@@ -93,8 +93,34 @@ fn slug(s: &str) -> String {
     }
 }
 
-/// A phase to add: name, env, unscaled steps, transfer in, and the detector watching it.
-type PhaseSpec = (String, EnvRef, u64, Option<TransferSpec>, Option<Watch>);
+/// A phase to add, its steps unscaled.
+#[derive(Clone)]
+struct PhaseSpec {
+    name: String,
+    env: EnvRef,
+    steps: u64,
+    /// The transfer into this phase (none for a first phase or a continued agent).
+    transfer_in: Option<TransferSpec>,
+    /// The detector watching this phase.
+    watch: Option<Watch>,
+}
+
+impl PhaseSpec {
+    /// `steps` of training on `env`, continuing the previous phase's agent.
+    fn new(name: &str, env: &EnvRef, steps: u64) -> Self {
+        PhaseSpec { name: name.into(), env: env.clone(), steps, transfer_in: None, watch: None }
+    }
+
+    /// With transfer `t` into a fresh agent first.
+    fn after(self, t: &TransferSpec) -> Self {
+        PhaseSpec { transfer_in: Some(t.clone()), ..self }
+    }
+
+    /// Watched by `w`.
+    fn watched(self, w: Watch) -> Self {
+        PhaseSpec { watch: Some(w), ..self }
+    }
+}
 
 /// A run to add: its phases, and its role with `reference` naming a condition of the same
 /// experiment (resolved to the run of the same algorithm and seed). A `detect_change` run's
@@ -137,99 +163,126 @@ impl Builder<'_> {
             self.agents.iter().map(|a| (a.algorithm().to_string(), a.to_json())).collect();
         algos.extend(self.spec.external.iter().map(|n| (n.clone(), json!({"external": true}))));
         for (algo, config) in &algos {
-            let algo = algo.as_str();
             for &seed in seeds {
                 let id = run_id(r.experiment, &r.condition, algo, seed);
-                // The loop's training settings only: diagnostics settings keep finished nodes.
-                let mut key = vec![json!({
-                    "algo": algo, "seed": seed, "agent": config, "loop": self.loop_config.training_key(),
-                })];
-                let (mut parent, mut offset, mut planned) = (None::<String>, 0, Vec::new());
-                for (name, env, steps, transfer_in, watch) in &r.phases {
-                    let steps = scaled(*steps, self.scale);
-                    // The refit's step count scales as every other step count does.
-                    let watch = watch.clone().map(|w| Watch {
-                        run_step: offset,
-                        refit_after: scaled(w.refit_after, self.scale),
-                        refractory: scaled(w.refractory, self.scale),
-                        track: w.track.map(|t| Track { window: scaled(t.window, self.scale), ..t }),
-                        ..w
-                    });
-                    let mut k = json!({"env": env, "steps": steps, "transfer": transfer_in});
-                    // Only watched nodes carry the key, so other nodes keep their ids.
-                    if let Some(w) = &watch {
-                        k["watch"] = serde_json::to_value(w).expect("serialises");
-                    }
-                    key.push(k);
-                    let digest = hash(&Value::Array(key.clone()));
-                    let node_id = format!("{algo}-s{seed}-{}-{}", slug(&env.id), &digest[..12]);
-                    let node = self.nodes.entry(node_id.clone()).or_insert_with(|| Node {
-                        id: node_id.clone(),
-                        parent: parent.clone(),
-                        algo: algo.to_string(),
-                        seed,
-                        agent: config.clone(),
-                        env: env.clone(),
-                        steps,
-                        transfer_in: transfer_in.clone(),
-                        runs: Vec::new(),
-                        watch,
-                    });
-                    if node.runs.is_empty() {
-                        self.order.push(node_id.clone());
-                    }
-                    node.runs.push(id.clone());
-                    planned.push(PhasePlan {
-                        name: name.clone(),
-                        env: env.clone(),
-                        steps,
-                        transfer_in: transfer_in.clone(),
-                        node: node_id.clone(),
-                        step_offset: offset,
-                    });
-                    offset += steps;
-                    parent = Some(node_id);
-                }
+                let phases = self.phase_nodes(&r, algo, config, seed, &id);
                 if self.runs.iter().any(|r| r.id == id) {
                     return Err(BenchError::invalid(format!(
                         "two runs would share the id `{id}`: rename an experiment"
                     )));
                 }
-                let mut role = r.role.clone();
-                let reference = r.reference.as_ref().map(|c| run_id(r.experiment, c, algo, seed));
-                match &mut role {
-                    Role::Transfer { reference: slot, phase, strong_offset }
-                    | Role::Change { reference: slot, phase, strong_offset, .. } => {
-                        *slot = reference;
-                        *strong_offset = planned[*phase].step_offset;
-                    }
-                    Role::Solo | Role::Reference => {}
-                }
-                let detection = r.detection.clone().map(|d| {
-                    let last = planned.last().expect("a run has phases");
-                    DetectionPlan {
-                        window_start: planned[1.min(planned.len() - 1)].step_offset,
-                        end: offset,
-                        change_step: d.change_step.map(|_| last.step_offset),
-                        horizon: last.steps,
-                        ..d
-                    }
-                });
-                self.runs.push(RunPlan {
-                    id,
-                    experiment: r.experiment.to_string(),
-                    kind: r.kind,
-                    condition: r.condition.clone(),
-                    role,
-                    algo: algo.to_string(),
-                    seed,
-                    agent: config.clone(),
-                    phases: planned,
-                    detection,
-                });
+                let run = run_plan(&r, id, algo, config, seed, phases);
+                self.runs.push(run);
             }
         }
         Ok(())
+    }
+
+    /// The phases of run `id` (`algo`, `seed`), each on its node: a node is added when no
+    /// earlier run has trained the same chain so far, and every node lists the runs it serves.
+    fn phase_nodes(
+        &mut self,
+        r: &RunSpec,
+        algo: &str,
+        config: &Value,
+        seed: u64,
+        id: &str,
+    ) -> Vec<PhasePlan> {
+        // The loop's training settings only: diagnostics settings keep finished nodes.
+        let mut key = vec![json!({
+            "algo": algo, "seed": seed, "agent": config, "loop": self.loop_config.training_key(),
+        })];
+        let (mut parent, mut offset, mut planned) = (None::<String>, 0, Vec::new());
+        for PhaseSpec { name, env, steps, transfer_in, watch } in &r.phases {
+            let steps = scaled(*steps, self.scale);
+            // The refit's step count scales as every other step count does.
+            let watch = watch.clone().map(|w| Watch {
+                run_step: offset,
+                refit_after: scaled(w.refit_after, self.scale),
+                refractory: scaled(w.refractory, self.scale),
+                track: w.track.map(|t| Track { window: scaled(t.window, self.scale), ..t }),
+                ..w
+            });
+            let mut k = json!({"env": env, "steps": steps, "transfer": transfer_in});
+            // Only watched nodes carry the key, so other nodes keep their ids.
+            if let Some(w) = &watch {
+                k["watch"] = serde_json::to_value(w).expect("serialises");
+            }
+            key.push(k);
+            let digest = hash(&Value::Array(key.clone()));
+            let node_id = format!("{algo}-s{seed}-{}-{}", slug(&env.id), &digest[..12]);
+            let node = self.nodes.entry(node_id.clone()).or_insert_with(|| Node {
+                id: node_id.clone(),
+                parent: parent.clone(),
+                algo: algo.to_string(),
+                seed,
+                agent: config.clone(),
+                env: env.clone(),
+                steps,
+                transfer_in: transfer_in.clone(),
+                runs: Vec::new(),
+                watch,
+            });
+            if node.runs.is_empty() {
+                self.order.push(node_id.clone());
+            }
+            node.runs.push(id.to_string());
+            planned.push(PhasePlan {
+                name: name.clone(),
+                env: env.clone(),
+                steps,
+                transfer_in: transfer_in.clone(),
+                node: node_id.clone(),
+                step_offset: offset,
+            });
+            offset += steps;
+            parent = Some(node_id);
+        }
+        planned
+    }
+}
+
+/// Run `id` of `r` on its `phases`: its role's reference resolved to the run of the same
+/// algorithm and seed, and a detection plan completed from the phases.
+fn run_plan(
+    r: &RunSpec,
+    id: String,
+    algo: &str,
+    config: &Value,
+    seed: u64,
+    phases: Vec<PhasePlan>,
+) -> RunPlan {
+    let mut role = r.role.clone();
+    let reference = r.reference.as_ref().map(|c| run_id(r.experiment, c, algo, seed));
+    match &mut role {
+        Role::Transfer { reference: slot, phase, strong_offset }
+        | Role::Change { reference: slot, phase, strong_offset, .. } => {
+            *slot = reference;
+            *strong_offset = phases[*phase].step_offset;
+        }
+        Role::Solo | Role::Reference => {}
+    }
+    let detection = r.detection.clone().map(|d| {
+        let last = phases.last().expect("a run has phases");
+        DetectionPlan {
+            window_start: phases[1.min(phases.len() - 1)].step_offset,
+            end: last.step_offset + last.steps,
+            change_step: d.change_step.map(|_| last.step_offset),
+            horizon: last.steps,
+            ..d
+        }
+    });
+    RunPlan {
+        id,
+        experiment: r.experiment.to_string(),
+        kind: r.kind,
+        condition: r.condition.clone(),
+        role,
+        algo: algo.to_string(),
+        seed,
+        agent: config.clone(),
+        phases,
+        detection,
     }
 }
 
@@ -263,170 +316,191 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
     for e in &spec.experiments {
         let n = e.name.as_str();
         match &e.kind {
-            ExperimentKind::Baseline { env, steps } => b.run(RunSpec {
-                experiment: n,
-                kind: Kind::Baseline,
-                condition: "baseline".into(),
-                role: Role::Solo,
-                reference: None,
-                phases: vec![("train".into(), env.clone(), *steps, None, None)],
-                detection: None,
-            })?,
-            ExperimentKind::MultiTask {
-                source,
-                target,
-                source_steps,
-                target_steps,
-                transfer,
-                baseline_steps,
-            } => {
-                let has_baseline = *baseline_steps > 0;
-                b.run(RunSpec {
-                    experiment: n,
-                    kind: Kind::MultiTask,
-                    condition: "transfer".into(),
-                    role: Role::Transfer { phase: 1, reference: None, strong_offset: 0 },
-                    reference: has_baseline.then(|| "baseline".into()),
-                    phases: vec![
-                        ("source".into(), source.clone(), *source_steps, None, None),
-                        (
-                            "target".into(),
-                            target.clone(),
-                            *target_steps,
-                            Some(transfer.clone()),
-                            None,
-                        ),
-                    ],
-                    detection: None,
-                })?;
-                if has_baseline {
-                    b.run(RunSpec {
-                        experiment: n,
-                        kind: Kind::MultiTask,
-                        condition: "baseline".into(),
-                        role: Role::Reference,
-                        reference: None,
-                        phases: vec![(
-                            "baseline".into(),
-                            target.clone(),
-                            *baseline_steps,
-                            None,
-                            None,
-                        )],
-                        detection: None,
-                    })?;
-                }
-            }
-            ExperimentKind::DynamicsChange {
-                env,
-                alternatives,
-                pre_steps,
-                post_steps,
-                transfer,
-                threshold_k,
-                baseline,
-            } => {
-                for alt in alternatives {
-                    let mut changed = env.clone();
-                    changed.changes.extend(alt.iter().map(ToString::to_string));
-                    let cond = changes_text(alt);
-                    let scratch = format!("scratch:{cond}");
-                    b.run(RunSpec {
-                        experiment: n,
-                        kind: Kind::DynamicsChange,
-                        condition: cond.clone(),
-                        role: Role::Change {
-                            phase: 1,
-                            threshold_phase: 0,
-                            threshold_k: *threshold_k,
-                            reference: None,
-                            strong_offset: 0,
-                        },
-                        reference: baseline.then(|| scratch.clone()),
-                        phases: vec![
-                            ("pre".into(), env.clone(), *pre_steps, None, None),
-                            (
-                                "post".into(),
-                                changed.clone(),
-                                *post_steps,
-                                Some(transfer.clone()),
-                                None,
-                            ),
-                        ],
-                        detection: None,
-                    })?;
-                    if *baseline {
-                        b.run(RunSpec {
-                            experiment: n,
-                            kind: Kind::DynamicsChange,
-                            condition: scratch,
-                            role: Role::Reference,
-                            reference: None,
-                            phases: vec![("scratch".into(), changed, *post_steps, None, None)],
-                            detection: None,
-                        })?;
-                    }
-                }
-            }
-            ExperimentKind::Chain { phases } => {
-                let mut out = Vec::new();
-                let mut pending = None;
-                for p in phases {
-                    match p {
-                        ChainPhase::Train { name, env, steps } => {
-                            out.push((name.clone(), env.clone(), *steps, pending.take(), None))
-                        }
-                        ChainPhase::Transfer(t) => pending = Some(t.clone()),
-                    }
-                }
-                b.run(RunSpec {
-                    experiment: n,
-                    kind: Kind::Chain,
-                    condition: "chain".into(),
-                    role: Role::Solo,
-                    reference: None,
-                    phases: out,
-                    detection: None,
-                })?;
-            }
+            ExperimentKind::Baseline { env, steps } => b.baseline(n, env, *steps)?,
+            ExperimentKind::MultiTask { .. } => b.multi_task(n, &e.kind)?,
+            ExperimentKind::DynamicsChange { .. } => b.dynamics_change(n, &e.kind)?,
+            ExperimentKind::Chain { phases } => b.chain(n, phases)?,
             ExperimentKind::DetectChange(d) => b.detect_change(n, d)?,
         }
     }
-    let nodes: Vec<Node> = b.order.iter().map(|id| b.nodes[id].clone()).collect();
-    check_bounds(&nodes, &b.runs, &b.loop_config, scale)?;
-    check_claim_conditions(&spec.claims, &b.runs)?;
-    let mut plan = Plan {
-        name: spec.name.clone(),
-        hash: String::new(),
-        scale,
-        loop_config: b.loop_config,
-        report: spec.report.clone(),
-        claims: spec.claims.clone(),
-        agent_defaults: spec
-            .agents
-            .iter()
-            .filter_map(|a| {
-                let entry = tb_agents::registry::find(a.algorithm()).ok()?;
-                Some((a.algorithm().to_string(), entry.default_config().to_json()))
-            })
-            .collect(),
-        external: spec.external.clone(),
-        runs: b.runs,
-        nodes,
-    };
-    // The hash identifies what is trained: the report's settings, the claims, the agents'
-    // defaults and the loop's diagnostics settings can change without refusing the folder.
-    let mut identity = serde_json::to_value(&plan).expect("serialises");
-    if let Some(o) = identity.as_object_mut() {
-        o.remove("report");
-        o.remove("claims");
-        o.remove("agent_defaults");
-        o.insert("loop_config".into(), plan.loop_config.training_key());
+    b.finish()
+}
+
+impl Builder<'_> {
+    /// The plan of the runs added, its hash, and its checks.
+    fn finish(self) -> Result<Compiled, BenchError> {
+        let (spec, scale) = (self.spec, self.scale);
+        let b = self;
+        let nodes: Vec<Node> = b.order.iter().map(|id| b.nodes[id].clone()).collect();
+        check_bounds(&nodes, &b.runs, &b.loop_config, scale)?;
+        check_claim_conditions(&spec.claims, &b.runs)?;
+        let mut plan = Plan {
+            name: spec.name.clone(),
+            hash: String::new(),
+            scale,
+            loop_config: b.loop_config,
+            report: spec.report.clone(),
+            claims: spec.claims.clone(),
+            agent_defaults: spec
+                .agents
+                .iter()
+                .filter_map(|a| {
+                    let entry = tb_agents::registry::find(a.algorithm()).ok()?;
+                    Some((a.algorithm().to_string(), entry.default_config().to_json()))
+                })
+                .collect(),
+            external: spec.external.clone(),
+            runs: b.runs,
+            nodes,
+        };
+        // The hash identifies what is trained: the report's settings, the claims, the agents'
+        // defaults and the loop's diagnostics settings can change without refusing the folder.
+        let mut identity = serde_json::to_value(&plan).expect("serialises");
+        if let Some(o) = identity.as_object_mut() {
+            o.remove("report");
+            o.remove("claims");
+            o.remove("agent_defaults");
+            o.insert("loop_config".into(), plan.loop_config.training_key());
+        }
+        plan.hash = hash(&identity)[..16].to_string();
+        let compiled = Compiled { plan, agents: b.agents };
+        check_transfers(&compiled)?;
+        Ok(compiled)
     }
-    plan.hash = hash(&identity)[..16].to_string();
-    let compiled = Compiled { plan, agents: b.agents };
-    check_transfers(&compiled)?;
-    Ok(compiled)
+
+    /// A `baseline` experiment: one phase from scratch.
+    fn baseline(&mut self, n: &str, env: &EnvRef, steps: u64) -> Result<(), BenchError> {
+        self.run(RunSpec {
+            experiment: n,
+            kind: Kind::Baseline,
+            condition: "baseline".into(),
+            role: Role::Solo,
+            reference: None,
+            phases: vec![PhaseSpec::new("train", env, steps)],
+            detection: None,
+        })
+    }
+
+    /// A `multi_task` experiment: source, transfer, target, and the from-scratch baseline on
+    /// the target (unless its steps are 0).
+    fn multi_task(&mut self, n: &str, kind: &ExperimentKind) -> Result<(), BenchError> {
+        let ExperimentKind::MultiTask {
+            source,
+            target,
+            source_steps,
+            target_steps,
+            transfer,
+            baseline_steps,
+        } = kind
+        else {
+            unreachable!("called for multi_task experiments")
+        };
+        let has_baseline = *baseline_steps > 0;
+        self.run(RunSpec {
+            experiment: n,
+            kind: Kind::MultiTask,
+            condition: "transfer".into(),
+            role: Role::Transfer { phase: 1, reference: None, strong_offset: 0 },
+            reference: has_baseline.then(|| "baseline".into()),
+            phases: vec![
+                PhaseSpec::new("source", source, *source_steps),
+                PhaseSpec::new("target", target, *target_steps).after(transfer),
+            ],
+            detection: None,
+        })?;
+        if has_baseline {
+            self.run(RunSpec {
+                experiment: n,
+                kind: Kind::MultiTask,
+                condition: "baseline".into(),
+                role: Role::Reference,
+                reference: None,
+                phases: vec![PhaseSpec::new("baseline", target, *baseline_steps)],
+                detection: None,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// A `dynamics_change` experiment: per change, training before it, the transfer, training
+    /// after it, and (with `baseline`) the changed env from scratch.
+    fn dynamics_change(&mut self, n: &str, kind: &ExperimentKind) -> Result<(), BenchError> {
+        let ExperimentKind::DynamicsChange {
+            env,
+            alternatives,
+            pre_steps,
+            post_steps,
+            transfer,
+            threshold_k,
+            baseline,
+        } = kind
+        else {
+            unreachable!("called for dynamics_change experiments")
+        };
+        for alt in alternatives {
+            let mut changed = env.clone();
+            changed.changes.extend(alt.iter().map(ToString::to_string));
+            let cond = changes_text(alt);
+            let scratch = format!("scratch:{cond}");
+            self.run(RunSpec {
+                experiment: n,
+                kind: Kind::DynamicsChange,
+                condition: cond.clone(),
+                role: Role::Change {
+                    phase: 1,
+                    threshold_phase: 0,
+                    threshold_k: *threshold_k,
+                    reference: None,
+                    strong_offset: 0,
+                },
+                reference: baseline.then(|| scratch.clone()),
+                phases: vec![
+                    PhaseSpec::new("pre", env, *pre_steps),
+                    PhaseSpec::new("post", &changed, *post_steps).after(transfer),
+                ],
+                detection: None,
+            })?;
+            if *baseline {
+                self.run(RunSpec {
+                    experiment: n,
+                    kind: Kind::DynamicsChange,
+                    condition: scratch,
+                    role: Role::Reference,
+                    reference: None,
+                    phases: vec![PhaseSpec::new("scratch", &changed, *post_steps)],
+                    detection: None,
+                })?;
+            }
+        }
+        Ok(())
+    }
+
+    /// A `chain` experiment: its phases in order, each transfer into the phase after it.
+    fn chain(&mut self, n: &str, phases: &[ChainPhase]) -> Result<(), BenchError> {
+        let mut out = Vec::new();
+        let mut pending: Option<&TransferSpec> = None;
+        for p in phases {
+            match p {
+                ChainPhase::Train { name, env, steps } => {
+                    let phase = PhaseSpec::new(name, env, *steps);
+                    out.push(match pending.take() {
+                        Some(t) => phase.after(t),
+                        None => phase,
+                    })
+                }
+                ChainPhase::Transfer(t) => pending = Some(t),
+            }
+        }
+        self.run(RunSpec {
+            experiment: n,
+            kind: Kind::Chain,
+            condition: "chain".into(),
+            role: Role::Solo,
+            reference: None,
+            phases: out,
+            detection: None,
+        })
+    }
 }
 
 /// Every claim's condition is one the plan has (the conditions are named by the plan, e.g.

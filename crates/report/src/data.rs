@@ -222,20 +222,20 @@ impl ReportData {
 
     /// Every metric of every run.
     pub fn metric_rows(&self) -> Vec<MetricRow> {
-        let cfg = &self.metrics_config;
         let mut out = Vec::new();
         for run in &self.runs {
             let p = &run.plan;
-            let last = run.curve(run.last_phase());
             let stuck = self.stuck_labels(run).join(";");
             let excluded = self.exclusion(run).unwrap_or_default();
             // A stuck baseline's threshold (0.9 of a broken policy's return) is no threshold;
             // the differences to the baseline stay (a from-scratch run that fails is a result).
             let baseline_stuck = self.baseline_stuck(run);
             let diverged = run.status == Status::Diverged;
-            let mut row = |convention: Convention, metric: String, value: Option<f64>| {
+            let mut values = detection_values(run);
+            values.extend(self.role_values(run));
+            for (convention, metric, value) in values {
                 let thresholded = matches!(
-                    metric.as_str(),
+                    metric,
                     "threshold" | "time_to_threshold" | "reference_time_to_threshold"
                 );
                 let excluded = if excluded.is_empty() && baseline_stuck && thresholded {
@@ -249,105 +249,115 @@ impl ReportData {
                     algorithm: p.algo.clone(),
                     seed: p.seed,
                     convention,
-                    metric,
+                    metric: metric.into(),
                     value,
                     stuck: stuck.clone(),
                     excluded,
                     diverged,
                 });
-            };
-            if let Some((d, _)) = crate::detection::outcome(run) {
-                row(Convention::Detection, "delay".into(), d.delay.map(|x| x as f64));
-                row(Convention::Detection, "false_alarms".into(), Some(d.false_alarms as f64));
-                row(
-                    Convention::Detection,
-                    "steps_before_change".into(),
-                    Some(d.steps_before_change as f64),
-                );
-                if p.detection.as_ref().is_some_and(|d| d.change_step.is_some()) {
-                    row(
-                        Convention::Detection,
-                        "missed".into(),
-                        Some(if d.missed { 1.0 } else { 0.0 }),
-                    );
-                    row(Convention::Detection, "later_alarms".into(), Some(d.later_alarms as f64));
-                }
-            }
-            let mut push = |convention: Convention, m: &RunMetrics| {
-                for (metric, value) in [
-                    ("jumpstart", m.jumpstart),
-                    ("asymptotic", m.asymptotic),
-                    ("time_to_threshold", m.time_to_threshold),
-                    ("reference_time_to_threshold", m.reference_time_to_threshold),
-                    ("threshold", m.threshold),
-                    ("area", m.area),
-                    ("reference_area", m.reference_area),
-                    ("transfer_ratio", m.transfer_ratio),
-                ] {
-                    row(convention, metric.into(), value);
-                }
-            };
-            match &p.role {
-                Role::Transfer { phase, strong_offset, .. } => {
-                    if let Some(b) = self.reference_of(run) {
-                        let target = run.curve(&p.phases[*phase].name);
-                        let base = b.curve(b.last_phase());
-                        let s = *strong_offset as f64;
-                        if !target.is_empty() && !base.is_empty() {
-                            push(Convention::Weak, &multi_task(&target, &base, s, false, cfg));
-                            push(Convention::Strong, &multi_task(&target, &base, s, true, cfg));
-                        }
-                    }
-                }
-                Role::Change { phase, threshold_phase, threshold_k, strong_offset, .. } => {
-                    let pre = run.curve(&p.phases[*threshold_phase].name);
-                    let post = run.curve(&p.phases[*phase].name);
-                    if let (Some(th), false) = (pre.last_mean(*threshold_k), post.is_empty()) {
-                        let scratch = self.reference_of(run).map(|s| s.curve(s.last_phase()));
-                        let s = *strong_offset as f64;
-                        push(
-                            Convention::Weak,
-                            &dynamics_change(&post, th, scratch.as_ref(), s, false, cfg),
-                        );
-                        push(
-                            Convention::Strong,
-                            &dynamics_change(&post, th, scratch.as_ref(), s, true, cfg),
-                        );
-                        // The paper's threshold: the last evaluation before the change.
-                        if let Some(paper) = pre.last_mean(1) {
-                            for (conv, strong) in
-                                [(Convention::Weak, false), (Convention::Strong, true)]
-                            {
-                                let m = dynamics_change(&post, paper, None, s, strong, cfg);
-                                for (metric, value) in [
-                                    ("threshold_paper", m.threshold),
-                                    ("jumpstart_paper", m.jumpstart),
-                                    ("asymptotic_paper", m.asymptotic),
-                                    ("time_to_threshold_paper", m.time_to_threshold),
-                                ] {
-                                    row(conv, metric.into(), value);
-                                }
-                            }
-                        }
-                    }
-                }
-                _ => {
-                    let m = RunMetrics {
-                        asymptotic: last.last_mean(cfg.asymptote_k),
-                        jumpstart: last.first(),
-                        ..Default::default()
-                    };
-                    let mut m = m;
-                    m.area = last
-                        .points
-                        .last()
-                        .and_then(|l| crate::metrics::area(&last, 0.0, l.phase_step, 0.0, false));
-                    push(Convention::Final, &m);
-                }
             }
         }
         out
     }
+
+    /// The metrics of `run`'s role: weak and strong against its reference, or its final
+    /// curve's for a run without one.
+    fn role_values(&self, run: &RunData) -> Vec<MetricValue> {
+        let (p, cfg) = (&run.plan, &self.metrics_config);
+        let mut out = Vec::new();
+        match &p.role {
+            Role::Transfer { phase, strong_offset, .. } => {
+                if let Some(b) = self.reference_of(run) {
+                    let target = run.curve(&p.phases[*phase].name);
+                    let base = b.curve(b.last_phase());
+                    let s = *strong_offset as f64;
+                    if !target.is_empty() && !base.is_empty() {
+                        out.extend(values(
+                            Convention::Weak,
+                            &multi_task(&target, &base, s, false, cfg),
+                        ));
+                        out.extend(values(
+                            Convention::Strong,
+                            &multi_task(&target, &base, s, true, cfg),
+                        ));
+                    }
+                }
+            }
+            Role::Change { phase, threshold_phase, threshold_k, strong_offset, .. } => {
+                let pre = run.curve(&p.phases[*threshold_phase].name);
+                let post = run.curve(&p.phases[*phase].name);
+                if let (Some(th), false) = (pre.last_mean(*threshold_k), post.is_empty()) {
+                    let scratch = self.reference_of(run).map(|s| s.curve(s.last_phase()));
+                    let s = *strong_offset as f64;
+                    for (conv, strong) in [(Convention::Weak, false), (Convention::Strong, true)] {
+                        let m = dynamics_change(&post, th, scratch.as_ref(), s, strong, cfg);
+                        out.extend(values(conv, &m));
+                    }
+                    // The paper's threshold: the last evaluation before the change.
+                    if let Some(paper) = pre.last_mean(1) {
+                        for (conv, strong) in
+                            [(Convention::Weak, false), (Convention::Strong, true)]
+                        {
+                            let m = dynamics_change(&post, paper, None, s, strong, cfg);
+                            out.extend([
+                                (conv, "threshold_paper", m.threshold),
+                                (conv, "jumpstart_paper", m.jumpstart),
+                                (conv, "asymptotic_paper", m.asymptotic),
+                                (conv, "time_to_threshold_paper", m.time_to_threshold),
+                            ]);
+                        }
+                    }
+                }
+            }
+            _ => {
+                let last = run.curve(run.last_phase());
+                let m = RunMetrics {
+                    asymptotic: last.last_mean(cfg.asymptote_k),
+                    jumpstart: last.first(),
+                    area: last
+                        .points
+                        .last()
+                        .and_then(|l| crate::metrics::area(&last, 0.0, l.phase_step, 0.0, false)),
+                    ..Default::default()
+                };
+                out.extend(values(Convention::Final, &m));
+            }
+        }
+        out
+    }
+}
+
+/// One metric of a run: its convention, name and value.
+type MetricValue = (Convention, &'static str, Option<f64>);
+
+/// A `detect_change` run's detection outcome as metrics (none for other runs).
+fn detection_values(run: &RunData) -> Vec<MetricValue> {
+    let Some((d, _)) = crate::detection::outcome(run) else { return Vec::new() };
+    let c = Convention::Detection;
+    let mut v = vec![
+        (c, "delay", d.delay.map(|x| x as f64)),
+        (c, "false_alarms", Some(d.false_alarms as f64)),
+        (c, "steps_before_change", Some(d.steps_before_change as f64)),
+    ];
+    if run.plan.detection.as_ref().is_some_and(|d| d.change_step.is_some()) {
+        v.push((c, "missed", Some(if d.missed { 1.0 } else { 0.0 })));
+        v.push((c, "later_alarms", Some(d.later_alarms as f64)));
+    }
+    v
+}
+
+/// The transfer metrics of `m`, in the order metrics.csv lists them.
+fn values(convention: Convention, m: &RunMetrics) -> [MetricValue; 8] {
+    [
+        (convention, "jumpstart", m.jumpstart),
+        (convention, "asymptotic", m.asymptotic),
+        (convention, "time_to_threshold", m.time_to_threshold),
+        (convention, "reference_time_to_threshold", m.reference_time_to_threshold),
+        (convention, "threshold", m.threshold),
+        (convention, "area", m.area),
+        (convention, "reference_area", m.reference_area),
+        (convention, "transfer_ratio", m.transfer_ratio),
+    ]
 }
 
 /// A metric summarised across seeds for one (experiment, condition, algorithm, convention).

@@ -274,110 +274,15 @@ pub fn figures(data: &ReportData, exp: &str) -> Vec<(String, String, Figure)> {
         return Vec::new();
     }
     let mut out = Vec::new();
-    let mut sweep_panels = Vec::new();
-    for (detector, rule) in &rules {
-        let mut p = Panel {
-            title: format!("{detector}: threshold sweep"),
-            x_label: "false alarms per 1M steps".into(),
-            y_label: "median delay (env steps)".into(),
-            ..Default::default()
-        };
-        let mut algos: Vec<String> = Vec::new();
-        for r in data.experiment_runs(exp) {
-            if !algos.contains(&r.plan.algo) {
-                algos.push(r.plan.algo.clone());
-            }
-        }
-        for (ai, algo) in algos.iter().enumerate() {
-            let mut streams = Vec::new();
-            let mut horizon = 0;
-            for r in data.experiment_runs(exp).filter(|r| &r.plan.algo == algo) {
-                let Some(d) = &r.plan.detection else { continue };
-                if &d.detector != detector {
-                    continue;
-                }
-                if let Some((_, s)) = outcome(r) {
-                    horizon = d.horizon;
-                    streams.push(s);
-                }
-            }
-            if streams.is_empty() {
-                continue;
-            }
-            let ts = thresholds(rule);
-            let pts = sweep(&streams, rule, &ts, horizon);
-            p.series.push(Series {
-                label: algo.clone(),
-                color: color(ai),
-                width: 2.0,
-                points: pts
-                    .iter()
-                    .filter_map(|s| Some((s.false_alarms_per_million, s.median_delay?)))
-                    .collect(),
-                dots: true,
-                titles: pts
-                    .iter()
-                    .filter(|s| s.median_delay.is_some())
-                    .map(|s| {
-                        format!(
-                            "threshold {}: median delay {}, miss rate {}, {} false alarms / 1M",
-                            num(s.threshold),
-                            num(s.median_delay.unwrap_or(0.0)),
-                            num(s.miss_rate),
-                            num(s.false_alarms_per_million)
-                        )
-                    })
-                    .collect(),
-                ..Default::default()
-            });
-        }
-        sweep_panels.push(p);
-    }
+    let sweep_panels: Vec<Panel> =
+        rules.iter().map(|(detector, rule)| sweep_panel(data, exp, detector, rule)).collect();
     out.push((
         format!("{exp}_detection_sweep"),
         format!("Detection of `{exp}`: each detector's threshold replayed on the recorded scores (multiples of the spec's; BOCPD's probability from 0.1 to 0.99), median delay over the change runs (a miss counts as the horizon) against false alarms per million steps watched. A replay is detection only: with on_alarm = \"transfer\" another threshold would also have changed the later training."),
         Figure { title: format!("{}: {exp}, delay against false alarms", data.plan.name), panels: sweep_panels },
     ));
-    let mut panels = Vec::new();
-    for (detector, _) in &rules {
-        // One panel per change (and the control), each from the first run that has it.
-        let mut shown: Vec<String> = Vec::new();
-        for run in data.experiment_runs(exp) {
-            let (Some(rec), Some(plan)) = (&run.detection, &run.plan.detection) else { continue };
-            let label =
-                if plan.change_step.is_some() { plan.change.clone() } else { "control".into() };
-            if &plan.detector != detector || shown.contains(&label) {
-                continue;
-            }
-            shown.push(label.clone());
-            let pts: Vec<(f64, f64)> =
-                rec.steps.iter().zip(&rec.scores).map(|(s, v)| (*s as f64, *v)).collect();
-            let mut p = Panel {
-                title: format!("{detector}, {label} ({}, seed {})", run.plan.algo, run.plan.seed),
-                x_label: "env steps".into(),
-                y_label: "score".into(),
-                ..Default::default()
-            };
-            p.series.push(Series {
-                label: "score".into(),
-                color: color(0),
-                width: 1.0,
-                points: thin(&pts, 1500),
-                ..Default::default()
-            });
-            if let Some(c) = plan.change_step {
-                p.vlines.push(Rule { at: c as f64, label: "change".into(), color: "#000".into() });
-            }
-            for a in &rec.alarms {
-                p.vlines.push(Rule {
-                    at: *a as f64,
-                    label: "alarm".into(),
-                    color: "#D55E00".into(),
-                });
-            }
-            panels.push(p);
-        }
-    }
+    let panels: Vec<Panel> =
+        rules.iter().flat_map(|(detector, _)| score_panels(data, exp, detector)).collect();
     if !panels.is_empty() {
         out.push((
             format!("{exp}_detection_scores"),
@@ -386,4 +291,102 @@ pub fn figures(data: &ReportData, exp: &str) -> Vec<(String, String, Figure)> {
         ));
     }
     out
+}
+
+/// `detector`'s threshold sweep: median delay against false alarms, one series per algorithm.
+fn sweep_panel(data: &ReportData, exp: &str, detector: &str, rule: &RuleConfig) -> Panel {
+    let mut p = Panel {
+        title: format!("{detector}: threshold sweep"),
+        x_label: "false alarms per 1M steps".into(),
+        y_label: "median delay (env steps)".into(),
+        ..Default::default()
+    };
+    let mut algos: Vec<String> = Vec::new();
+    for r in data.experiment_runs(exp) {
+        if !algos.contains(&r.plan.algo) {
+            algos.push(r.plan.algo.clone());
+        }
+    }
+    for (ai, algo) in algos.iter().enumerate() {
+        let mut streams = Vec::new();
+        let mut horizon = 0;
+        for r in data.experiment_runs(exp).filter(|r| &r.plan.algo == algo) {
+            let Some(d) = &r.plan.detection else { continue };
+            if &d.detector != detector {
+                continue;
+            }
+            if let Some((_, s)) = outcome(r) {
+                horizon = d.horizon;
+                streams.push(s);
+            }
+        }
+        if streams.is_empty() {
+            continue;
+        }
+        let ts = thresholds(rule);
+        let pts = sweep(&streams, rule, &ts, horizon);
+        p.series.push(Series {
+            label: algo.clone(),
+            color: color(ai),
+            width: 2.0,
+            points: pts
+                .iter()
+                .filter_map(|s| Some((s.false_alarms_per_million, s.median_delay?)))
+                .collect(),
+            dots: true,
+            titles: pts
+                .iter()
+                .filter(|s| s.median_delay.is_some())
+                .map(|s| {
+                    format!(
+                        "threshold {}: median delay {}, miss rate {}, {} false alarms / 1M",
+                        num(s.threshold),
+                        num(s.median_delay.unwrap_or(0.0)),
+                        num(s.miss_rate),
+                        num(s.false_alarms_per_million)
+                    )
+                })
+                .collect(),
+            ..Default::default()
+        });
+    }
+    p
+}
+
+/// `detector`'s scores: one panel per change (and the control), each from the first run that
+/// has it.
+fn score_panels(data: &ReportData, exp: &str, detector: &str) -> Vec<Panel> {
+    let mut panels = Vec::new();
+    let mut shown: Vec<String> = Vec::new();
+    for run in data.experiment_runs(exp) {
+        let (Some(rec), Some(plan)) = (&run.detection, &run.plan.detection) else { continue };
+        let label = if plan.change_step.is_some() { plan.change.clone() } else { "control".into() };
+        if &plan.detector != detector || shown.contains(&label) {
+            continue;
+        }
+        shown.push(label.clone());
+        let pts: Vec<(f64, f64)> =
+            rec.steps.iter().zip(&rec.scores).map(|(s, v)| (*s as f64, *v)).collect();
+        let mut p = Panel {
+            title: format!("{detector}, {label} ({}, seed {})", run.plan.algo, run.plan.seed),
+            x_label: "env steps".into(),
+            y_label: "score".into(),
+            ..Default::default()
+        };
+        p.series.push(Series {
+            label: "score".into(),
+            color: color(0),
+            width: 1.0,
+            points: thin(&pts, 1500),
+            ..Default::default()
+        });
+        if let Some(c) = plan.change_step {
+            p.vlines.push(Rule { at: c as f64, label: "change".into(), color: "#000".into() });
+        }
+        for a in &rec.alarms {
+            p.vlines.push(Rule { at: *a as f64, label: "alarm".into(), color: "#D55E00".into() });
+        }
+        panels.push(p);
+    }
+    panels
 }

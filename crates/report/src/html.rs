@@ -283,47 +283,8 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
         prose(HOW_TO_READ),
         prose(HOW_TO_READ_HTML)
     );
-    for (exp, kind, header, rows) in tables(data, sums) {
-        let _ = write!(h, "<h2>Experiment <code>{}</code> ({})</h2>", esc(&exp), esc(&kind));
-        for f in figs.iter().filter(|f| f.experiment == exp) {
-            // Inline SVG: every point carries its values as a <title> (shown on hover), and
-            // the per-seed lines can be shown with a checkbox (CSS, no script).
-            let id = esc(&f.name);
-            let seeds = if f.svg_raw.contains("class=\"seed\"") {
-                format!("<input type=\"checkbox\" id=\"seeds-{id}\" class=\"seeds\"><label for=\"seeds-{id}\">show each seed</label>")
-            } else {
-                String::new()
-            };
-            let _ = write!(h, "<div class=\"fig\">{seeds}<figure>{}<figcaption>{} <a href=\"plots/{id}.png\">PNG</a> <a href=\"plots/{id}.svg\">SVG</a></figcaption></figure></div>", f.svg_raw, prose(&f.caption));
-        }
-        for c in data.clips.of(&exp) {
-            let (file, caption) = (esc(&c.file), prose(&crate::clips::ClipIndex::caption(c)));
-            let _ = write!(h, "<div class=\"fig\"><figure><img src=\"{file}\" alt=\"{}\" loading=\"lazy\"><figcaption>{caption}</figcaption></figure></div>", esc(&c.run));
-        }
-        for l in data.clips.skipped_lines(&exp) {
-            let _ = write!(h, "<p>{}</p>", prose(&l));
-        }
-        h.push_str(&html_table(&header, &rows));
-        for p in improvement(data, &exp).into_iter().chain(crate::profile::iqm_lines(data, &exp)) {
-            let _ = write!(h, "<p>{}</p>", prose(&p));
-        }
-        let det = crate::detection::rows(data, &exp);
-        if !det.is_empty() {
-            let (header, rows) = crate::detection::table(&det);
-            let _ = write!(
-                h,
-                "<h3>Detection</h3><p>{}</p>{}",
-                prose(DETECTION),
-                html_table(&header, &rows)
-            );
-        }
-        let sensitivity = sections::threshold_sensitivity(data, &metric_rows, &exp);
-        if !sensitivity.is_empty() {
-            h.push_str("<h3>Threshold definitions</h3>");
-            for p in sensitivity {
-                let _ = write!(h, "<p>{}</p>", prose(&p));
-            }
-        }
+    for table in tables(data, sums) {
+        experiment_html(&mut h, data, figs, &metric_rows, &table);
     }
     let judged = crate::claims::judge_all(data, &metric_rows);
     if !judged.is_empty() {
@@ -343,6 +304,56 @@ pub fn html(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) -> Str
     let _ = write!(h, "<h2>Spec</h2><pre>{}</pre>", esc(&data.spec_text));
     h.push_str("<p>Per-run data: <code>runs/&lt;run&gt;/evals.csv</code>, per-run metrics: <code>metrics.csv</code>, plots: <code>plots/</code>.</p></body></html>");
     h
+}
+
+/// One experiment's section of the HTML report: its figures, clips, metrics table and notes.
+fn experiment_html(
+    h: &mut String,
+    data: &ReportData,
+    figs: &[RenderedFigure],
+    metric_rows: &[crate::MetricRow],
+    (exp, kind, header, rows): &Table,
+) {
+    let _ = write!(h, "<h2>Experiment <code>{}</code> ({})</h2>", esc(exp), esc(kind));
+    for f in figs.iter().filter(|f| f.experiment == *exp) {
+        // Inline SVG: every point carries its values as a <title> (shown on hover), and
+        // the per-seed lines can be shown with a checkbox (CSS, no script).
+        let id = esc(&f.name);
+        let seeds = if f.svg_raw.contains("class=\"seed\"") {
+            format!("<input type=\"checkbox\" id=\"seeds-{id}\" class=\"seeds\"><label for=\"seeds-{id}\">show each seed</label>")
+        } else {
+            String::new()
+        };
+        let _ = write!(h, "<div class=\"fig\">{seeds}<figure>{}<figcaption>{} <a href=\"plots/{id}.png\">PNG</a> <a href=\"plots/{id}.svg\">SVG</a></figcaption></figure></div>", f.svg_raw, prose(&f.caption));
+    }
+    for c in data.clips.of(exp) {
+        let (file, caption) = (esc(&c.file), prose(&crate::clips::ClipIndex::caption(c)));
+        let _ = write!(h, "<div class=\"fig\"><figure><img src=\"{file}\" alt=\"{}\" loading=\"lazy\"><figcaption>{caption}</figcaption></figure></div>", esc(&c.run));
+    }
+    for l in data.clips.skipped_lines(exp) {
+        let _ = write!(h, "<p>{}</p>", prose(&l));
+    }
+    h.push_str(&html_table(header, rows));
+    for p in improvement(data, exp).into_iter().chain(crate::profile::iqm_lines(data, exp)) {
+        let _ = write!(h, "<p>{}</p>", prose(&p));
+    }
+    let det = crate::detection::rows(data, exp);
+    if !det.is_empty() {
+        let (header, rows) = crate::detection::table(&det);
+        let _ = write!(
+            h,
+            "<h3>Detection</h3><p>{}</p>{}",
+            prose(DETECTION),
+            html_table(&header, &rows)
+        );
+    }
+    let sensitivity = sections::threshold_sensitivity(data, metric_rows, exp);
+    if !sensitivity.is_empty() {
+        h.push_str("<h3>Threshold definitions</h3>");
+        for p in sensitivity {
+            let _ = write!(h, "<p>{}</p>", prose(&p));
+        }
+    }
 }
 
 /// The Markdown report (plots linked from `plots/`).

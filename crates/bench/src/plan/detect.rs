@@ -31,10 +31,9 @@ impl Builder<'_> {
             let c = change_step(name, seed, d.pre_steps);
             let watch_steps = c - d.pre_steps.0;
             for w in &d.detectors {
-                let mut lead: Vec<PhaseSpec> =
-                    vec![("pre".into(), d.env.clone(), d.pre_steps.0, None, None)];
+                let mut lead = vec![PhaseSpec::new("pre", &d.env, d.pre_steps.0)];
                 if watch_steps > 0 {
-                    lead.push(("watch".into(), d.env.clone(), watch_steps, None, Some(w.clone())));
+                    lead.push(PhaseSpec::new("watch", &d.env, watch_steps).watched(w.clone()));
                 }
                 let detection = |change: String, step: Option<u64>| DetectionPlan {
                     detector: w.detector.clone(),
@@ -50,7 +49,7 @@ impl Builder<'_> {
                     let cond = changes_text(alt);
                     let mut phases = lead.clone();
                     let post = Watch { change_here: true, ..w.clone() };
-                    phases.push(("post".into(), changed, d.post_steps, None, Some(post)));
+                    phases.push(PhaseSpec::new("post", &changed, d.post_steps).watched(post));
                     let last = phases.len() - 1;
                     let run = RunSpec {
                         experiment: name,
@@ -72,13 +71,7 @@ impl Builder<'_> {
                 // The oracle never alarms without a change: its control is plain training.
                 if d.controls && w.score != ScoreSource::None {
                     let mut phases = lead.clone();
-                    phases.push((
-                        "control".into(),
-                        d.env.clone(),
-                        d.post_steps,
-                        None,
-                        Some(w.clone()),
-                    ));
+                    phases.push(PhaseSpec::new("control", &d.env, d.post_steps).watched(w.clone()));
                     let run = RunSpec {
                         experiment: name,
                         kind: Kind::DetectChange,
