@@ -312,7 +312,7 @@ fn sweep_panel(data: &ReportData, exp: &str, detector: &str, rule: &RuleConfig) 
         let mut horizon = 0;
         for r in data.experiment_runs(exp).filter(|r| &r.plan.algo == algo) {
             let Some(d) = &r.plan.detection else { continue };
-            if &d.detector != detector {
+            if d.detector != detector {
                 continue;
             }
             if let Some((_, s)) = outcome(r) {
@@ -361,7 +361,7 @@ fn score_panels(data: &ReportData, exp: &str, detector: &str) -> Vec<Panel> {
     for run in data.experiment_runs(exp) {
         let (Some(rec), Some(plan)) = (&run.detection, &run.plan.detection) else { continue };
         let label = if plan.change_step.is_some() { plan.change.clone() } else { "control".into() };
-        if &plan.detector != detector || shown.contains(&label) {
+        if plan.detector != detector || shown.contains(&label) {
             continue;
         }
         shown.push(label.clone());
