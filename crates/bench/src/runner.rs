@@ -433,111 +433,27 @@ pub fn run(
     for n in &nodes {
         done_steps += store.node_status(&n.id)?.phase_step.min(n.steps);
     }
-    let progress = Progress::new(opts.progress, &plan.name, total_steps, done_steps);
-    let phases_done = AtomicUsize::new(sched.state.values().filter(|s| **s == State::Done).count());
-    let message = |n: usize| format!("{n}/{} phases done", nodes.len());
-    progress.set_message(message(phases_done.load(Ordering::Relaxed)));
-    let shared = (Mutex::new(sched), Condvar::new());
-    let failures: Mutex<Vec<(String, String)>> = Mutex::default();
+    let jobs = Jobs {
+        compiled,
+        store,
+        opts,
+        progress: Progress::new(opts.progress, &plan.name, total_steps, done_steps),
+        phases_done: AtomicUsize::new(sched.state.values().filter(|s| **s == State::Done).count()),
+        phases: nodes.len(),
+        shared: (Mutex::new(sched), Condvar::new()),
+        failures: Mutex::default(),
+    };
+    jobs.count_done(0);
     std::thread::scope(|scope| {
         for _ in 0..opts.jobs.max(1) {
-            scope.spawn(|| loop {
-                let node = {
-                    let (lock, cvar) = &shared;
-                    let mut s = lock.lock().unwrap_or_else(|e| e.into_inner());
-                    loop {
-                        match s.next(opts.stop.load(Ordering::Relaxed)) {
-                            Next::Run(n) => break n,
-                            Next::Wait => s = cvar.wait(s).unwrap_or_else(|e| e.into_inner()),
-                            Next::Finished => return,
-                        }
-                    }
-                };
-                let finish = |state: State| {
-                    let (l, cvar) = &shared;
-                    l.lock().unwrap_or_else(|e| e.into_inner()).finish(&node.id, state);
-                    cvar.notify_all();
-                };
-                let node_lock = lock_node(store, &node.id);
-                let result = match &node_lock {
-                    Ok(None) => {
-                        // Another process (a shard of another split) trains it; leave it.
-                        progress.println(format!(
-                            "{}: being trained by another process; skipped",
-                            job_label(plan, node)
-                        ));
-                        finish(State::Stopped);
-                        continue;
-                    }
-                    Err(e) => Err(BenchError::invalid(e.to_string())),
-                    Ok(Some(_)) => {
-                        // Another split of this folder may have ended it since it was read.
-                        match store.node_status(&node.id).map(|s| s.status) {
-                            Ok(Status::Done) => {
-                                finish(State::Done);
-                                continue;
-                            }
-                            Ok(Status::Diverged) => {
-                                finish(State::Diverged);
-                                continue;
-                            }
-                            _ => {}
-                        }
-                        let status = store.node_status(&node.id).map_or(0, |s| s.phase_step);
-                        let job = progress.job(job_label(plan, node), node.steps, status);
-                        // A panic in a job must not leave its node running forever (the other
-                        // jobs would wait for it): it ends the node as failed, like an error.
-                        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                            run_node(compiled, store, node, opts.stop.clone(), Some(job))
-                        }))
-                        .unwrap_or_else(|p| {
-                            let what = p
-                                .downcast_ref::<&str>()
-                                .map(|s| s.to_string())
-                                .or_else(|| p.downcast_ref::<String>().cloned())
-                                .unwrap_or_else(|| "unknown".into());
-                            Err(BenchError::invalid(format!("internal error (panic): {what}")))
-                        })
-                    }
-                };
-                let state = match result {
-                    Ok(Outcome::Done) => {
-                        let n = phases_done.fetch_add(1, Ordering::Relaxed) + 1;
-                        progress.set_message(message(n));
-                        State::Done
-                    }
-                    Ok(Outcome::Diverged { .. }) => State::Diverged,
-                    Ok(Outcome::Stopped) => State::Stopped,
-                    Err(e) => {
-                        let msg = e.to_string();
-                        if let Ok(mut s) = store.node_status(&node.id) {
-                            s.status = Status::Failed;
-                            s.error = Some(msg.clone());
-                            let _ = store.set_node_status(&node.id, &s);
-                        }
-                        failures
-                            .lock()
-                            .unwrap_or_else(|e| e.into_inner())
-                            .push((node.id.clone(), msg));
-                        State::Failed
-                    }
-                };
-                for run in plan.runs.iter().filter(|r| node.runs.contains(&r.id)) {
-                    let _ = store.write_manifest(plan, run);
-                }
-                let (lock, cvar) = &shared;
-                lock.lock().unwrap_or_else(|e| e.into_inner()).finish(&node.id, state);
-                cvar.notify_all();
-            });
+            scope.spawn(|| jobs.work());
         }
     });
-    progress.finish();
-    let sched = shared.0.into_inner().unwrap_or_else(|e| e.into_inner());
-    let mut summary = RunSummary {
-        wall_s: started.elapsed().as_secs_f64(),
-        failed: failures.into_inner().unwrap_or_else(|e| e.into_inner()),
-        ..Default::default()
-    };
+    jobs.progress.finish();
+    let sched = jobs.shared.0.into_inner().unwrap_or_else(|e| e.into_inner());
+    let failed = jobs.failures.into_inner().unwrap_or_else(|e| e.into_inner());
+    let mut summary =
+        RunSummary { wall_s: started.elapsed().as_secs_f64(), failed, ..Default::default() };
     for n in &plan.nodes {
         match sched.state[n.id.as_str()] {
             State::Done => summary.done += 1,
@@ -558,6 +474,121 @@ pub fn run(
         store.write_manifest(plan, run)?;
     }
     Ok(summary)
+}
+
+/// What the jobs of one [`run`] share: the scheduler, the progress display and the failures.
+struct Jobs<'a> {
+    compiled: &'a Compiled,
+    store: &'a Store,
+    opts: &'a RunOptions,
+    progress: Progress,
+    /// Phases done, and of how many.
+    phases_done: AtomicUsize,
+    phases: usize,
+    shared: (Mutex<Scheduler<'a>>, Condvar),
+    failures: Mutex<Vec<(String, String)>>,
+}
+
+impl<'a> Jobs<'a> {
+    /// One job: takes the next node the scheduler gives until none is left.
+    fn work(&self) {
+        while let Some(node) = self.next() {
+            self.attempt(node);
+        }
+    }
+
+    /// The next node to train, waiting while only running nodes are left; `None` at the end.
+    fn next(&self) -> Option<&'a Node> {
+        let (lock, cvar) = &self.shared;
+        let mut s = lock.lock().unwrap_or_else(|e| e.into_inner());
+        loop {
+            match s.next(self.opts.stop.load(Ordering::Relaxed)) {
+                Next::Run(n) => return Some(n),
+                Next::Wait => s = cvar.wait(s).unwrap_or_else(|e| e.into_inner()),
+                Next::Finished => return None,
+            }
+        }
+    }
+
+    fn finish(&self, id: &'a str, state: State) {
+        let (lock, cvar) = &self.shared;
+        lock.lock().unwrap_or_else(|e| e.into_inner()).finish(id, state);
+        cvar.notify_all();
+    }
+
+    fn count_done(&self, more: usize) {
+        let n = self.phases_done.fetch_add(more, Ordering::Relaxed) + more;
+        self.progress.set_message(format!("{n}/{} phases done", self.phases));
+    }
+
+    /// Trains `node` under its lock, unless another process has it or has ended it since it
+    /// was read, and records how it ended (its status, its runs' manifests, the scheduler).
+    fn attempt(&self, node: &'a Node) {
+        let (plan, store) = (&self.compiled.plan, self.store);
+        let node_lock = lock_node(store, &node.id);
+        let result = match &node_lock {
+            Ok(None) => {
+                // Another process (a shard of another split) trains it; leave it.
+                let label = job_label(plan, node);
+                self.progress
+                    .println(format!("{label}: being trained by another process; skipped"));
+                return self.finish(&node.id, State::Stopped);
+            }
+            Err(e) => Err(BenchError::invalid(e.to_string())),
+            Ok(Some(_)) => {
+                // Another split of this folder may have ended it since it was read.
+                match store.node_status(&node.id).map(|s| s.status) {
+                    Ok(Status::Done) => return self.finish(&node.id, State::Done),
+                    Ok(Status::Diverged) => return self.finish(&node.id, State::Diverged),
+                    _ => {}
+                }
+                self.train(node)
+            }
+        };
+        let state = match result {
+            Ok(Outcome::Done) => {
+                self.count_done(1);
+                State::Done
+            }
+            Ok(Outcome::Diverged { .. }) => State::Diverged,
+            Ok(Outcome::Stopped) => State::Stopped,
+            Err(e) => {
+                let msg = e.to_string();
+                if let Ok(mut s) = store.node_status(&node.id) {
+                    s.status = Status::Failed;
+                    s.error = Some(msg.clone());
+                    let _ = store.set_node_status(&node.id, &s);
+                }
+                self.failures
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push((node.id.clone(), msg));
+                State::Failed
+            }
+        };
+        for run in plan.runs.iter().filter(|r| node.runs.contains(&r.id)) {
+            let _ = store.write_manifest(plan, run);
+        }
+        self.finish(&node.id, state);
+    }
+
+    /// [`run_node`] with a progress bar; a panic in it is an error, so that it ends the node
+    /// as failed instead of leaving it running forever (the other jobs would wait for it).
+    fn train(&self, node: &Node) -> Result<Outcome, BenchError> {
+        let status = self.store.node_status(&node.id).map_or(0, |s| s.phase_step);
+        let job = self.progress.job(job_label(&self.compiled.plan, node), node.steps, status);
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            run_node(self.compiled, self.store, node, self.opts.stop.clone(), Some(job))
+        }))
+        .unwrap_or_else(|p| {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown".into());
+            Err(BenchError::invalid(format!("internal error (panic): {what}")))
+        })
+    }
 }
 
 #[cfg(test)]
