@@ -9,6 +9,7 @@ use anyhow::{bail, Context};
 use tb_bench::estimate::fmt_duration;
 use tb_bench::runner;
 use tb_bench::shard;
+use tb_results::Plan;
 
 use super::experiment::{at_least_one, load_plan, EXIT_UNFINISHED};
 
@@ -172,9 +173,63 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let dir = out.join("slurm");
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("cannot create {}", logs.display()))?;
-    let (array_path, report_path) = (dir.join("array.sbatch"), dir.join("report.sbatch"));
-    let (b, o) = (quote(&bin.to_string_lossy()), quote(&out.to_string_lossy()));
-    let spec = quote(&out.join("spec.toml").to_string_lossy());
+    let paths = Paths {
+        bin: quote(&bin.to_string_lossy()),
+        out: quote(&out.to_string_lossy()),
+        spec: quote(&out.join("spec.toml").to_string_lossy()),
+        array: dir.join("array.sbatch"),
+        report: dir.join("report.sbatch"),
+        logs,
+    };
+    let (array_path, report_path) = (&paths.array, &paths.report);
+    let array = array_script(&a, plan, n, &time, &paths);
+    let report = report_script(&a, plan, &paths);
+    for (path, lines) in [(array_path, &array), (report_path, &report)] {
+        let body = lines.join("\n") + "\n";
+        tb_util::fs::write_atomic(path, body.as_bytes())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    eprintln!(
+        "{}: {n} array tasks, the largest about {} of training on {} CPU(s), time limit {time}",
+        plan.name,
+        fmt_duration(largest / a.cpus_per_task as f64),
+        a.cpus_per_task
+    );
+    eprintln!("wrote {} and {}", array_path.display(), report_path.display());
+    if a.dry_run {
+        eprintln!(
+            "dry run: submit with\n  sbatch {}\n  sbatch --dependency=afterany:<array job id> {}",
+            array_path.display(),
+            report_path.display()
+        );
+        return Ok(());
+    }
+    let array_id = sbatch(&array_path, None)?;
+    let report_id = sbatch(&report_path, Some(&array_id))?;
+    println!("array job {array_id} ({n} tasks), report job {report_id}");
+    eprintln!(
+        "watch with:\n  squeue -j {array_id},{report_id}\n  sacct -j {array_id},{report_id}\n  {} status {}",
+        bin.display(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// What both scripts name: the binary, the results folder and its spec (quoted for bash),
+/// the scripts themselves and the log folder.
+struct Paths {
+    bin: String,
+    out: String,
+    spec: String,
+    array: PathBuf,
+    report: PathBuf,
+    logs: PathBuf,
+}
+
+/// The array job's script: task I runs shard I/n, requeueing itself when stopped at a
+/// checkpoint.
+fn array_script(a: &Args, plan: &Plan, n: usize, time: &str, p: &Paths) -> Vec<String> {
+    let (b, o, spec, logs) = (&p.bin, &p.out, &p.spec, &p.logs);
     let mut array = vec![
         "#!/bin/bash".to_string(),
         format!(
@@ -183,7 +238,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         ),
         format!(
             "# Written by `transfer-bench slurm`; edit freely and submit with `sbatch {}`.",
-            array_path.display()
+            p.array.display()
         ),
         format!(
             "# Array task I runs shard I/{n} (`transfer-bench plan SPEC --shards {n}` lists them);"
@@ -228,12 +283,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "fi".into(),
         "exit \"$status\"".into(),
     ]);
+    array
+}
+
+/// The report job's script, run once every array task has ended.
+fn report_script(a: &Args, plan: &Plan, p: &Paths) -> Vec<String> {
+    let (b, o, logs) = (&p.bin, &p.out, &p.logs);
     let mut report = vec![
         "#!/bin/bash".to_string(),
         format!("# transfer-bench: the report of {} once every array task has ended.", plan.name),
         "# `transfer-bench slurm` submits it with --dependency=afterany:<array job>; by hand:"
             .into(),
-        format!("#   sbatch --dependency=afterany:JOBID {}", report_path.display()),
+        format!("#   sbatch --dependency=afterany:JOBID {}", p.report.display()),
         format!("#SBATCH --job-name=tb-{}-report", plan.name),
         "#SBATCH --cpus-per-task=1".into(),
         "#SBATCH --time=0:30:00".into(),
@@ -245,35 +306,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         format!("{b} status {o}"),
         format!("{b} report {o}"),
     ]);
-    for (path, lines) in [(&array_path, &array), (&report_path, &report)] {
-        let body = lines.join("\n") + "\n";
-        tb_util::fs::write_atomic(path, body.as_bytes())
-            .with_context(|| format!("cannot write {}", path.display()))?;
-    }
-    eprintln!(
-        "{}: {n} array tasks, the largest about {} of training on {} CPU(s), time limit {time}",
-        plan.name,
-        fmt_duration(largest / a.cpus_per_task as f64),
-        a.cpus_per_task
-    );
-    eprintln!("wrote {} and {}", array_path.display(), report_path.display());
-    if a.dry_run {
-        eprintln!(
-            "dry run: submit with\n  sbatch {}\n  sbatch --dependency=afterany:<array job id> {}",
-            array_path.display(),
-            report_path.display()
-        );
-        return Ok(());
-    }
-    let array_id = sbatch(&array_path, None)?;
-    let report_id = sbatch(&report_path, Some(&array_id))?;
-    println!("array job {array_id} ({n} tasks), report job {report_id}");
-    eprintln!(
-        "watch with:\n  squeue -j {array_id},{report_id}\n  sacct -j {array_id},{report_id}\n  {} status {}",
-        bin.display(),
-        out.display()
-    );
-    Ok(())
+    report
 }
 
 #[cfg(test)]

@@ -124,10 +124,9 @@ fn split(records: &[ShardRecord], shards: Option<usize>) -> Option<usize> {
     shards.or_else(|| records.iter().max_by_key(|r| r.started).map(|r| r.count))
 }
 
-fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Report> {
-    let records = shard::records(store);
-    let count = split(&records, shards);
-    // Node -> shard label.
+/// Each node's shard label under a split into `count` (none: "all"), and every label in
+/// order ("external" last, for the phases trained from Python).
+fn shard_labels(plan: &Plan, count: Option<usize>) -> (BTreeMap<String, String>, Vec<String>) {
     let mut shard_of: BTreeMap<String, String> = BTreeMap::new();
     let mut labels: Vec<String> = match count {
         Some(n) => {
@@ -145,15 +144,13 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
     if !plan.external.is_empty() {
         labels.push("external".into());
     }
-    let label = |n: &Node| {
-        if plan.is_external(&n.algo) {
-            "external".to_string()
-        } else {
-            shard_of.get(&n.id).cloned().unwrap_or_else(|| "all".into())
-        }
-    };
+    (shard_of, labels)
+}
+
+/// A zero count per label, with the host and Slurm job of the shard's newest record.
+fn empty_stats(labels: &[String], records: &[ShardRecord]) -> BTreeMap<String, ShardStatus> {
     let mut stats: BTreeMap<String, ShardStatus> = BTreeMap::new();
-    for l in &labels {
+    for l in labels {
         let rec = l
             .parse::<Shard>()
             .ok()
@@ -171,6 +168,37 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
             },
         );
     }
+    stats
+}
+
+/// What `status` shows of running node `n`: its first run and phase, its step, its last write.
+fn running_node(store: &Store, plan: &Plan, n: &Node, shard: String, step: u64) -> Running {
+    let run = n.runs.first().and_then(|r| plan.run(r));
+    Running {
+        node: n.id.clone(),
+        shard,
+        run: run.map_or(String::new(), |r| r.id.clone()),
+        phase: run
+            .and_then(|r| r.phases.iter().find(|p| p.node == n.id))
+            .map_or(String::new(), |p| p.name.clone()),
+        env: n.env.label(),
+        phase_step: step,
+        steps: n.steps,
+        last_write_s: last_write(&store.node_dir(&n.id)),
+    }
+}
+
+fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Report> {
+    let records = shard::records(store);
+    let (shard_of, labels) = shard_labels(plan, split(&records, shards));
+    let label = |n: &Node| {
+        if plan.is_external(&n.algo) {
+            "external".to_string()
+        } else {
+            shard_of.get(&n.id).cloned().unwrap_or_else(|| "all".into())
+        }
+    };
+    let mut stats = empty_stats(&labels, &records);
     let (mut done_steps, mut done_wall) = (0u64, 0.0f64);
     let mut running = Vec::new();
     let mut active: BTreeMap<String, usize> = BTreeMap::new();
@@ -190,19 +218,7 @@ fn build(store: &Store, plan: &Plan, shards: Option<usize>) -> anyhow::Result<Re
         }
         if state == State::Running {
             *active.entry(l.clone()).or_default() += 1;
-            let run = n.runs.first().and_then(|r| plan.run(r));
-            running.push(Running {
-                node: n.id.clone(),
-                shard: l,
-                run: run.map_or(String::new(), |r| r.id.clone()),
-                phase: run
-                    .and_then(|r| r.phases.iter().find(|p| p.node == n.id))
-                    .map_or(String::new(), |p| p.name.clone()),
-                env: n.env.label(),
-                phase_step: step,
-                steps: n.steps,
-                last_write_s: last_write(&store.node_dir(&n.id)),
-            });
+            running.push(running_node(store, plan, n, l, step));
         }
     }
     let speed = if done_wall > 0.0 {
