@@ -453,88 +453,11 @@ impl Spec {
         let external = parse_external(&mut c, doc.get("external_algorithms"));
         let seeds = parse_seeds(&mut c, doc.get("seeds"));
         let agents = parse_agent(&mut c, doc.get("agent"), &algorithms);
-        // Layer names of each algorithm, from its config (or its defaults when the config
-        // has problems, so that transfer patterns are still checked).
-        for name in &algorithms {
-            let config = match agents.iter().find(|a| a.algorithm() == *name) {
-                Some(a) => a.clone(),
-                None => match registry::find(name) {
-                    Ok(e) => e.default_config(),
-                    Err(_) => continue,
-                },
-            };
-            match config.layer_names() {
-                Ok(names) => c.layers.push((config.algorithm(), names)),
-                Err(e) => c.problem("agent", format!("{name}: {e}")),
-            }
-        }
+        check_layer_names(&mut c, &algorithms, &agents);
         let loop_config = parse_loop(&mut c, doc.get("loop"));
-        // A run's evaluation episodes start from seed + eval_seed_offset: that must not be
-        // another run's training seed, or the evaluation replays that run's first episode.
-        let offset = loop_config.eval_seed_offset;
-        if offset > limits::MAX_SEED {
-            c.problem(
-                "loop.eval_seed_offset",
-                format!("`{offset}`: at most 2^52 = {}", limits::MAX_SEED),
-            );
-        } else if let Some((a, b)) =
-            seeds.iter().find_map(|&a| seeds.iter().find(|&&b| b == a + offset).map(|&b| (a, b)))
-        {
-            let max = seeds.iter().max().copied().unwrap_or(0);
-            let at = if lines.get("loop.eval_seed_offset").is_some() {
-                "loop.eval_seed_offset"
-            } else {
-                "seeds"
-            };
-            c.problem(
-                at,
-                format!(
-                    "eval_seed_offset = {offset}: seed {a}'s evaluations would use seed {b}, {}; set `[loop] eval_seed_offset` above {max} (the largest seed)",
-                    if a == b { "its own training seed" } else { "which another run trains with" }
-                ),
-            );
-        }
-        let report = match doc.get("report").cloned().map(toml::Value::try_into::<MetricsConfig>) {
-            None => Default::default(),
-            Some(Ok(r)) => {
-                for p in r.problems() {
-                    c.problem("report", p);
-                }
-                r
-            }
-            Some(Err(e)) => {
-                c.problem("report", format!("{}; fields: {METRICS_FIELDS}", e.message()));
-                Default::default()
-            }
-        };
-        let mut experiments = Vec::new();
-        match doc.get("experiment") {
-            None => c.problem("experiment", "missing: add at least one [[experiment]] table"),
-            Some(toml::Value::Array(items)) => {
-                let mut names: Vec<&str> = Vec::new();
-                for (i, item) in items.iter().enumerate() {
-                    let path = format!("experiment[{i}]");
-                    match item.as_table() {
-                        Some(t) => {
-                            if let Some(name) = t.get("name").and_then(toml::Value::as_str) {
-                                if names.contains(&name) {
-                                    c.problem(
-                                        &join(&path, "name"),
-                                        format!("`{name}` is used by another experiment"),
-                                    );
-                                }
-                                names.push(name);
-                            }
-                            if let Some(e) = parse_experiment(&mut c, t, &path) {
-                                experiments.push(e);
-                            }
-                        }
-                        None => c.problem(&path, "expected a table ([[experiment]])"),
-                    }
-                }
-            }
-            Some(_) => c.problem("experiment", "expected [[experiment]] tables"),
-        }
+        check_eval_seeds(&mut c, &seeds, loop_config.eval_seed_offset);
+        let report = parse_report(&mut c, doc.get("report"));
+        let experiments = parse_experiments(&mut c, doc.get("experiment"));
         let algorithms: Vec<String> = agents
             .iter()
             .map(|a| a.algorithm().to_string())
@@ -548,6 +471,99 @@ impl Spec {
             Err(c.problems.into_iter().map(|(l, m)| format!("{l}: {m}")).collect())
         }
     }
+}
+
+/// Each algorithm's layer names, from its config (or its defaults when the config has
+/// problems), so that transfer patterns are checked against them.
+fn check_layer_names(c: &mut Check, algorithms: &[&'static str], agents: &[AgentConfig]) {
+    for name in algorithms {
+        let config = match agents.iter().find(|a| a.algorithm() == *name) {
+            Some(a) => a.clone(),
+            None => match registry::find(name) {
+                Ok(e) => e.default_config(),
+                Err(_) => continue,
+            },
+        };
+        match config.layer_names() {
+            Ok(names) => c.layers.push((config.algorithm(), names)),
+            Err(e) => c.problem("agent", format!("{name}: {e}")),
+        }
+    }
+}
+
+/// A run's evaluation episodes start from seed + eval_seed_offset: that must not be another
+/// run's training seed, or the evaluation replays that run's first episode.
+fn check_eval_seeds(c: &mut Check, seeds: &[u64], offset: u64) {
+    if offset > limits::MAX_SEED {
+        c.problem(
+            "loop.eval_seed_offset",
+            format!("`{offset}`: at most 2^52 = {}", limits::MAX_SEED),
+        );
+    } else if let Some((a, b)) =
+        seeds.iter().find_map(|&a| seeds.iter().find(|&&b| b == a + offset).map(|&b| (a, b)))
+    {
+        let max = seeds.iter().max().copied().unwrap_or(0);
+        let at = if c.lines.get("loop.eval_seed_offset").is_some() {
+            "loop.eval_seed_offset"
+        } else {
+            "seeds"
+        };
+        c.problem(
+            at,
+            format!(
+                "eval_seed_offset = {offset}: seed {a}'s evaluations would use seed {b}, {}; set `[loop] eval_seed_offset` above {max} (the largest seed)",
+                if a == b { "its own training seed" } else { "which another run trains with" }
+            ),
+        );
+    }
+}
+
+fn parse_report(c: &mut Check, v: Option<&toml::Value>) -> MetricsConfig {
+    match v.cloned().map(toml::Value::try_into::<MetricsConfig>) {
+        None => Default::default(),
+        Some(Ok(r)) => {
+            for p in r.problems() {
+                c.problem("report", p);
+            }
+            r
+        }
+        Some(Err(e)) => {
+            c.problem("report", format!("{}; fields: {METRICS_FIELDS}", e.message()));
+            Default::default()
+        }
+    }
+}
+
+fn parse_experiments(c: &mut Check, v: Option<&toml::Value>) -> Vec<Experiment> {
+    let mut experiments = Vec::new();
+    match v {
+        None => c.problem("experiment", "missing: add at least one [[experiment]] table"),
+        Some(toml::Value::Array(items)) => {
+            let mut names: Vec<&str> = Vec::new();
+            for (i, item) in items.iter().enumerate() {
+                let path = format!("experiment[{i}]");
+                match item.as_table() {
+                    Some(t) => {
+                        if let Some(name) = t.get("name").and_then(toml::Value::as_str) {
+                            if names.contains(&name) {
+                                c.problem(
+                                    &join(&path, "name"),
+                                    format!("`{name}` is used by another experiment"),
+                                );
+                            }
+                            names.push(name);
+                        }
+                        if let Some(e) = parse_experiment(c, t, &path) {
+                            experiments.push(e);
+                        }
+                    }
+                    None => c.problem(&path, "expected a table ([[experiment]])"),
+                }
+            }
+        }
+        Some(_) => c.problem("experiment", "expected [[experiment]] tables"),
+    }
+    experiments
 }
 
 fn parse_algorithms(c: &mut Check, v: Option<&toml::Value>) -> Vec<&'static str> {
@@ -787,87 +803,10 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
     // Names become file names (plots/NAME_curves.png), run ids and HTML ids.
     let name = c.id(t, path, "name", None);
     let kind = c.string(t, path, "kind", None)?;
-    let transfer_keys = ["targets", "buffer", "optimizer"];
     let kind = match kind.as_str() {
-        "baseline" => {
-            c.keys(t, path, &["name", "kind", "env", "changes", "steps"]);
-            let env = c.env(t, path, "env", "changes");
-            let steps = c.steps(t, path, "steps", None, None);
-            ExperimentKind::Baseline { env: env?, steps: steps? }
-        }
-        "multi_task" => {
-            let mut valid = vec![
-                "name",
-                "kind",
-                "source",
-                "source_changes",
-                "target",
-                "target_changes",
-                "source_steps",
-                "target_steps",
-                "transfer",
-                "baseline_steps",
-            ];
-            valid.extend(transfer_keys);
-            c.keys(t, path, &valid);
-            let source = c.env(t, path, "source", "source_changes");
-            let target = c.env(t, path, "target", "target_changes");
-            let source_steps = c.steps(t, path, "source_steps", None, None);
-            let target_steps = c.steps(t, path, "target_steps", None, None);
-            let transfer = c.transfer(t, path, "transfer", "l2");
-            let baseline_steps = c.steps(
-                t,
-                path,
-                "baseline_steps",
-                Some(source_steps.unwrap_or(0) + target_steps.unwrap_or(0)),
-                Some("no baseline"),
-            );
-            if let (Some(s), Some(tg)) = (&source, &target) {
-                if transfer.buffer == BufferMode::Keep && s.id != tg.id {
-                    c.problem(&join(path, "buffer"), "`keep` needs the same env (observation sizes) in source and target; use `clear`");
-                }
-            }
-            ExperimentKind::MultiTask {
-                source: source?,
-                target: target?,
-                source_steps: source_steps?,
-                target_steps: target_steps?,
-                transfer,
-                baseline_steps: baseline_steps?,
-            }
-        }
-        "dynamics_change" => {
-            let mut valid = vec![
-                "name",
-                "kind",
-                "env",
-                "base_changes",
-                "changes",
-                "pre_steps",
-                "post_steps",
-                "transfer",
-                "threshold_k",
-                "baseline",
-            ];
-            valid.extend(transfer_keys);
-            c.keys(t, path, &valid);
-            let env = c.env(t, path, "env", "base_changes");
-            let alternatives = c.alternatives(t, path, env.as_ref());
-            let pre_steps = c.steps(t, path, "pre_steps", None, None);
-            let post_steps = c.steps(t, path, "post_steps", None, None);
-            let transfer = c.transfer(t, path, "transfer", "l1,l2");
-            let threshold_k = c.steps(t, path, "threshold_k", Some(3), None).unwrap_or(3) as usize;
-            let baseline = c.boolean(t, path, "baseline", false);
-            ExperimentKind::DynamicsChange {
-                env: env?,
-                alternatives,
-                pre_steps: pre_steps?,
-                post_steps: post_steps?,
-                transfer,
-                threshold_k,
-                baseline,
-            }
-        }
+        "baseline" => parse_baseline(c, t, path)?,
+        "multi_task" => parse_multi_task(c, t, path)?,
+        "dynamics_change" => parse_dynamics_change(c, t, path)?,
         "detect_change" => ExperimentKind::DetectChange(detect::parse(c, t, path)?),
         "chain" => {
             c.keys(t, path, &["name", "kind", "phases"]);
@@ -879,6 +818,94 @@ fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> 
         }
     };
     Some(Experiment { name: name?, kind })
+}
+
+/// The keys of a transfer's settings, beside its layers.
+const TRANSFER_KEYS: [&str; 3] = ["targets", "buffer", "optimizer"];
+
+fn parse_baseline(c: &mut Check, t: &Table, path: &str) -> Option<ExperimentKind> {
+    c.keys(t, path, &["name", "kind", "env", "changes", "steps"]);
+    let env = c.env(t, path, "env", "changes");
+    let steps = c.steps(t, path, "steps", None, None);
+    Some(ExperimentKind::Baseline { env: env?, steps: steps? })
+}
+
+fn parse_multi_task(c: &mut Check, t: &Table, path: &str) -> Option<ExperimentKind> {
+    let mut valid = vec![
+        "name",
+        "kind",
+        "source",
+        "source_changes",
+        "target",
+        "target_changes",
+        "source_steps",
+        "target_steps",
+        "transfer",
+        "baseline_steps",
+    ];
+    valid.extend(TRANSFER_KEYS);
+    c.keys(t, path, &valid);
+    let source = c.env(t, path, "source", "source_changes");
+    let target = c.env(t, path, "target", "target_changes");
+    let source_steps = c.steps(t, path, "source_steps", None, None);
+    let target_steps = c.steps(t, path, "target_steps", None, None);
+    let transfer = c.transfer(t, path, "transfer", "l2");
+    let baseline_steps = c.steps(
+        t,
+        path,
+        "baseline_steps",
+        Some(source_steps.unwrap_or(0) + target_steps.unwrap_or(0)),
+        Some("no baseline"),
+    );
+    if let (Some(s), Some(tg)) = (&source, &target) {
+        if transfer.buffer == BufferMode::Keep && s.id != tg.id {
+            c.problem(
+                &join(path, "buffer"),
+                "`keep` needs the same env (observation sizes) in source and target; use `clear`",
+            );
+        }
+    }
+    Some(ExperimentKind::MultiTask {
+        source: source?,
+        target: target?,
+        source_steps: source_steps?,
+        target_steps: target_steps?,
+        transfer,
+        baseline_steps: baseline_steps?,
+    })
+}
+
+fn parse_dynamics_change(c: &mut Check, t: &Table, path: &str) -> Option<ExperimentKind> {
+    let mut valid = vec![
+        "name",
+        "kind",
+        "env",
+        "base_changes",
+        "changes",
+        "pre_steps",
+        "post_steps",
+        "transfer",
+        "threshold_k",
+        "baseline",
+    ];
+    valid.extend(TRANSFER_KEYS);
+    c.keys(t, path, &valid);
+    let env = c.env(t, path, "env", "base_changes");
+    let alternatives = c.alternatives(t, path, env.as_ref());
+    let pre_steps = c.steps(t, path, "pre_steps", None, None);
+    let post_steps = c.steps(t, path, "post_steps", None, None);
+    let transfer = c.transfer(t, path, "transfer", "l1,l2");
+    let threshold_k = c.steps(t, path, "threshold_k", Some(3), None).unwrap_or(3) as usize;
+    let baseline = c.boolean(t, path, "baseline", false);
+    Some(ExperimentKind::DynamicsChange {
+        env: env?,
+        alternatives,
+        pre_steps: pre_steps?,
+        post_steps: post_steps?,
+        transfer,
+        threshold_k,
+        baseline,
+    })
 }
 
 fn parse_chain(c: &mut Check, t: &Table, path: &str) -> Option<Vec<ChainPhase>> {

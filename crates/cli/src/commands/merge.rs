@@ -149,8 +149,9 @@ fn same_dir(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// `transfer-bench merge`.
-pub fn run(a: Args) -> anyhow::Result<()> {
+/// The plan of each folder to merge; they must be one plan (spec and scale), and OUT, if it
+/// holds one, the same.
+fn read_plans(a: &Args) -> anyhow::Result<Vec<(Store, Plan)>> {
     let mut plans: Vec<(Store, Plan)> = Vec::new();
     for d in &a.dirs {
         let store = Store::new(d);
@@ -166,9 +167,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         plans.push((store, plan));
     }
-    let plan = plans[0].1.clone();
-    let out = Store::new(&a.out);
-    if let Some(old) = out.read_plan()? {
+    let plan = &plans[0].1;
+    if let Some(old) = Store::new(&a.out).read_plan()? {
         if old.hash != plan.hash {
             bail!(
                 "{} holds plan {} of `{}`, the folders to merge plan {} of `{}`; use a new OUT",
@@ -180,6 +180,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             );
         }
     }
+    Ok(plans)
+}
+
+/// `transfer-bench merge`.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let mut plans = read_plans(&a)?;
+    let plan = plans[0].1.clone();
+    let out = Store::new(&a.out);
     if out.read_plan()?.is_none() {
         runner::refuse_foreign(&a.out)?;
     }
