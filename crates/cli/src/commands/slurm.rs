@@ -204,8 +204,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    let array_id = sbatch(&array_path, None)?;
-    let report_id = sbatch(&report_path, Some(&array_id))?;
+    let array_id = sbatch(array_path, None)?;
+    let report_id = sbatch(report_path, Some(&array_id))?;
     println!("array job {array_id} ({n} tasks), report job {report_id}");
     eprintln!(
         "watch with:\n  squeue -j {array_id},{report_id}\n  sacct -j {array_id},{report_id}\n  {} status {}",
@@ -252,7 +252,7 @@ fn array_script(a: &Args, plan: &Plan, n: usize, time: &str, p: &Paths) -> Vec<S
     if let Some(m) = &a.mem {
         array.push(format!("#SBATCH --mem={m}"));
     }
-    array.extend(common_lines(&a));
+    array.extend(common_lines(a));
     array.extend([
         format!("#SBATCH --output={}/%A_%a.out", logs.display()),
         "#SBATCH --open-mode=append".into(),
@@ -299,7 +299,7 @@ fn report_script(a: &Args, plan: &Plan, p: &Paths) -> Vec<String> {
         "#SBATCH --cpus-per-task=1".into(),
         "#SBATCH --time=0:30:00".into(),
     ];
-    report.extend(common_lines(&a));
+    report.extend(common_lines(a));
     report.extend([
         format!("#SBATCH --output={}/report_%j.out", logs.display()),
         String::new(),
