@@ -330,15 +330,14 @@ impl Builder<'_> {
     /// The plan of the runs added, its hash, and its checks.
     fn finish(self) -> Result<Compiled, BenchError> {
         let (spec, scale) = (self.spec, self.scale);
-        let b = self;
-        let nodes: Vec<Node> = b.order.iter().map(|id| b.nodes[id].clone()).collect();
-        check_bounds(&nodes, &b.runs, &b.loop_config, scale)?;
-        check_claim_conditions(&spec.claims, &b.runs)?;
+        let nodes: Vec<Node> = self.order.iter().map(|id| self.nodes[id].clone()).collect();
+        check_bounds(&nodes, &self.runs, &self.loop_config, scale)?;
+        check_claim_conditions(&spec.claims, &self.runs)?;
         let mut plan = Plan {
             name: spec.name.clone(),
             hash: String::new(),
             scale,
-            loop_config: b.loop_config,
+            loop_config: self.loop_config,
             report: spec.report.clone(),
             claims: spec.claims.clone(),
             agent_defaults: spec
@@ -350,7 +349,7 @@ impl Builder<'_> {
                 })
                 .collect(),
             external: spec.external.clone(),
-            runs: b.runs,
+            runs: self.runs,
             nodes,
         };
         // The hash identifies what is trained: the report's settings, the claims, the agents'
@@ -363,7 +362,7 @@ impl Builder<'_> {
             o.insert("loop_config".into(), plan.loop_config.training_key());
         }
         plan.hash = hash(&identity)[..16].to_string();
-        let compiled = Compiled { plan, agents: b.agents };
+        let compiled = Compiled { plan, agents: self.agents };
         check_transfers(&compiled)?;
         Ok(compiled)
     }
