@@ -7,7 +7,6 @@ use crate::replay::{Batch, ReplayBuffer};
 use crate::rng::{uniform, Rng};
 use rand_core::RngCore;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// What one training iteration reports (the diagnostics of `train.csv`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -111,15 +110,6 @@ pub trait Agent: Send {
     fn layer_names(&self) -> Vec<String> {
         let params = self.params();
         crate::params::layer_names(params.iter().map(|p| p.name.as_str()))
-    }
-    /// Save the agent's full state (parameters, optimizers, counters, generator) to `dir`.
-    fn save(&self, dir: &Path) -> Result<()> {
-        crate::checkpoint::save_agent(self, dir)
-    }
-    /// Restore a state written by [`Agent::save`] from an agent of the same algorithm, sizes
-    /// and config.
-    fn load(&mut self, dir: &Path) -> Result<()> {
-        crate::checkpoint::load_agent(self, dir)
     }
 }
 

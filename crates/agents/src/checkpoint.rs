@@ -263,48 +263,6 @@ pub fn load_agent<A: Agent + ?Sized>(agent: &mut A, dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Write a replay buffer to a safetensors file.
-pub fn save_replay(buffer: &ReplayBuffer, path: &Path) -> Result<()> {
-    let (n, o, a) = (buffer.len(), buffer.obs_dim(), buffer.act_dim());
-    let t: Vec<(String, Vec<usize>, &[f32])> = vec![
-        ("obs".into(), vec![n, o], &buffer.obs),
-        ("action".into(), vec![n, a], &buffer.action),
-        ("reward".into(), vec![n], &buffer.reward),
-        ("next_obs".into(), vec![n, o], &buffer.next_obs),
-        ("not_done".into(), vec![n], &buffer.not_done),
-    ];
-    let cap = buffer.capacity().map_or("none".to_string(), |c| c.to_string());
-    let meta = BTreeMap::from([
-        ("obs_dim".to_string(), o.to_string()),
-        ("act_dim".to_string(), a.to_string()),
-        ("capacity".to_string(), cap),
-        ("write_position".to_string(), buffer.write_position().to_string()),
-    ]);
-    write_safetensors(path, &t, meta)
-}
-
-/// Read a replay buffer written by [`save_replay`].
-pub fn load_replay(path: &Path) -> Result<ReplayBuffer> {
-    let bad = |msg: String| AgentError::Checkpoint { path: path.into(), msg };
-    let (mut t, meta) = read_safetensors(path)?;
-    let num = |k: &str| -> Result<usize> {
-        meta.get(k)
-            .and_then(|v| v.parse().ok())
-            .ok_or_else(|| bad(format!("metadata `{k}` missing or not a number")))
-    };
-    let (o, a, ptr) = (num("obs_dim")?, num("act_dim")?, num("write_position")?);
-    let capacity = match meta.get("capacity").map(String::as_str) {
-        Some("none") => None,
-        _ => Some(num("capacity")?),
-    };
-    let mut col =
-        |k: &str| t.remove(k).map(|t| t.data).ok_or_else(|| bad(format!("tensor `{k}` missing")));
-    let (obs, action, reward, next_obs, not_done) =
-        (col("obs")?, col("action")?, col("reward")?, col("next_obs")?, col("not_done")?);
-    ReplayBuffer::from_parts(o, a, capacity, ptr, obs, action, reward, next_obs, not_done)
-        .map_err(bad)
-}
-
 /// Save everything needed to resume training bitwise-identically: the agent and its buffer.
 pub fn save_training<A: Agent + ?Sized>(
     dir: &Path,
@@ -312,14 +270,14 @@ pub fn save_training<A: Agent + ?Sized>(
     buffer: &ReplayBuffer,
 ) -> Result<()> {
     create_dir(dir)?;
-    save_replay(buffer, &dir.join(REPLAY_FILE))?;
+    buffer.save(&dir.join(REPLAY_FILE))?;
     save_agent(agent, dir)
 }
 
 /// Restore a state written by [`save_training`] into `agent` (built with the saved settings);
 /// returns the replay buffer.
 pub fn load_training<A: Agent + ?Sized>(dir: &Path, agent: &mut A) -> Result<ReplayBuffer> {
-    let buffer = load_replay(&dir.join(REPLAY_FILE))?;
+    let buffer = ReplayBuffer::load(&dir.join(REPLAY_FILE))?;
     if buffer.obs_dim() != agent.obs_dim() || buffer.act_dim() != agent.act_dim() {
         return Err(AgentError::Checkpoint {
             path: dir.join(REPLAY_FILE),

@@ -2,8 +2,11 @@
 //! uniform sampling with replacement, as sfujim's `np.random.randint(0, size, batch_size)`.
 
 use crate::error::{AgentError, Result};
+use crate::io::{read_safetensors, write_safetensors};
 use crate::rng::below;
 use rand_core::RngCore;
+use std::collections::BTreeMap;
+use std::path::Path;
 
 /// A replay buffer, unbounded (the TD3 paper) or a ring of fixed capacity (sfujim's HEAD, 1e6).
 #[derive(Clone, Debug, PartialEq)]
@@ -171,19 +174,52 @@ impl ReplayBuffer {
         Ok(())
     }
 
-    /// Save the buffer's full state to a safetensors file (atomically).
-    pub fn save(&self, path: &std::path::Path) -> Result<()> {
-        crate::checkpoint::save_replay(self, path)
+    /// Save the buffer's full state to a safetensors file (atomically): the columns `obs`,
+    /// `action`, `reward`, `next_obs`, `not_done`, and the sizes and write position as metadata.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let (n, o, a) = (self.len(), self.obs_dim, self.act_dim);
+        let t: Vec<(String, Vec<usize>, &[f32])> = vec![
+            ("obs".into(), vec![n, o], &self.obs),
+            ("action".into(), vec![n, a], &self.action),
+            ("reward".into(), vec![n], &self.reward),
+            ("next_obs".into(), vec![n, o], &self.next_obs),
+            ("not_done".into(), vec![n], &self.not_done),
+        ];
+        let cap = self.capacity().map_or("none".to_string(), |c| c.to_string());
+        let meta = BTreeMap::from([
+            ("obs_dim".to_string(), o.to_string()),
+            ("act_dim".to_string(), a.to_string()),
+            ("capacity".to_string(), cap),
+            ("write_position".to_string(), self.write_position().to_string()),
+        ]);
+        write_safetensors(path, &t, meta)
     }
 
     /// Load a buffer written by [`ReplayBuffer::save`].
-    pub fn load(path: &std::path::Path) -> Result<Self> {
-        crate::checkpoint::load_replay(path)
+    pub fn load(path: &Path) -> Result<Self> {
+        let bad = |msg: String| AgentError::Checkpoint { path: path.into(), msg };
+        let (mut t, meta) = read_safetensors(path)?;
+        let num = |k: &str| -> Result<usize> {
+            meta.get(k)
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| bad(format!("metadata `{k}` missing or not a number")))
+        };
+        let (o, a, ptr) = (num("obs_dim")?, num("act_dim")?, num("write_position")?);
+        let capacity = match meta.get("capacity").map(String::as_str) {
+            Some("none") => None,
+            _ => Some(num("capacity")?),
+        };
+        let mut col = |k: &str| {
+            t.remove(k).map(|t| t.data).ok_or_else(|| bad(format!("tensor `{k}` missing")))
+        };
+        let (obs, action, reward, next_obs, not_done) =
+            (col("obs")?, col("action")?, col("reward")?, col("next_obs")?, col("not_done")?);
+        Self::from_parts(o, a, capacity, ptr, obs, action, reward, next_obs, not_done).map_err(bad)
     }
 
-    /// Rebuild from stored columns (used by checkpoint restore); checks every length.
+    /// Rebuild from stored columns; checks every length.
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn from_parts(
+    fn from_parts(
         obs_dim: usize,
         act_dim: usize,
         capacity: Option<usize>,

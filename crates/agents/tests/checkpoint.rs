@@ -2,7 +2,9 @@
 
 mod common;
 use common::{all_params, synthetic_buffer};
-use tb_agents::checkpoint::{export_actor, load_training, save_training, ACTOR_FILE, AGENT_FILE};
+use tb_agents::checkpoint::{
+    export_actor, load_agent, load_training, save_agent, save_training, ACTOR_FILE, AGENT_FILE,
+};
 use tb_agents::io::read_safetensors;
 use tb_agents::CommonConfig;
 use tb_agents::{Agent, Ddpg, DdpgConfig, ReplayBuffer, Sac, SacConfig, Td3, Td3Config};
@@ -136,7 +138,7 @@ fn actor_file_has_pytorch_names_and_layout() {
 fn loading_into_a_different_agent_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let agent = Td3::new(7, &[1.0, 1.0], cfg(), 0).unwrap();
-    agent.save(dir.path()).unwrap();
+    save_agent(&agent, dir.path()).unwrap();
     let mut other = Td3::new(
         7,
         &[1.0, 1.0],
@@ -144,14 +146,14 @@ fn loading_into_a_different_agent_is_an_error() {
         0,
     )
     .unwrap();
-    let msg = other.load(dir.path()).unwrap_err().to_string();
+    let msg = load_agent(&mut other, dir.path()).unwrap_err().to_string();
     assert!(msg.contains("config") && msg.contains("saved settings"), "{msg}");
     let c = DdpgConfig {
         common: CommonConfig { hidden: vec![64, 48], batch_size: 32, ..CommonConfig::default() },
     };
     let mut ddpg = Ddpg::new(5, &[1.0, 1.0], c, 0).unwrap();
-    let msg = ddpg.load(dir.path()).unwrap_err().to_string();
+    let msg = load_agent(&mut ddpg, dir.path()).unwrap_err().to_string();
     assert!(msg.contains("algorithm td3") && msg.contains("sizes"), "{msg}");
     std::fs::write(dir.path().join(AGENT_FILE), b"{").unwrap();
-    assert!(other.load(dir.path()).is_err());
+    assert!(load_agent(&mut other, dir.path()).is_err());
 }

@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-use tb_agents::checkpoint::{load_agent, load_replay, REPLAY_FILE};
+use tb_agents::checkpoint::{load_agent, REPLAY_FILE};
 use tb_agents::{transfer_layers, Agent};
 use tb_envs::{make, Change};
 use tb_results::json::read_json;
@@ -134,7 +134,7 @@ fn fresh_trainer(c: &Compiled, store: &Store, node: &Node) -> Result<Trainer, Be
         load_agent(source.as_mut(), &ckpt)?;
         let agent = transfer_into(c, node, source.as_ref(), t, obs_dim, &max)?;
         if t.buffer == BufferMode::Keep {
-            let b = load_replay(&ckpt.join(REPLAY_FILE))?;
+            let b = tb_agents::ReplayBuffer::load(&ckpt.join(REPLAY_FILE))?;
             if (b.obs_dim(), b.act_dim()) != (agent.obs_dim(), agent.act_dim()) {
                 return Err(BenchError::invalid(format!(
                     "buffer = \"keep\": the kept transitions are {}/{} wide (obs/action), {} needs {}/{}; use \"clear\"",

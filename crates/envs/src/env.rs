@@ -51,7 +51,18 @@ pub enum EnvState {
     /// A MuJoCo env: restored exactly.
     Mujoco(MujocoState),
     /// A Gymnasium env in a worker: its RNG only, so the episode restarts.
-    Gym(crate::gym::GymState),
+    Gym(GymState),
+}
+
+/// What a Gymnasium env's checkpoint holds: the env's RNG (numpy's bit-generator state, as
+/// the worker wrote it) right after the episode's reset. Physics and Python state are not
+/// saved, so a resumed run restarts the interrupted episode ([`Restored::Restarted`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GymState {
+    /// The env, `gym:...`.
+    pub gym_id: String,
+    /// The RNG state as JSON text (its integers exceed 64 bits, so it stays text).
+    pub rng: String,
 }
 
 impl EnvState {

@@ -41,7 +41,7 @@ pub use mujoco_rs::prelude::MjModel;
 pub use rand_chacha::ChaCha8Rng;
 
 pub use changes::{Change, Op, Param, ParamKind, Segment, Target};
-pub use env::{BoxSpace, Env, EnvState, Joints, MujocoState, Restored, RngState, Step};
+pub use env::{BoxSpace, Env, EnvState, GymState, Joints, MujocoState, Restored, RngState, Step};
 pub use envs::ant::AntConfig;
 pub use envs::half_cheetah::HalfCheetahConfig;
 pub use envs::hopper::HopperConfig;

@@ -247,7 +247,7 @@ pub fn markdown_table(folders: &[(String, Vec<Judgment>)]) -> String {
             rows.push(std::iter::once(name.clone()).chain(markdown_cells(j)).collect());
         }
     }
-    crate::html::markdown_table(&header, &rows)
+    crate::format::markdown_table(&header, &rows)
 }
 
 /// A judgment's cells for a Markdown table: `|` escaped, the verdict in bold.

@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use tb_detect::metrics::{run_detection, RunDetection, Stream};
 use tb_results::train_log::RunTrainRow;
 use tb_results::{Convention, EvalRow, Plan, ResultsError, Role, RunPlan, Status, Store};
 
@@ -35,6 +36,23 @@ pub struct RunData {
 }
 
 impl RunData {
+    /// The detection outcome of a `detect_change` run, with its recorded scores (none for
+    /// other runs).
+    pub(crate) fn detection_outcome(&self) -> Option<(RunDetection, Stream)> {
+        let plan = self.plan.detection.as_ref()?;
+        let rec = self.detection.as_ref()?;
+        let d =
+            run_detection(&rec.alarms, plan.window_start, plan.end, plan.change_step, plan.horizon);
+        let stream = Stream {
+            steps: rec.steps.clone(),
+            scores: rec.scores.clone(),
+            start: plan.window_start,
+            end: plan.end,
+            change: plan.change_step,
+        };
+        Some((d, stream))
+    }
+
     /// Curve of phase `name`.
     pub fn curve(&self, name: &str) -> Curve {
         Curve::from_rows(&self.rows, name)
@@ -332,7 +350,7 @@ type MetricValue = (Convention, &'static str, Option<f64>);
 
 /// A `detect_change` run's detection outcome as metrics (none for other runs).
 fn detection_values(run: &RunData) -> Vec<MetricValue> {
-    let Some((d, _)) = crate::detection::outcome(run) else { return Vec::new() };
+    let Some((d, _)) = run.detection_outcome() else { return Vec::new() };
     let c = Convention::Detection;
     let mut v = vec![
         (c, "delay", d.delay.map(|x| x as f64)),
@@ -454,4 +472,29 @@ pub fn metrics_csv(rows: &[MetricRow]) -> Result<Vec<u8>, ResultsError> {
         w.serialize(r).map_err(|e| ResultsError::io("metrics.csv", e))?;
     }
     w.into_inner().map_err(|e| ResultsError::io("metrics.csv", e))
+}
+
+/// A summary as a table cell: mean [95% Student-t interval] (i/n reached); one value has no
+/// interval (the table's `n` column gives n).
+pub(crate) fn cell(s: Option<&Summary>) -> String {
+    let timed = s.is_some_and(|s| s.metric.contains("time_to_threshold"));
+    match s {
+        None => "–".into(),
+        Some(s) if s.n == 0 => "not counted".into(),
+        Some(s) if s.defined == 0 && timed => format!("not reached (0/{})", s.n),
+        Some(s) if s.defined == 0 => "–".into(),
+        Some(s) => {
+            let reach = if s.defined < s.n {
+                format!(" ({}/{} reached)", s.defined, s.n)
+            } else {
+                String::new()
+            };
+            if s.defined > 1 {
+                let v = |x| crate::format::metric_value(&s.metric, x);
+                format!("{} [{}, {}]{reach}", v(s.mean), v(s.ci.0), v(s.ci.1))
+            } else {
+                format!("{}{reach}", crate::format::metric_value(&s.metric, s.mean))
+            }
+        }
+    }
 }

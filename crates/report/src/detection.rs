@@ -5,28 +5,13 @@
 //! transfer); the delay-versus-false-alarm curve of each detector from its threshold replayed
 //! on the recorded scores; and the score streams.
 
-use tb_detect::metrics::{false_alarms_per_million, run_detection, sweep, RunDetection, Stream};
+use tb_detect::metrics::{false_alarms_per_million, sweep};
 use tb_detect::RuleConfig;
 
 use crate::data::{ReportData, RunData};
 use crate::format::number as num;
 use crate::plot::{color, Figure, Panel, Rule, Series};
 use crate::stats;
-
-/// The detection outcome of a run, with its recorded scores.
-pub fn outcome(run: &RunData) -> Option<(RunDetection, Stream)> {
-    let plan = run.plan.detection.as_ref()?;
-    let rec = run.detection.as_ref()?;
-    let d = run_detection(&rec.alarms, plan.window_start, plan.end, plan.change_step, plan.horizon);
-    let stream = Stream {
-        steps: rec.steps.clone(),
-        scores: rec.scores.clone(),
-        start: plan.window_start,
-        end: plan.end,
-        change: plan.change_step,
-    };
-    Some((d, stream))
-}
 
 /// One row of the detection table.
 #[derive(Debug, Clone)]
@@ -139,7 +124,7 @@ pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
             let mut horizon = 0;
             let (mut finals, mut areas) = (Vec::new(), Vec::new());
             for r in in_group(data, exp, key) {
-                if let Some((d, _)) = outcome(r) {
+                if let Some((d, _)) = r.detection_outcome() {
                     horizon = r.plan.detection.as_ref().map_or(0, |p| p.horizon);
                     outcomes.push(d);
                 }
@@ -315,7 +300,7 @@ fn sweep_panel(data: &ReportData, exp: &str, detector: &str, rule: &RuleConfig) 
             if d.detector != detector {
                 continue;
             }
-            if let Some((_, s)) = outcome(r) {
+            if let Some((_, s)) = r.detection_outcome() {
                 horizon = d.horizon;
                 streams.push(s);
             }

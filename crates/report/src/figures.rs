@@ -7,23 +7,7 @@ use crate::data::{ReportData, RunData, Summary};
 use crate::format::number as num;
 use crate::plot::{color, Figure, Panel, Rule, Series};
 use crate::stats;
-use tb_results::{Convention, Kind, ResultsError, Role, Status};
-
-/// A rendered figure.
-pub struct RenderedFigure {
-    /// The experiment it shows.
-    pub experiment: String,
-    /// File stem under `plots/`.
-    pub name: String,
-    /// Caption.
-    pub caption: String,
-    /// PNG bytes.
-    pub png: Vec<u8>,
-    /// SVG with outlined text.
-    pub svg: String,
-    /// The SVG as drawn (text as text, values in `<title>`s), for the HTML page.
-    pub svg_raw: String,
-}
+use tb_results::{Convention, Kind, Role, Status};
 
 /// A line and its band.
 pub(crate) type LineBand = (Vec<(f64, f64)>, Vec<(f64, f64, f64)>);
@@ -173,7 +157,7 @@ pub fn condition_colors(data: &ReportData, runs: &[&RunData]) -> BTreeMap<String
     colors
 }
 
-fn curves_figure(data: &ReportData, exp: &str) -> Figure {
+pub(crate) fn curves_figure(data: &ReportData, exp: &str) -> Figure {
     let runs: Vec<&RunData> = data.experiment_runs(exp).collect();
     let colors = condition_colors(data, &runs);
     let kind = runs.first().map(|r| r.plan.kind);
@@ -396,7 +380,7 @@ fn chain_curves(p: &mut Panel, runs: &[&RunData], algo: &str) {
 
 /// Metric estimates with 95% intervals: one row per condition and algorithm, one panel per
 /// metric (a forest plot).
-fn aggregate_figure(
+pub(crate) fn aggregate_figure(
     data: &ReportData,
     summaries: &[Summary],
     exp: &str,
@@ -473,39 +457,4 @@ fn aggregate_figure(
         panels.push(p);
     }
     Some(Figure { title: format!("{}: {exp}, transfer metrics", data.plan.name), panels })
-}
-
-/// Every figure of the report.
-pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
-    let rows = data.metric_rows();
-    let summaries = super::data::summarize(&rows);
-    let mut out = Vec::new();
-    for exp in data.experiments() {
-        let fig = curves_figure(data, &exp);
-        let (png, svg) = fig.render()?;
-        let svg_raw = fig.to_svg();
-        out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_curves"), caption: format!("Learning curves of `{exp}`: mean evaluation return across seeds with a 95% interval of the mean; thin dotted lines are stuck or diverged runs."), png, svg, svg_raw });
-        if let Some(fig) = crate::diagnostics::figure(data, &exp) {
-            let (png, svg) = fig.render()?;
-            let svg_raw = fig.to_svg();
-            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_diagnostics"), caption: format!("Training diagnostics of `{exp}` (train.csv): the critic's mean Q over each batch and its loss, mean across seeds per condition, on a signed log scale; a diverging critic shows as Q growing by orders of magnitude, and a diverged run's dotted line ends with x at its last row. Where train.csv records them, the actor's saturation: the share of its actions in tanh's flat region (|a| / max_action > 0.999), its mean |a| / max_action, and the norm of dQ/da at its actions."), png, svg, svg_raw });
-        }
-        for (name, caption, fig) in crate::detection::figures(data, &exp) {
-            let (png, svg) = fig.render()?;
-            let svg_raw = fig.to_svg();
-            out.push(RenderedFigure { experiment: exp.clone(), name, caption, png, svg, svg_raw });
-        }
-        let kind = data.experiment_runs(&exp).next().map(|r| r.plan.kind);
-        if let Some(fig) = aggregate_figure(data, &summaries, &exp, kind) {
-            let (png, svg) = fig.render()?;
-            let svg_raw = fig.to_svg();
-            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_metrics"), caption: format!("Transfer metrics of `{exp}` per condition and algorithm: dot = mean across seeds, bar = 95% Student-t interval of the mean (with two or more seeds); runs stuck before the change, and the threshold metrics against a stuck baseline, are not counted."), png, svg, svg_raw });
-        }
-        if let Some(fig) = crate::profile::figure(data, &exp) {
-            let (png, svg) = fig.render()?;
-            let svg_raw = fig.to_svg();
-            out.push(RenderedFigure { experiment: exp.clone(), name: format!("{exp}_profile"), caption: format!("Performance profile of `{exp}` (rliable's score distribution): for each algorithm, the share of its runs whose final return (mean of the last k evaluations) is above τ, averaged over conditions; a curve above another everywhere dominates it. Runs stuck before the change are not counted."), png, svg, svg_raw });
-        }
-    }
-    Ok(out)
 }

@@ -82,6 +82,15 @@ pub fn duration(s: f64) -> String {
     }
 }
 
+/// A Markdown table with a header row.
+pub(crate) fn markdown_table(header: &[String], rows: &[Vec<String>]) -> String {
+    let mut m = format!("| {} |\n|{}|\n", header.join(" | "), vec!["---"; header.len()].join("|"));
+    for r in rows {
+        m.push_str(&format!("| {} |\n", r.join(" | ")));
+    }
+    m
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

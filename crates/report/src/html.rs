@@ -3,9 +3,9 @@
 use std::fmt::Write;
 
 use super::data::{ReportData, Summary};
-use super::figures::RenderedFigure;
 use crate::escape::{escape as esc, prose};
-use crate::format::{duration as fmt_duration, metric_value, tally};
+use crate::format::{duration as fmt_duration, tally};
+use crate::render::RenderedFigure;
 use crate::sections;
 use crate::stats;
 use tb_results::store::versions;
@@ -40,31 +40,6 @@ fn columns(kind: Option<Kind>) -> Vec<(Convention, &'static str, &'static str)> 
             (Convention::Final, "asymptotic", "final (last k evals)"),
             (Convention::Final, "area", "area under curve"),
         ],
-    }
-}
-
-/// A summary as a table cell: mean [95% Student-t interval] (i/n reached); one value has no
-/// interval (the table's `n` column gives n).
-pub(crate) fn cell(s: Option<&Summary>) -> String {
-    let timed = s.is_some_and(|s| s.metric.contains("time_to_threshold"));
-    match s {
-        None => "–".into(),
-        Some(s) if s.n == 0 => "not counted".into(),
-        Some(s) if s.defined == 0 && timed => format!("not reached (0/{})", s.n),
-        Some(s) if s.defined == 0 => "–".into(),
-        Some(s) => {
-            let reach = if s.defined < s.n {
-                format!(" ({}/{} reached)", s.defined, s.n)
-            } else {
-                String::new()
-            };
-            if s.defined > 1 {
-                let v = |x| metric_value(&s.metric, x);
-                format!("{} [{}, {}]{reach}", v(s.mean), v(s.ci.0), v(s.ci.1))
-            } else {
-                format!("{}{reach}", metric_value(&s.metric, s.mean))
-            }
-        }
     }
 }
 
@@ -124,8 +99,10 @@ fn tables(data: &ReportData, sums: &[Summary]) -> Vec<Table> {
             row.extend(cols.iter().map(|(conv, m, _)| {
                 let s = find(*conv, m);
                 match s {
-                    Some(s) if s.n < n && s.n > 0 => format!("{} (n = {})", cell(Some(s)), s.n),
-                    _ => cell(s),
+                    Some(s) if s.n < n && s.n > 0 => {
+                        format!("{} (n = {})", crate::data::cell(Some(s)), s.n)
+                    }
+                    _ => crate::data::cell(s),
                 }
             }));
             rows.push(row);
@@ -249,15 +226,6 @@ fn html_table(header: &[String], rows: &[Vec<String>]) -> String {
     }
     h.push_str("</table>");
     h
-}
-
-/// A Markdown table with a header row.
-pub(crate) fn markdown_table(header: &[String], rows: &[Vec<String>]) -> String {
-    let mut m = format!("| {} |\n|{}|\n", header.join(" | "), vec!["---"; header.len()].join("|"));
-    for r in rows {
-        let _ = writeln!(m, "| {} |", r.join(" | "));
-    }
-    m
 }
 
 /// The HTML report.
@@ -388,15 +356,18 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
         for l in data.clips.skipped_lines(&exp) {
             let _ = writeln!(m, "{l}\n");
         }
-        m.push_str(&markdown_table(&header, &rows));
+        m.push_str(&crate::format::markdown_table(&header, &rows));
         for p in improvement(data, &exp).into_iter().chain(crate::profile::iqm_lines(data, &exp)) {
             let _ = writeln!(m, "\n{p}");
         }
         let det = crate::detection::rows(data, &exp);
         if !det.is_empty() {
             let (header, rows) = crate::detection::table(&det);
-            let _ =
-                write!(m, "\n### Detection\n\n{DETECTION}\n\n{}", markdown_table(&header, &rows));
+            let _ = write!(
+                m,
+                "\n### Detection\n\n{DETECTION}\n\n{}",
+                crate::format::markdown_table(&header, &rows)
+            );
         }
         for p in sections::threshold_sensitivity(data, &metric_rows, &exp) {
             let _ = writeln!(m, "\n{p}");
@@ -410,7 +381,7 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
             m,
             "## Claims\n\n{}\n\n{}",
             crate::claims::HOW_TO_READ,
-            markdown_table(&crate::claims::header(), &rows)
+            crate::format::markdown_table(&crate::claims::header(), &rows)
         );
     }
     let _ = writeln!(

@@ -26,6 +26,7 @@ mod html;
 pub mod metrics;
 pub mod plot;
 mod profile;
+mod render;
 mod sections;
 pub mod stats;
 pub mod stuck;
@@ -62,7 +63,7 @@ pub fn write_report_with(dir: &Path, allow_damaged: bool) -> Result<ReportFiles,
         store.check_undamaged(&store.plan()?)?;
     }
     let data = ReportData::load(dir)?;
-    let figs = figures::all(&data)?;
+    let figs = render::all(&data)?;
     let plots = dir.join("plots");
     for f in &figs {
         write_atomic(&plots.join(format!("{}.png", f.name)), &f.png)?;

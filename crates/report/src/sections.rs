@@ -283,12 +283,12 @@ pub fn leaderboard(data: &ReportData, sums: &[Summary]) -> Option<Leaderboard> {
                     let asym = find(&e, &c, a, "asymptotic");
                     let threshold = find(&e, &c, a, "threshold");
                     let lines = vec![
-                        format!("jumpstart {}", crate::html::cell(find(&e, &c, a, "jumpstart"))),
+                        format!("jumpstart {}", crate::data::cell(find(&e, &c, a, "jumpstart"))),
                         format!(
                             "to threshold {}",
-                            crate::html::cell(find(&e, &c, a, "time_to_threshold"))
+                            crate::data::cell(find(&e, &c, a, "time_to_threshold"))
                         ),
-                        format!("asymptote {}", crate::html::cell(asym)),
+                        format!("asymptote {}", crate::data::cell(asym)),
                     ];
                     // Ranked by the final return itself (asymptote + own threshold): an
                     // algorithm that learned little before the change must not win by

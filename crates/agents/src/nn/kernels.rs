@@ -1,8 +1,19 @@
 //! Element-wise passes of the MLP: fused bias + activation, activation gradient with the bias
 //! gradient, Polyak averaging, and the narrow transposes at the network's edges.
 
-use super::mlp::Activation;
 use super::simd::multiversion;
+use serde::{Deserialize, Serialize};
+
+/// Element-wise activation applied after a layer's affine map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Activation {
+    /// `y = z`.
+    Identity,
+    /// `y = max(z, 0)` (NaN stays NaN, as `torch.relu`).
+    Relu,
+    /// `y = tanh(z)`.
+    Tanh,
+}
 
 /// `dst[c * ld + r] = src[r * cols + c]` for `rows x cols` row-major `src`.
 pub(crate) fn transpose_into(src: &[f32], rows: usize, cols: usize, dst: &mut [f32], ld: usize) {

@@ -11,21 +11,9 @@
 
 use super::adam::Adam;
 use super::gemm::{matmul, View};
-use super::kernels::{act_grad, bias_act, polyak, transpose_from, transpose_into};
+use super::kernels::{act_grad, bias_act, polyak, transpose_from, transpose_into, Activation};
 use crate::rng::{uniform, Rng};
-use serde::{Deserialize, Serialize};
 use std::ops::Range;
-
-/// Element-wise activation applied after a layer's affine map.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Activation {
-    /// `y = z`.
-    Identity,
-    /// `y = max(z, 0)` (NaN stays NaN, as `torch.relu`).
-    Relu,
-    /// `y = tanh(z)`.
-    Tanh,
-}
 
 #[derive(Clone, Debug)]
 struct Layer {

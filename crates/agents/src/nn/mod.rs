@@ -10,7 +10,8 @@ pub use adam::{Adam, BETAS, EPS};
 #[doc(hidden)]
 pub use gemm::in_gemm;
 pub use gemm::{record as record_gemm, replay_seconds as gemm_replay_seconds, GemmCall};
-pub use mlp::{Activation, Mlp};
+pub use kernels::Activation;
+pub use mlp::Mlp;
 
 /// `F.mse_loss(pred, target)` (mean); writes dLoss/dPred into `grad` and returns the loss (f64 sum).
 pub fn mse_loss(pred: &[f32], target: &[f32], grad: &mut [f32]) -> f64 {

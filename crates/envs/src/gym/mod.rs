@@ -11,10 +11,10 @@ mod worker;
 
 use std::path::PathBuf;
 
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::changes::{Change, Target};
-use crate::env::{BoxSpace, Env, EnvState, Restored, Step};
+use crate::env::{BoxSpace, Env, EnvState, GymState, Restored, Step};
 use crate::EnvError;
 use worker::Worker;
 
@@ -51,17 +51,6 @@ pub fn python() -> PathBuf {
         .filter(|s| !s.is_empty())
         .map(PathBuf::from)
         .unwrap_or_else(default_python)
-}
-
-/// What a Gymnasium env's checkpoint holds: the env's RNG (numpy's bit-generator state, as
-/// the worker wrote it) right after the episode's reset. Physics and Python state are not
-/// saved, so a resumed run restarts the interrupted episode ([`Restored::Restarted`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GymState {
-    /// The env, `gym:...`.
-    pub gym_id: String,
-    /// The RNG state as JSON text (its integers exceed 64 bits, so it stays text).
-    pub rng: String,
 }
 
 /// A changeable parameter of a Gymnasium env, as its adapter lists it.
