@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+from typing import get_args
 
 import pytest
 
@@ -27,6 +28,12 @@ def test_load_plan_equals_the_rust_plan(spec, bin_path):
             n = plan.node(p.node)
             assert n.parent is None or ids.index(n.parent) < ids.index(n.id)
             assert (n.env_id, n.steps) == (p.env_id, p.steps)
+        # The Literal types name every value the plan holds.
+        assert r.kind in get_args(tb.Kind) and r.role["role"] in get_args(tb.RoleName)
+    for n in plan.nodes():
+        if n.transfer is not None:
+            assert n.transfer.optimizer in get_args(tb.OptimizerMode)
+            assert n.transfer.buffer in get_args(tb.BufferMode)
 
 
 def test_external_algorithms_join_the_plan_and_the_cli_compiles_the_same(tmp_path, bin_path):

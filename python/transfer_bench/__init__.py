@@ -30,7 +30,7 @@ from . import _native  # noqa: E402
 from ._agents import DDPG, SAC, TD3, copy_layers, load_agent  # noqa: E402
 from ._env import TransferBenchEnv, envs, make, register_envs  # noqa: E402
 from ._evaluate import evaluate  # noqa: E402
-from ._plan import Node, Phase, Plan, Run, Transfer, load_plan  # noqa: E402
+from ._plan import BufferMode, Kind, Node, OptimizerMode, Phase, Plan, RoleName, Run, Transfer, load_plan  # noqa: E402
 from ._results import load_evals, load_metrics, preset_text, presets, report, run  # noqa: E402
 from ._recorder import Recorder  # noqa: E402
 
@@ -40,16 +40,20 @@ ENV_IDS: list[str] = list(_native.ENV_IDS)
 register_envs()
 
 __all__ = [
+    "BufferMode",
     "DDPG",
     "ENV_IDS",
+    "Kind",
     "SAC",
     "TD3",
     "copy_layers",
     "load_agent",
     "Node",
+    "OptimizerMode",
     "Phase",
     "Plan",
     "Recorder",
+    "RoleName",
     "Run",
     "Transfer",
     "TransferBenchEnv",

@@ -6,9 +6,18 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 from ._native import plan_json
+
+#: An experiment kind, as specs name it (plan.json's ``kind``).
+Kind = Literal["baseline", "multi_task", "dynamics_change", "chain", "detect_change"]
+#: What a run is for (``Run.role["role"]``).
+RoleName = Literal["solo", "reference", "transfer", "change"]
+#: What a transfer does with the optimizer state.
+OptimizerMode = Literal["reset", "keep"]
+#: What a transfer does with the replay buffer.
+BufferMode = Literal["clear", "keep"]
 
 
 @dataclass(frozen=True)
@@ -20,8 +29,8 @@ class Transfer:
 
     layers: list[str]
     targets: bool
-    optimizer: str
-    buffer: str
+    optimizer: OptimizerMode
+    buffer: BufferMode
 
 
 @dataclass(frozen=True)
@@ -62,7 +71,7 @@ class Run:
 
     id: str
     experiment: str
-    kind: str
+    kind: Kind
     condition: str
     algorithm: str
     seed: int

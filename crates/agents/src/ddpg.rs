@@ -57,6 +57,9 @@ impl Algorithm for Ddpg {
     const NAME: &'static str = "ddpg";
     const ABOUT: &'static str =
         "\"Our DDPG\" of the TD3 paper (Fujimoto et al. 2018): DDPG with TD3's networks and hyperparameters";
+    /// One critic and an actor update every step: 1.14-1.17x TD3's speed on every env
+    /// (`transfer-bench bench-loop`, docs/benchmarks.md).
+    const RELATIVE_SPEED: f64 = 1.15;
 
     fn validate(config: &DdpgConfig) -> Result<()> {
         config.validate()

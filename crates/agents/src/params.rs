@@ -92,13 +92,47 @@ pub fn layer_names<'a>(tensor_names: impl IntoIterator<Item = &'a str>) -> Vec<S
     out
 }
 
+/// How a net's tensors are named.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Naming {
+    /// By layer: `net.l1.weight`, `net.l1.bias`, `net.l2.weight`, ... (sfujim's `nn.Linear`s).
+    Layers,
+    /// A one-layer net by the net alone: `net.weight`, `net.bias` (SAC's heads, as CleanRL's
+    /// `fc_mean`, are `actor.mean.weight`).
+    Head,
+}
+
+impl Naming {
+    /// The parameter name of `mlp` tensor `tensor` ([`Mlp::tensors`]'s `l1.weight`, ...) in net
+    /// `net`.
+    pub fn name(self, net: &str, tensor: &str) -> String {
+        match self {
+            Naming::Layers => format!("{net}.{tensor}"),
+            Naming::Head => {
+                let kind = tensor.strip_prefix("l1.").expect("a head has one layer");
+                format!("{net}.{kind}")
+            }
+        }
+    }
+}
+
 /// The tensors of `mlp` as parameters of net `net` (`net.l1.weight`, ...), with `adam`'s state.
 pub fn mlp_params<'a>(net: &str, mlp: &'a Mlp, adam: Option<&'a Adam>) -> Vec<Param<'a>> {
+    named_params(net, Naming::Layers, mlp, adam)
+}
+
+/// The tensors of `mlp`, named by `naming`, with `adam`'s state.
+pub fn named_params<'a>(
+    net: &str,
+    naming: Naming,
+    mlp: &'a Mlp,
+    adam: Option<&'a Adam>,
+) -> Vec<Param<'a>> {
     mlp.tensors()
         .into_iter()
         .enumerate()
         .map(|(i, (name, shape, r))| Param {
-            name: format!("{net}.{name}"),
+            name: naming.name(net, &name),
             shape,
             data: &mlp.params()[r.clone()],
             optim: adam.map(|a| OptimState {
@@ -124,6 +158,16 @@ fn split_lengths<'a>(mut v: &'a mut [f32], lengths: &[usize]) -> Vec<&'a mut [f3
 /// As [`mlp_params`], mutable.
 pub fn mlp_params_mut<'a>(
     net: &str,
+    mlp: &'a mut Mlp,
+    adam: Option<&'a mut Adam>,
+) -> Vec<ParamMut<'a>> {
+    named_params_mut(net, Naming::Layers, mlp, adam)
+}
+
+/// As [`named_params`], mutable.
+pub fn named_params_mut<'a>(
+    net: &str,
+    naming: Naming,
     mlp: &'a mut Mlp,
     adam: Option<&'a mut Adam>,
 ) -> Vec<ParamMut<'a>> {
@@ -153,7 +197,7 @@ pub fn mlp_params_mut<'a>(
         .zip(data)
         .zip(optim.drain(..))
         .map(|(((name, shape, _), data), optim)| ParamMut {
-            name: format!("{net}.{name}"),
+            name: naming.name(net, &name),
             shape,
             data,
             optim,
@@ -172,5 +216,7 @@ mod tests {
         assert!(is_target("critic1_target.l3") && !is_target("critic1.l3"));
         let names = ["a.l1.weight", "a.l1.bias", "a.l2.weight", "b.mean.bias"];
         assert_eq!(layer_names(names), ["a.l1", "a.l2", "b.mean"]);
+        assert_eq!(Naming::Layers.name("actor", "l2.bias"), "actor.l2.bias");
+        assert_eq!(Naming::Head.name("actor.mean", "l1.weight"), "actor.mean.weight");
     }
 }

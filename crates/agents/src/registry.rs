@@ -34,6 +34,9 @@ pub trait Algorithm: 'static {
     const NAME: &'static str;
     /// One line about it, with its paper.
     const ABOUT: &'static str;
+    /// Training steps per second relative to TD3's at the same networks and batch, for wall-time
+    /// estimates (`transfer-bench plan`); measured with `transfer-bench bench-loop`.
+    const RELATIVE_SPEED: f64 = 1.0;
     /// Every out-of-range value of `config`.
     fn validate(config: &Self::Config) -> Result<()>;
     /// A fresh agent for observations of `obs_dim` and actions in `[-max_action, max_action]`.
@@ -51,6 +54,8 @@ pub trait Entry: Send + Sync {
     fn name(&self) -> &'static str;
     /// One line about it.
     fn about(&self) -> &'static str;
+    /// Training speed relative to TD3's ([`Algorithm::RELATIVE_SPEED`]).
+    fn relative_speed(&self) -> f64;
     /// Name and doc of every config field.
     fn fields(&self) -> Vec<(&'static str, &'static str)>;
     /// The default config.
@@ -68,6 +73,9 @@ impl<A: Algorithm> Entry for Registered<A> {
     }
     fn about(&self) -> &'static str {
         A::ABOUT
+    }
+    fn relative_speed(&self) -> f64 {
+        A::RELATIVE_SPEED
     }
     fn fields(&self) -> Vec<(&'static str, &'static str)> {
         A::Config::fields()

@@ -17,7 +17,10 @@ use crate::error::{AgentError, Result};
 use crate::nets::Critic;
 use crate::nn::{Activation, Adam, Mlp};
 use crate::off_policy::{Core, OffPolicy};
-use crate::params::{mlp_params, mlp_params_mut, OptimState, OptimStateMut, Param, ParamMut};
+use crate::params::{
+    mlp_params, mlp_params_mut, named_params, named_params_mut, Naming, OptimState, OptimStateMut,
+    Param, ParamMut,
+};
 use crate::registry::Algorithm;
 use crate::replay::Batch;
 use crate::rng::standard_normal;
@@ -351,13 +354,13 @@ impl Sac {
         self.scratch = s;
         let p = &self.policy;
         let mut out = Vec::new();
-        for (name, mlp) in
-            [("actor", &p.trunk), ("actor.mean", &p.mean), ("actor.log_std", &p.log_std)]
-        {
+        for (name, naming, mlp) in [
+            ("actor", Naming::Layers, &p.trunk),
+            ("actor.mean", Naming::Head, &p.mean),
+            ("actor.log_std", Naming::Head, &p.log_std),
+        ] {
             for (t, _, r) in mlp.tensors() {
-                let full = format!("{name}.{t}");
-                let full = if name == "actor" { full } else { full.replace(".l1.", ".") };
-                out.push((full, mlp.grads()[r].to_vec()));
+                out.push((naming.name(name, &t), mlp.grads()[r].to_vec()));
             }
         }
         (loss, out)
@@ -470,8 +473,8 @@ impl Sac {
     fn net_params(&self) -> Vec<Param<'_>> {
         let p = &self.policy;
         let mut v = mlp_params("actor", &p.trunk, Some(&p.trunk_adam));
-        v.extend(head_params("actor.mean", &p.mean, &p.mean_adam));
-        v.extend(head_params("actor.log_std", &p.log_std, &p.log_std_adam));
+        v.extend(named_params("actor.mean", Naming::Head, &p.mean, Some(&p.mean_adam)));
+        v.extend(named_params("actor.log_std", Naming::Head, &p.log_std, Some(&p.log_std_adam)));
         for (i, (q, a)) in self.critics.iter().zip(&self.critic_adams).enumerate() {
             v.extend(mlp_params(&format!("critic{}", i + 1), &q.net, Some(a)));
         }
@@ -490,23 +493,6 @@ impl Sac {
         });
         v
     }
-}
-
-/// A one-layer head's tensors named `name.weight`, `name.bias`.
-fn head_params<'a>(name: &str, mlp: &'a Mlp, adam: &'a Adam) -> Vec<Param<'a>> {
-    let mut v = mlp_params(name, mlp, Some(adam));
-    for p in &mut v {
-        p.name = p.name.replace(".l1.", ".");
-    }
-    v
-}
-
-fn head_params_mut<'a>(name: &str, mlp: &'a mut Mlp, adam: &'a mut Adam) -> Vec<ParamMut<'a>> {
-    let mut v = mlp_params_mut(name, mlp, Some(adam));
-    for p in &mut v {
-        p.name = p.name.replace(".l1.", ".");
-    }
-    v
 }
 
 impl Algorithm for Sac {
@@ -561,8 +547,13 @@ impl OffPolicy for Sac {
     fn tensors_mut(&mut self) -> Vec<ParamMut<'_>> {
         let p = &mut self.policy;
         let mut v = mlp_params_mut("actor", &mut p.trunk, Some(&mut p.trunk_adam));
-        v.extend(head_params_mut("actor.mean", &mut p.mean, &mut p.mean_adam));
-        v.extend(head_params_mut("actor.log_std", &mut p.log_std, &mut p.log_std_adam));
+        v.extend(named_params_mut("actor.mean", Naming::Head, &mut p.mean, Some(&mut p.mean_adam)));
+        v.extend(named_params_mut(
+            "actor.log_std",
+            Naming::Head,
+            &mut p.log_std,
+            Some(&mut p.log_std_adam),
+        ));
         let [q1, q2] = &mut self.critics;
         let [a1, a2] = &mut self.critic_adams;
         v.extend(mlp_params_mut("critic1", &mut q1.net, Some(a1)));

@@ -30,12 +30,9 @@ pub fn steps_per_s(algo: &str, env: &str) -> f64 {
         "Reacher-v5" => 644.0,
         _ => 600.0,
     };
-    // DDPG trains one critic and updates the actor every step: measured 1.14-1.17x TD3's
-    // speed on every env. Other algorithms (SAC, plug-ins) are assumed as costly as TD3.
-    match algo {
-        "ddpg" => base * 1.15,
-        _ => base,
-    }
+    // Each algorithm declares its speed relative to TD3 (DDPG 1.15x); an unknown one counts as
+    // TD3.
+    base * tb_agents::registry::find(algo).map_or(1.0, |e| e.relative_speed())
 }
 
 /// An evaluation step (one forward pass of the actor and an env step) against a training step
@@ -81,11 +78,7 @@ fn dims(env: &str) -> (usize, usize) {
 /// scores of every transition, and the rounds of tracking models.
 fn detector_seconds(plan: &Plan, n: &tb_results::Node) -> f64 {
     let Some(w) = &n.watch else { return 0.0 };
-    let Some(model) = w
-        .model
-        .clone()
-        .and_then(|m| serde_json::from_value::<tb_agents::dynamics::DynamicsConfig>(m).ok())
-    else {
+    let Ok(Some(model)) = crate::watch::dynamics_config(w) else {
         return 0.0;
     };
     let (obs, act) = dims(&n.env.id);

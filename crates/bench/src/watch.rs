@@ -72,11 +72,18 @@ pub struct Watcher {
     seed: u64,
 }
 
+/// The watch's dynamics models, typed. plan.json keeps them as JSON: tb-results, which the
+/// report reads alone, knows no agent types (as with a run's `agent` config).
+pub(crate) fn dynamics_config(w: &Watch) -> Result<Option<DynamicsConfig>, BenchError> {
+    w.model
+        .clone()
+        .map(serde_json::from_value)
+        .transpose()
+        .map_err(|e| BenchError::invalid(format!("plan: detector `{}` model: {e}", w.detector)))
+}
+
 fn model_config(w: &Watch) -> Result<(Option<DynamicsConfig>, Outputs), BenchError> {
-    let model =
-        w.model.clone().map(serde_json::from_value).transpose().map_err(|e| {
-            BenchError::invalid(format!("plan: detector `{}` model: {e}", w.detector))
-        })?;
+    let model = dynamics_config(w)?;
     let outputs = match w.outputs.as_deref() {
         None => Outputs::Mean,
         Some(o) => Outputs::parse(o).ok_or_else(|| {
