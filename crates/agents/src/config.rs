@@ -2,12 +2,12 @@
 //! and the [`hyperparameters!`](crate::hyperparameters) macro that declares a config with a
 //! default and a one-line doc per field, as CleanRL's `Args` dataclasses do.
 
-/// Declares a config struct: each field with a one-line doc and a default. Generates the
-/// struct (serde, `Clone`, `Debug`, `PartialEq`), its `Default`, and `fields()`, the
-/// (name, doc) of every field in order, which `transfer-bench algos` prints. An optional first
-/// `#[flatten]` field embeds a shared config (its fields appear at the top level in TOML and
-/// JSON, and first in `fields()`); with a [`CommonConfig`] there, the macro also implements
-/// [`Hyperparameters`](crate::config::Hyperparameters), which [`Algorithm::Config`](crate::Algorithm::Config) needs.
+/// Declares an algorithm's config: [`tb_util::settings!`] (each field with a one-line doc and
+/// a default; the struct, its `Default`, `fields()` and the unknown-key check), named for this
+/// crate's serde so that a plug-in crate needs no serde of its own. With a first `#[flatten]`
+/// [`CommonConfig`] field, the macro also implements
+/// [`Hyperparameters`](crate::config::Hyperparameters), which
+/// [`Algorithm::Config`](crate::Algorithm::Config) needs.
 ///
 /// ```
 /// tb_agents::hyperparameters! {
@@ -32,43 +32,19 @@ macro_rules! hyperparameters {
             $( #[doc = $doc:literal] pub $field:ident : $ty:ty = $default:expr, )*
         }
     ) => {
-        $(#[$meta])*
         // No `deny_unknown_fields`: serde does not support it with `flatten`; the registry
-        // checks field names against the defaults before deserialising.
-        #[derive(Clone, Debug, PartialEq, $crate::__serde::Serialize, $crate::__serde::Deserialize)]
-        #[serde(crate = "tb_agents::__serde", default)]
-        pub struct $name {
-            $(
-                #[doc = "Settings shared by every algorithm (flattened: same level in TOML and JSON)."]
-                #[serde(flatten)]
-                pub $shared: $shared_ty,
-            )?
-            $( #[doc = $doc] pub $field: $ty, )*
-        }
-
-        impl Default for $name {
-            fn default() -> Self {
-                Self {
-                    $( $shared: $shared_default, )?
-                    $( $field: $default, )*
-                }
-            }
-        }
-
-        impl $name {
-            /// Name and one-line doc of every field, in order.
-            pub fn fields() -> Vec<(&'static str, &'static str)> {
-                let shared: Vec<Vec<(&'static str, &'static str)>> = vec![$( <$shared_ty>::fields(), )?];
-                let own = [$( (stringify!($field), $doc.trim_ascii()), )*];
-                shared.into_iter().flatten().chain(own).collect()
+        // checks field names with `Settings::check_keys` before deserialising.
+        $crate::__util::settings! {
+            $(#[$meta])*
+            #[serde(crate = "tb_agents::__serde")]
+            pub struct $name {
+                $( #[flatten] pub $shared : $shared_ty = $shared_default, )?
+                $( #[doc = $doc] pub $field : $ty = $default, )*
             }
         }
 
         $(
             impl $crate::config::Hyperparameters for $name {
-                fn fields() -> Vec<(&'static str, &'static str)> {
-                    Self::fields()
-                }
                 fn common(&self) -> &$crate::CommonConfig {
                     &self.$shared
                 }
@@ -83,9 +59,7 @@ macro_rules! hyperparameters {
 /// What an algorithm's config gives the registry: its field docs and its shared settings. The
 /// [`hyperparameters!`](crate::hyperparameters) macro implements it for every config with a
 /// `#[flatten]` [`CommonConfig`] field.
-pub trait Hyperparameters {
-    /// Name and one-line doc of every field, in order.
-    fn fields() -> Vec<(&'static str, &'static str)>;
+pub trait Hyperparameters: tb_util::settings::Settings {
     /// The shared settings.
     fn common(&self) -> &CommonConfig;
     /// The shared settings, mutable (the plan scales `start_steps`).

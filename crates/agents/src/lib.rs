@@ -86,6 +86,8 @@ pub use replay::{Batch, ReplayBuffer};
 pub use sac::{Sac, SacConfig};
 #[doc(hidden)]
 pub use serde as __serde; // for `hyperparameters!` in other crates
+#[doc(hidden)]
+pub use tb_util as __util; // the `settings!` that `hyperparameters!` expands to
 /// Seeded random numbers (shared with the statistics, so there is one sampling policy).
 pub use tb_util::rng;
 pub use td3::{Td3, Td3Config};

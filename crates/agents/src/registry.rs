@@ -17,6 +17,7 @@ use serde_json::{Map, Value};
 use crate::agent::Agent;
 use crate::config::{CommonConfig, Hyperparameters};
 use crate::error::{AgentError, Result};
+use tb_util::settings::Settings;
 
 /// An algorithm: its name, its typed config and how to build an agent from it.
 pub trait Algorithm: 'static {
@@ -85,21 +86,9 @@ impl<A: Algorithm> Entry for Registered<A> {
     }
     fn config_from_json(&self, value: &Value) -> Result<AgentConfig> {
         // serde cannot deny unknown fields with `flatten`: check the names here.
-        let defaults = serde_json::to_value(A::Config::default()).expect("configs serialise");
-        let unknown: Vec<&String> = value
-            .as_object()
-            .into_iter()
-            .flat_map(|o| o.keys())
-            .filter(|k| defaults.get(k.as_str()).is_none())
-            .collect();
-        if !unknown.is_empty() {
-            return Err(AgentError::Config(format!(
-                "{} config: unknown field(s) {}; valid: {}",
-                A::NAME,
-                unknown.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "),
-                A::Config::fields().iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
-            )));
-        }
+        let keys = value.as_object().into_iter().flat_map(|o| o.keys()).map(String::as_str);
+        A::Config::check_keys(keys, "field")
+            .map_err(|m| AgentError::Config(format!("{} config: {m}", A::NAME)))?;
         let config: A::Config = serde_json::from_value(value.clone())
             .map_err(|e| AgentError::Config(format!("{} config: {e}", A::NAME)))?;
         AgentConfig::new::<A>(config)
@@ -170,18 +159,7 @@ impl AgentConfig {
         let entry = find(algorithm)?;
         let mut value = entry.default_config().to_json();
         let obj = value.as_object_mut().expect("configs are objects");
-        let mut problems = Vec::new();
-        for (k, v) in overrides {
-            if obj.contains_key(k) {
-                obj.insert(k.clone(), v.clone());
-            } else {
-                problems.push(AgentError::Config(format!(
-                    "unknown {algorithm} config field `{k}`; valid: {}",
-                    entry.fields().iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
-                )));
-            }
-        }
-        AgentError::from_list(problems)?;
+        obj.extend(overrides.iter().map(|(k, v)| (k.clone(), v.clone())));
         entry.config_from_json(&value)
     }
 

@@ -159,7 +159,7 @@ fn config_serde_defaults_presets_and_validation() {
     let e = tb_agents::AgentConfig::parse("td3", overrides.as_object().unwrap())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("unknown td3 config field `batch`") && e.contains("batch_size"), "{e}");
+    assert!(e.contains("td3 config: unknown field(s) `batch`") && e.contains("batch_size"), "{e}");
     let d = Td3Config::default();
     assert_eq!(
         (

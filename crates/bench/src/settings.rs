@@ -121,6 +121,6 @@ mod tests {
         assert!(e.contains("eval_every") && e.contains("updates"), "{e}");
         s.set("batch_sise=3").unwrap();
         let e = s.agent_config("td3").unwrap_err().to_string();
-        assert!(e.contains("unknown td3 config field `batch_sise`"), "{e}");
+        assert!(e.contains("td3 config: unknown field(s) `batch_sise`"), "{e}");
     }
 }

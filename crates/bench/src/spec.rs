@@ -10,7 +10,7 @@ use tb_agents::registry;
 use tb_agents::transfer::{select_layers, split_patterns};
 use tb_agents::AgentConfig;
 use tb_envs::Change;
-use tb_results::settings::{LOOP_FIELDS, METRICS_FIELDS};
+use tb_results::settings::{Settings, STUCK_TOLERANCE_GONE};
 
 use crate::limits;
 use crate::spec_lines::Lines;
@@ -519,7 +519,13 @@ fn check_eval_seeds(c: &mut Check, seeds: &[u64], offset: u64) {
 }
 
 fn parse_report(c: &mut Check, v: Option<&toml::Value>) -> MetricsConfig {
-    match v.cloned().map(toml::Value::try_into::<MetricsConfig>) {
+    let mut v = v.cloned();
+    if let Some(t) = v.as_mut().and_then(toml::Value::as_table_mut) {
+        if t.remove("stuck_tolerance").is_some() {
+            c.problem("report", STUCK_TOLERANCE_GONE);
+        }
+    }
+    match v.map(toml::Value::try_into::<MetricsConfig>) {
         None => Default::default(),
         Some(Ok(r)) => {
             for p in r.problems() {
@@ -528,7 +534,10 @@ fn parse_report(c: &mut Check, v: Option<&toml::Value>) -> MetricsConfig {
             r
         }
         Some(Err(e)) => {
-            c.problem("report", format!("{}; fields: {METRICS_FIELDS}", e.message()));
+            c.problem(
+                "report",
+                format!("{}; fields: {}", e.message(), MetricsConfig::field_list()),
+            );
             Default::default()
         }
     }
@@ -791,7 +800,7 @@ fn parse_loop(c: &mut Check, v: Option<&toml::Value>) -> LoopConfig {
             l
         }
         Err(e) => {
-            c.problem("loop", format!("{}; fields: {LOOP_FIELDS}", e.message()));
+            c.problem("loop", format!("{}; fields: {}", e.message(), LoopConfig::field_list()));
             LoopConfig::default()
         }
     }

@@ -5,7 +5,6 @@
 use std::path::Path;
 use std::sync::Once;
 
-use serde::{Deserialize, Serialize};
 use tb_bench::plan;
 use tb_bench::runner::{self, RunOptions};
 use tb_bench::spec::Spec;
@@ -13,19 +12,15 @@ use tb_envs::sim::Sim;
 use tb_envs::{noise, ChaCha8Rng, MjModel, Param, Task};
 use tb_results::Store;
 
-/// Slider-v0: a block on a rail, pushed by a motor, rewarded for standing at x = 1.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct SliderConfig {
-    /// Where the block should stand.
-    target: f64,
-    /// Scale of the uniform reset noise on qpos and qvel.
-    reset_noise_scale: f64,
-}
-
-impl Default for SliderConfig {
-    fn default() -> Self {
-        Self { target: 1.0, reset_noise_scale: 0.01 }
+// Slider-v0: a block on a rail, pushed by a motor, rewarded for standing at x = 1.
+tb_envs::settings! {
+    /// Its constructor options, each with its default and doc (`transfer-bench envs Slider-v0`).
+    #[serde(deny_unknown_fields)]
+    pub struct SliderConfig {
+        /// Where the block should stand.
+        pub target: f64 = 1.0,
+        /// Scale of the uniform reset noise on qpos and qvel.
+        pub reset_noise_scale: f64 = 0.01,
     }
 }
 
@@ -124,7 +119,7 @@ fn a_registered_env_is_made_changed_and_listed_like_the_builtins() {
     assert_eq!(config.get::<SliderConfig>().unwrap().target, 2.0);
     let bad = serde_json::json!({"targt": 2.0}).as_object().unwrap().clone();
     let e = tb_envs::EnvConfig::parse("Slider-v0", &bad).unwrap_err().to_string();
-    assert!(e.contains("`targt`") && e.contains("reset_noise_scale, target"), "{e}");
+    assert!(e.contains("`targt`") && e.contains("valid: target, reset_noise_scale"), "{e}");
     let e = tb_envs::register::<SliderConfig>().unwrap_err().to_string();
     assert!(e.contains("already registered"), "{e}");
 }

@@ -333,7 +333,9 @@ fn train_writes_evals_and_checkpoints_and_report_redraws() {
         .arg(dir.join("bad"))
         .output()
         .unwrap();
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown td3 config field `batch_sise`"));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("td3 config: unknown field(s) `batch_sise`")
+    );
     assert!(!dir.join("bad").join("runs").exists(), "nothing written for bad input");
     // The report reads the folder alone.
     let rep = bin().arg("report").arg(&out_dir).output().unwrap();

@@ -53,6 +53,9 @@ pub use envs::walker2d::Walker2dConfig;
 pub use error::EnvError;
 pub use mujoco_env::{MujocoEnv, Task, MAX_EPISODE_STEPS};
 pub use registry::{register, EnvConfig};
+/// Declares an env's constructor options (`tb_util::settings!`): each field with its doc and
+/// default.
+pub use tb_util::settings;
 
 /// The ids of every registered env, built-ins first (see [`registry`]).
 pub fn env_ids() -> Vec<&'static str> {

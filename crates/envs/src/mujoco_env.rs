@@ -7,7 +7,7 @@ use std::fmt::Debug;
 use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
 use serde::de::DeserializeOwned;
-use serde::Serialize;
+use tb_util::settings::Settings;
 
 use crate::changes::Param;
 use crate::env::{BoxSpace, Env, EnvState, Joints, MujocoState, Restored, Step};
@@ -18,10 +18,10 @@ use crate::{rng, EnvError};
 pub const MAX_EPISODE_STEPS: u32 = 1000;
 
 /// What distinguishes one Gymnasium MuJoCo env from another. The implementing type is the
-/// env's constructor options (Gymnasium's keyword arguments), a serde struct with
-/// `#[serde(default)]`, so that arguments left out keep their defaults.
+/// env's constructor options (Gymnasium's keyword arguments), declared with
+/// [`tb_util::settings!`] so that arguments left out keep their defaults and each has a doc.
 pub trait Task:
-    Clone + Debug + Default + PartialEq + Serialize + DeserializeOwned + Send + Sync + 'static
+    Settings + Clone + Debug + PartialEq + DeserializeOwned + Send + Sync + 'static
 {
     /// Gymnasium id, e.g. `Hopper-v5`.
     const ID: &'static str;

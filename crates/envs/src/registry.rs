@@ -50,6 +50,10 @@ pub trait EnvEntry: Send + Sync {
     fn params(&self) -> Vec<Param>;
     /// The names of its constructor arguments.
     fn arguments(&self) -> Vec<String>;
+    /// Each constructor argument's name, default (as Rust writes it) and meaning.
+    fn argument_docs(&self) -> Vec<(&'static str, String, &'static str)>;
+    /// An error naming the keys that are no constructor argument, and the valid ones.
+    fn check_arguments(&self, keys: &[&str]) -> Result<(), String>;
     /// The default constructor options.
     fn default_config(&self) -> EnvConfig;
     /// Constructor options from a JSON object of arguments (the others keep their defaults).
@@ -74,8 +78,13 @@ impl<T: Task> EnvEntry for Registered<T> {
         T::params()
     }
     fn arguments(&self) -> Vec<String> {
-        let defaults = serde_json::to_value(T::default()).expect("env configs serialise");
-        defaults.as_object().map_or_else(Vec::new, |o| o.keys().cloned().collect())
+        T::fields().iter().map(|f| f.0.to_string()).collect()
+    }
+    fn argument_docs(&self) -> Vec<(&'static str, String, &'static str)> {
+        T::fields().into_iter().zip(T::default_values()).map(|((n, doc), d)| (n, d, doc)).collect()
+    }
+    fn check_arguments(&self, keys: &[&str]) -> Result<(), String> {
+        T::check_keys(keys.iter().copied(), "argument")
     }
     fn default_config(&self) -> EnvConfig {
         EnvConfig(Arc::new(Typed(T::default())))
@@ -186,19 +195,10 @@ impl EnvConfig {
     /// or a wrong type is an error naming it and listing the valid arguments.
     pub fn parse(id: &str, overrides: &Map<String, Value>) -> Result<Self, EnvError> {
         let entry = find(id)?;
-        let valid = entry.arguments();
-        let unknown: Vec<String> =
-            overrides.keys().filter(|k| !valid.contains(k)).map(|k| format!("`{k}`")).collect();
-        if !unknown.is_empty() {
-            return Err(EnvError::Arguments {
-                env: id.into(),
-                message: format!(
-                    "unknown argument(s) {}; valid: {}",
-                    unknown.join(", "),
-                    valid.join(", ")
-                ),
-            });
-        }
+        let keys: Vec<&str> = overrides.keys().map(String::as_str).collect();
+        entry
+            .check_arguments(&keys)
+            .map_err(|message| EnvError::Arguments { env: id.into(), message })?;
         // Only the overrides go through JSON: a default such as Hopper's unbounded
         // `healthy_z_range` (infinity) has no JSON form.
         entry.config_from_json(&Value::Object(overrides.clone()))

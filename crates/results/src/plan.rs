@@ -420,8 +420,12 @@ impl Plan {
 }
 
 /// Fills in what a `plan.json` written before roles were stored lacks: each run's `role`,
-/// derived from its kind and condition as the report used to.
+/// derived from its kind and condition; drops the `report` key `stuck_tolerance`.
 pub fn migrate(plan: &mut serde_json::Value) {
+    // `stuck_tolerance`, the stuck rule before `stuck_evals`, is no longer read.
+    if let Some(r) = plan.get_mut("report").and_then(|r| r.as_object_mut()) {
+        r.remove("stuck_tolerance");
+    }
     let Some(runs) = plan.get_mut("runs").and_then(|r| r.as_array_mut()) else { return };
     let ids: Vec<(String, String, String, u64, String)> = runs
         .iter()

@@ -2,6 +2,7 @@
 //! and the report's ([`MetricsConfig`], the spec's `[report]` table).
 
 use serde::{Deserialize, Serialize};
+pub use tb_util::settings::Settings;
 
 /// When the agent trains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -15,38 +16,26 @@ pub enum UpdateSchedule {
     EpisodeEnd,
 }
 
-/// Options of the training loop (the agent's hyperparameters live in its own config).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LoopConfig {
-    /// Evaluate every this many env steps of a phase (and at step 0 and at the phase end).
-    pub eval_every: u64,
-    /// Episodes per evaluation, without exploration noise.
-    pub eval_episodes: usize,
-    /// When the agent trains.
-    pub updates: UpdateSchedule,
-    /// Checkpoint every this many env steps (and at every phase end).
-    pub checkpoint_every: u64,
-    /// The evaluation env is reset with seed `seed + eval_seed_offset` at every evaluation.
-    pub eval_seed_offset: u64,
-    /// A `train.csv` row (losses, Q values, gradient norms, episode returns) every this many
-    /// env steps. Diagnostics only: changing it never changes the training.
-    pub log_every: u64,
-    /// Also write TensorBoard event files (`runs/<run>/tensorboard/`). Diagnostics only.
-    pub tensorboard: bool,
-}
-
-impl Default for LoopConfig {
-    fn default() -> Self {
-        Self {
-            eval_every: 5000,
-            eval_episodes: 10,
-            updates: UpdateSchedule::PerStep,
-            checkpoint_every: 10_000,
-            eval_seed_offset: 100,
-            log_every: 1000,
-            tensorboard: true,
-        }
+tb_util::settings! {
+    /// Options of the training loop (the agent's hyperparameters live in its own config).
+    #[serde(deny_unknown_fields)]
+    pub struct LoopConfig {
+        /// Evaluate every this many env steps of a phase (and at step 0 and at the phase end).
+        pub eval_every: u64 = 5000,
+        /// Episodes per evaluation, without exploration noise.
+        pub eval_episodes: usize = 10,
+        /// When the agent trains: `per_step` (sfujim/TD3 today) or `episode_end` (the TD3 paper's code).
+        pub updates: UpdateSchedule = UpdateSchedule::PerStep,
+        /// Checkpoint every this many env steps (and at every phase end).
+        pub checkpoint_every: u64 = 10_000,
+        /// The evaluation env is reset with seed `seed + eval_seed_offset` at every evaluation.
+        pub eval_seed_offset: u64 = 100,
+        /// A `train.csv` row (losses, Q values, gradient norms, episode returns) every this many env steps.
+        ///
+        /// Diagnostics only: changing it never changes the training.
+        pub log_every: u64 = 1000,
+        /// Also write TensorBoard event files (`runs/<run>/tensorboard/`); diagnostics only.
+        pub tensorboard: bool = true,
     }
 }
 
@@ -89,44 +78,39 @@ impl LoopConfig {
     }
 }
 
-/// Options of the metrics (spec table `[report]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MetricsConfig {
-    /// Asymptotic performance is the mean of the last `k` evaluations.
-    pub asymptote_k: usize,
-    /// Time to threshold uses a trailing moving average over this many evaluations.
-    pub smoothing: usize,
-    /// Multi-task threshold as an absolute return; if unset, `threshold_fraction` of the
-    /// baseline's asymptotic performance.
-    pub threshold: Option<f64>,
-    /// Multi-task threshold as a fraction of the baseline's asymptotic performance.
-    pub threshold_fraction: f64,
-    /// Bootstrap repetitions for confidence intervals.
-    pub bootstrap_reps: usize,
-    /// Seed of the bootstrap.
-    pub bootstrap_seed: u64,
-    /// A phase is stuck when, over its last `stuck_evals` evaluations, the actor's gradient
-    /// is exactly 0 or the evaluations are identical (docs/metrics.md, "Stuck phases").
-    pub stuck_evals: usize,
-    /// The rule before `stuck_evals` (no evaluation above the first by a tolerance): read from
-    /// older plan.json files and not used; a spec that sets it is told so.
-    #[serde(default, skip_serializing, rename = "stuck_tolerance")]
-    pub legacy_stuck_tolerance: Option<f64>,
-    /// Clips of the policies in the report, rendered from the runs' checkpoints by
-    /// `transfer-bench report` (docs/spec.md, "Watching what was trained"). Off: plan.json then reads as before.
-    #[serde(skip_serializing_if = "is_false")]
-    pub videos: bool,
-    /// Seconds per clip (at most).
-    #[serde(skip_serializing_if = "is_default_video_seconds")]
-    pub video_seconds: f64,
-    /// Width and height of one panel of a clip, in pixels.
-    #[serde(skip_serializing_if = "is_default_video_size")]
-    pub video_size: u32,
-    /// A Weights & Biases project: `transfer-bench report` (and `run`) logs every done run
-    /// there, through Python (docs/python.md, "W&B").
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub wandb: Option<String>,
+tb_util::settings! {
+    /// Options of the metrics (spec table `[report]`).
+    #[serde(deny_unknown_fields)]
+    pub struct MetricsConfig {
+        /// Asymptotic performance (and a dynamics change's threshold) is the mean of the last k evaluations.
+        pub asymptote_k: usize = 3,
+        /// Time to threshold reads a trailing moving average over this many evaluations.
+        pub smoothing: usize = 1,
+        /// Multi-task threshold as an absolute return (none: `threshold_fraction`).
+        pub threshold: Option<f64> = None,
+        /// Multi-task threshold as a fraction of the baseline's asymptotic performance, when `threshold` is not set.
+        pub threshold_fraction: f64 = 0.9,
+        /// Repetitions of the stratified bootstrap (IQM intervals, probability of improvement).
+        pub bootstrap_reps: usize = 2000,
+        /// Seed of that bootstrap.
+        pub bootstrap_seed: u64 = 0,
+        /// A phase is stuck when over its last this many evaluations the actor's gradient is exactly 0, or the evaluations are identical (docs/metrics.md).
+        pub stuck_evals: usize = 3,
+        /// Clips of the policies in the report, drawn from the checkpoints ("Watching what was trained" below).
+        ///
+        /// Off: plan.json then reads as before.
+        #[serde(skip_serializing_if = "is_false")]
+        pub videos: bool = false,
+        /// Each clip's length in seconds at most (0 to 600).
+        #[serde(skip_serializing_if = "is_default_video_seconds")]
+        pub video_seconds: f64 = VIDEO_SECONDS,
+        /// Width and height of one panel of a clip, pixels (16 to 480).
+        #[serde(skip_serializing_if = "is_default_video_size")]
+        pub video_size: u32 = VIDEO_SIZE,
+        /// A Weights & Biases project: `report` and `run` log every done run there, through Python (docs/python.md, "W&B"); `--wandb PROJECT` does the same for one command.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        pub wandb: Option<String> = None,
+    }
 }
 
 /// Default of [`MetricsConfig::video_seconds`].
@@ -144,25 +128,6 @@ fn is_default_video_seconds(s: &f64) -> bool {
 
 fn is_default_video_size(s: &u32) -> bool {
     *s == VIDEO_SIZE
-}
-
-impl Default for MetricsConfig {
-    fn default() -> Self {
-        Self {
-            asymptote_k: 3,
-            smoothing: 1,
-            threshold: None,
-            threshold_fraction: 0.9,
-            bootstrap_reps: 2000,
-            bootstrap_seed: 0,
-            stuck_evals: 3,
-            legacy_stuck_tolerance: None,
-            videos: false,
-            video_seconds: VIDEO_SECONDS,
-            video_size: VIDEO_SIZE,
-            wandb: None,
-        }
-    }
 }
 
 impl MetricsConfig {
@@ -202,9 +167,6 @@ impl MetricsConfig {
         if !(16..=480).contains(&self.video_size) {
             p.push(format!("video_size must be 16 to 480 pixels, got {}", self.video_size));
         }
-        if self.legacy_stuck_tolerance.is_some() {
-            p.push("stuck_tolerance is no longer used: a phase is stuck when its last `stuck_evals` evaluations are identical or its actor's gradient is exactly 0 over them (docs/metrics.md); set stuck_evals instead".into());
-        }
         p
     }
 }
@@ -212,11 +174,9 @@ impl MetricsConfig {
 /// The most episodes one evaluation may have.
 pub const MAX_EVAL_EPISODES: usize = 10_000;
 
-/// The field names of [`LoopConfig`], for error messages.
-pub const LOOP_FIELDS: &str = "eval_every, eval_episodes, updates (per_step | episode_end), checkpoint_every, eval_seed_offset, log_every, tensorboard";
-
-/// The field names of [`MetricsConfig`], for error messages.
-pub const METRICS_FIELDS: &str = "asymptote_k, smoothing, threshold, threshold_fraction, bootstrap_reps, bootstrap_seed, stuck_evals, videos, video_seconds, video_size, wandb";
+/// What a spec that sets the `[report]` key `stuck_tolerance` (the rule before `stuck_evals`)
+/// is told.
+pub const STUCK_TOLERANCE_GONE: &str = "stuck_tolerance is no longer used: a phase is stuck when its last `stuck_evals` evaluations are identical or its actor's gradient is exactly 0 over them (docs/metrics.md); set stuck_evals instead";
 
 #[cfg(test)]
 mod tests {

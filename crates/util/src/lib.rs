@@ -8,6 +8,8 @@
 //! - [`rng`]: the seeded, serialisable generator and the few samplers the agents and the
 //!   statistics use, written here so that numbers depend only on this crate and the ChaCha
 //!   stream, never on another crate's version.
+//! - [`settings`]: the [`settings!`] macro that declares a config once (struct, defaults,
+//!   field docs, the check of unknown keys).
 //!
 //! ```
 //! let dir = tempfile::tempdir().unwrap();
@@ -23,3 +25,7 @@
 pub mod fs;
 pub mod id;
 pub mod rng;
+pub mod settings;
+
+#[doc(hidden)]
+pub use serde as __serde;

@@ -26,24 +26,19 @@ pub const MAX_LOGVAR: f32 = 0.5;
 /// Soft lower bound of a member's log-variance.
 pub const MIN_LOGVAR: f32 = -10.0;
 
-/// How the ensemble is built and fitted.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DynamicsConfig {
-    /// Number of members.
-    pub members: usize,
-    /// Hidden layer widths of each member (ReLU).
-    pub hidden: Vec<usize>,
-    /// Adam iterations of each member.
-    pub iterations: usize,
-    /// Mini-batch size.
-    pub batch: usize,
-    /// Adam learning rate.
-    pub lr: f64,
-}
-
-impl Default for DynamicsConfig {
-    fn default() -> Self {
-        Self { members: 5, hidden: vec![200, 200], iterations: 2000, batch: 256, lr: 1e-3 }
+crate::hyperparameters! {
+    /// How the ensemble is built and fitted.
+    pub struct DynamicsConfig {
+        /// Number of members.
+        pub members: usize = 5,
+        /// Hidden layer widths of each member (ReLU).
+        pub hidden: Vec<usize> = vec![200, 200],
+        /// Adam iterations of each member.
+        pub iterations: usize = 2000,
+        /// Mini-batch size.
+        pub batch: usize = 256,
+        /// Adam learning rate.
+        pub lr: f64 = 1e-3,
     }
 }
 

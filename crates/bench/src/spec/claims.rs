@@ -96,8 +96,16 @@ fn check(
             );
         }
     }
+    check_kind(c, claim, &at, &exp.kind);
+    check_unused(c, claim, &at);
+    check_convention(c, claim, &at, &exp.kind);
+}
+
+/// What the claim's kind needs: a dynamics change and one condition for `recovers`/`fails`,
+/// a metric of the experiment's kind for the others.
+fn check_kind(c: &mut Check, claim: &Claim, at: &dyn Fn(&str) -> String, kind: &ExperimentKind) {
     let dynamics =
-        matches!(exp.kind, ExperimentKind::DynamicsChange { .. } | ExperimentKind::DetectChange(_));
+        matches!(kind, ExperimentKind::DynamicsChange { .. } | ExperimentKind::DetectChange(_));
     match claim.kind {
         ClaimKind::Recovers | ClaimKind::Fails => {
             if !dynamics {
@@ -117,7 +125,7 @@ fn check(
             }
         }
         ClaimKind::Positive | ClaimKind::Negative | ClaimKind::Beats => {
-            let valid = metrics(&exp.kind);
+            let valid = metrics(kind);
             match &claim.metric {
                 None => c.problem(&at("metric"), format!("missing; valid: {}", valid.join(", "))),
                 Some(m) if !valid.contains(&m.as_str()) => c.problem(
@@ -131,6 +139,10 @@ fn check(
             }
         }
     }
+}
+
+/// Options only some kinds use, set where they mean nothing.
+fn check_unused(c: &mut Check, claim: &Claim, at: &dyn Fn(&str) -> String) {
     if (claim.kind == ClaimKind::Beats) != claim.versus.is_some() {
         let msg = if claim.kind == ClaimKind::Beats {
             "missing: beats compares `algorithm` with `versus`"
@@ -152,7 +164,17 @@ fn check(
     if claim.versus.as_ref() == Some(&claim.algorithm) {
         c.problem(&at("versus"), "the same algorithm as `algorithm`");
     }
-    let conventions: &[Convention] = match exp.kind {
+}
+
+/// The convention must be one the experiment has; a baseline's or chain's default `weak`
+/// becomes `final`.
+fn check_convention(
+    c: &mut Check,
+    claim: &mut Claim,
+    at: &dyn Fn(&str) -> String,
+    kind: &ExperimentKind,
+) {
+    let conventions: &[Convention] = match kind {
         ExperimentKind::MultiTask { .. }
         | ExperimentKind::DynamicsChange { .. }
         | ExperimentKind::DetectChange(_) => &[Convention::Weak, Convention::Strong],

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use tb_agents::dynamics::{DynamicsConfig, Outputs};
 use tb_detect::RuleConfig;
 use tb_results::plan::{ScoreSource, Track, TransferSpec, Watch};
+use tb_util::settings::Settings;
 
 use super::{join, Check, Table};
 use crate::spec::{Change, EnvRef};
@@ -90,41 +91,32 @@ fn default_clip(detector: &str) -> f64 {
     }
 }
 
-/// The `[experiment.model]` table: the dynamics models, their refits and how they follow the
-/// agent.
-#[derive(Serialize, Deserialize)]
-struct ModelKeys {
-    #[serde(flatten)]
-    model: DynamicsConfig,
-    refit_after: u64,
-    clip: Option<f64>,
-    track: bool,
-    window: u64,
-    track_iterations: usize,
-    fresh_iterations: usize,
-    refractory: Option<u64>,
-    gate: bool,
-    outputs: String,
-}
-
-impl Default for ModelKeys {
-    fn default() -> Self {
-        Self {
-            model: DynamicsConfig::default(),
-            refit_after: 5000,
-            clip: None,
-            track: false,
-            window: 1000,
-            track_iterations: 100,
-            fresh_iterations: 50,
-            refractory: None,
-            gate: false,
-            outputs: "mean".into(),
-        }
+tb_util::settings! {
+    /// The `[experiment.model]` table: the dynamics models, their refits and how they follow the
+    /// agent (docs/detection.md).
+    pub struct ModelKeys {
+        #[flatten]
+        pub model: DynamicsConfig = DynamicsConfig::default(),
+        /// Transitions collected after an alarm before the models are refit (0: keep the old models).
+        pub refit_after: u64 = 5000,
+        /// Scores are clipped to ±clip (default: 10, mbcd's 3).
+        pub clip: Option<f64> = None,
+        /// The models of cusum and bocpd keep learning in rounds, as mbcd's always do.
+        pub track: bool = false,
+        /// Env steps of a round of the models that follow the agent.
+        pub window: u64 = 1000,
+        /// Adam mini-batches the current models train at the end of each round.
+        pub track_iterations: usize = 100,
+        /// Adam mini-batches mbcd's fresh models train on each round's window.
+        pub fresh_iterations: usize = 50,
+        /// Env steps after an alarm in which the rule judges nothing (default: 0, mbcd's 3000).
+        pub refractory: Option<u64> = None,
+        /// Weigh down scores of transitions the members disagree on (epistemic gating).
+        pub gate: bool = false,
+        /// Which outputs make a score: `mean`, `max` or `reward`.
+        pub outputs: String = "mean".into(),
     }
 }
-
-const MODEL_FIELDS: &str = "members, hidden, iterations, batch, lr, refit_after, clip, track, window, track_iterations, fresh_iterations, refractory, gate, outputs";
 
 impl Check<'_> {
     fn pre_range(&mut self, t: &Table, path: &str) -> Option<(u64, u64)> {
@@ -312,7 +304,7 @@ impl Check<'_> {
             path,
             "model",
             (ModelKeys::default(), &["clip", "refractory"]),
-            MODEL_FIELDS,
+            &ModelKeys::field_list(),
         );
         let mp = join(path, "model");
         if Outputs::parse(&model.outputs).is_none() {

@@ -19,6 +19,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for &id in &ids {
         let env = make(id, &[])?;
         print_env(env.as_ref())?;
+        if args.env.is_some() {
+            print_arguments(id);
+        }
     }
     if args.env.is_none() {
         println!(
@@ -65,6 +68,17 @@ fn print_env(env: &dyn Env) -> anyhow::Result<()> {
     }
     println!();
     Ok(())
+}
+
+/// The constructor arguments of a registered (MuJoCo) env, as a spec's `[experiment.env]`
+/// table sets them.
+fn print_arguments(id: &str) {
+    let Ok(entry) = tb_envs::registry::find(id) else { return };
+    println!("constructor arguments (default: meaning):");
+    for (name, default, doc) in entry.argument_docs() {
+        println!("  {name} = {default}: {doc}");
+    }
+    println!();
 }
 
 /// Six significant digits, enough to read; the exact value is in the model.

@@ -1,19 +1,7 @@
 //! Ant-v5: a four-legged robot that learns to walk forward.
 //!
-//! | constructor argument | default | meaning |
-//! |---|---|---|
-//! | `forward_reward_weight` | 1.0 | weight of the forward velocity of the main body |
-//! | `ctrl_cost_weight` | 0.5 | weight of `sum(a²)` |
-//! | `contact_cost_weight` | 5e-4 | weight of `sum(clip(cfrc_ext)²)` |
-//! | `healthy_reward` | 1.0 | reward per step while healthy |
-//! | `main_body` | 1 | body whose x velocity is rewarded (1: the torso) |
-//! | `terminate_when_unhealthy` | true | end the episode when unhealthy |
-//! | `healthy_z_range` | (0.2, 1.0) | bounds on the torso height `qpos[2]`, inclusive |
-//! | `contact_force_range` | (-1, 1) | clip of the contact forces |
-//! | `reset_noise_scale` | 0.1 | qpos starts at init + U(-s, s), qvel at init + s·N(0, 1) |
-//! | `exclude_current_positions_from_observation` | true | drop x and y from the observation |
-//! | `include_cfrc_ext_in_observation` | true | append the clipped contact forces of every body but the world |
-//! | `frame_skip` | 5 | MuJoCo steps (0.01 s each) per env step |
+//! Constructor arguments: [`AntConfig`] (`transfer-bench envs Ant-v5` lists them
+//! with their defaults).
 //!
 //! Observation (105): `qpos[2:]`, `qvel`, `clip(cfrc_ext[1:])` (13 bodies × 6). Action (8):
 //! torques in [-1, 1]. Reward: `forward_reward_weight·ẋ + healthy_reward·healthy −
@@ -22,7 +10,6 @@
 
 use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 use crate::changes::{Param, Segment};
 use crate::mujoco_env::Task;
@@ -30,52 +17,34 @@ use crate::noise;
 use crate::numpy;
 use crate::sim::Sim;
 
-/// Constructor options of Ant-v5, with Gymnasium's defaults.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct AntConfig {
-    /// Weight of the forward velocity in the reward.
-    pub forward_reward_weight: f64,
-    /// Weight of the control cost `sum(a²)`.
-    pub ctrl_cost_weight: f64,
-    /// Weight of the contact cost `sum(clip(cfrc_ext)²)`.
-    pub contact_cost_weight: f64,
-    /// Reward per step while healthy.
-    pub healthy_reward: f64,
-    /// Index of the body whose x velocity is rewarded.
-    pub main_body: usize,
-    /// End the episode when the robot is unhealthy.
-    pub terminate_when_unhealthy: bool,
-    /// Bounds on the torso height `qpos[2]` (inclusive).
-    pub healthy_z_range: (f64, f64),
-    /// Clip range of the contact forces.
-    pub contact_force_range: (f64, f64),
-    /// Scale of the reset noise (uniform on qpos, normal on qvel).
-    pub reset_noise_scale: f64,
-    /// Drop the x and y position from the observation.
-    pub exclude_current_positions_from_observation: bool,
-    /// Append the clipped contact forces to the observation.
-    pub include_cfrc_ext_in_observation: bool,
-    /// MuJoCo steps per env step.
-    pub frame_skip: usize,
-}
-
-impl Default for AntConfig {
-    fn default() -> Self {
-        Self {
-            forward_reward_weight: 1.0,
-            ctrl_cost_weight: 0.5,
-            contact_cost_weight: 5e-4,
-            healthy_reward: 1.0,
-            main_body: 1,
-            terminate_when_unhealthy: true,
-            healthy_z_range: (0.2, 1.0),
-            contact_force_range: (-1.0, 1.0),
-            reset_noise_scale: 0.1,
-            exclude_current_positions_from_observation: true,
-            include_cfrc_ext_in_observation: true,
-            frame_skip: 5,
-        }
+tb_util::settings! {
+    /// Constructor options of Ant-v5, with Gymnasium's defaults.
+    #[serde(deny_unknown_fields)]
+    pub struct AntConfig {
+        /// Weight of the forward velocity of the main body.
+        pub forward_reward_weight: f64 = 1.0,
+        /// Weight of `sum(a²)`.
+        pub ctrl_cost_weight: f64 = 0.5,
+        /// Weight of `sum(clip(cfrc_ext)²)`.
+        pub contact_cost_weight: f64 = 5e-4,
+        /// Reward per step while healthy.
+        pub healthy_reward: f64 = 1.0,
+        /// Body whose x velocity is rewarded (1: the torso).
+        pub main_body: usize = 1,
+        /// End the episode when unhealthy.
+        pub terminate_when_unhealthy: bool = true,
+        /// Bounds on the torso height `qpos[2]`, inclusive.
+        pub healthy_z_range: (f64, f64) = (0.2, 1.0),
+        /// Clip of the contact forces.
+        pub contact_force_range: (f64, f64) = (-1.0, 1.0),
+        /// qpos starts at init + U(-s, s), qvel at init + s·N(0, 1).
+        pub reset_noise_scale: f64 = 0.1,
+        /// Drop x and y from the observation.
+        pub exclude_current_positions_from_observation: bool = true,
+        /// Append the clipped contact forces of every body but the world.
+        pub include_cfrc_ext_in_observation: bool = true,
+        /// MuJoCo steps (0.01 s each) per env step.
+        pub frame_skip: usize = 5,
     }
 }
 

@@ -1,10 +1,7 @@
 //! InvertedDoublePendulum-v5: a cart balancing two poles, one on top of the other.
 //!
-//! | constructor argument | default | meaning |
-//! |---|---|---|
-//! | `healthy_reward` | 10.0 | reward per step while the tip is above y = 1 |
-//! | `reset_noise_scale` | 0.1 | qpos U(-s, s), qvel N(0, 1) * s |
-//! | `frame_skip` | 5 | MuJoCo steps (0.01 s each) per env step |
+//! Constructor arguments: [`InvertedDoublePendulumConfig`] (`transfer-bench envs InvertedDoublePendulum-v5` lists them
+//! with their defaults).
 //!
 //! Observation (9): cart x, sin and cos of both hinge angles, `clip(qvel, ±10)`,
 //! `clip(qfrc_constraint[0], ±10)`. Action (1): cart force in [-1, 1].
@@ -13,28 +10,22 @@
 
 use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 use crate::changes::Param;
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::sim::Sim;
 
-/// Constructor options of InvertedDoublePendulum-v5, with Gymnasium's defaults.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct InvertedDoublePendulumConfig {
-    /// Reward per step while alive.
-    pub healthy_reward: f64,
-    /// Scale of the reset noise.
-    pub reset_noise_scale: f64,
-    /// MuJoCo steps per env step.
-    pub frame_skip: usize,
-}
-
-impl Default for InvertedDoublePendulumConfig {
-    fn default() -> Self {
-        Self { healthy_reward: 10.0, reset_noise_scale: 0.1, frame_skip: 5 }
+tb_util::settings! {
+    /// Constructor options of InvertedDoublePendulum-v5, with Gymnasium's defaults.
+    #[serde(deny_unknown_fields)]
+    pub struct InvertedDoublePendulumConfig {
+        /// Reward per step while the tip is above y = 1.
+        pub healthy_reward: f64 = 10.0,
+        /// qpos U(-s, s), qvel N(0, 1) * s.
+        pub reset_noise_scale: f64 = 0.1,
+        /// MuJoCo steps (0.01 s each) per env step.
+        pub frame_skip: usize = 5,
     }
 }
 

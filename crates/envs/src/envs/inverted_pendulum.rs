@@ -1,35 +1,27 @@
 //! InvertedPendulum-v5: a cart on a rail balancing a pole.
 //!
-//! | constructor argument | default | meaning |
-//! |---|---|---|
-//! | `reset_noise_scale` | 0.01 | qpos and qvel start at U(-s, s) |
-//! | `frame_skip` | 2 | MuJoCo steps (0.02 s each) per env step |
+//! Constructor arguments: [`InvertedPendulumConfig`] (`transfer-bench envs InvertedPendulum-v5` lists them
+//! with their defaults).
 //!
 //! Observation (4): `qpos` (cart x, pole angle), `qvel`. Action (1): cart force in [-3, 3].
 //! Reward: 1 per step. Terminates when an observation is non-finite or |angle| > 0.2.
 
 use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 use crate::changes::{Param, Segment};
 use crate::mujoco_env::Task;
 use crate::noise;
 use crate::sim::Sim;
 
-/// Constructor options of InvertedPendulum-v5, with Gymnasium's defaults.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct InvertedPendulumConfig {
-    /// Scale of the uniform reset noise on qpos and qvel.
-    pub reset_noise_scale: f64,
-    /// MuJoCo steps per env step.
-    pub frame_skip: usize,
-}
-
-impl Default for InvertedPendulumConfig {
-    fn default() -> Self {
-        Self { reset_noise_scale: 0.01, frame_skip: 2 }
+tb_util::settings! {
+    /// Constructor options of InvertedPendulum-v5, with Gymnasium's defaults.
+    #[serde(deny_unknown_fields)]
+    pub struct InvertedPendulumConfig {
+        /// qpos and qvel start at U(-s, s).
+        pub reset_noise_scale: f64 = 0.01,
+        /// MuJoCo steps (0.02 s each) per env step.
+        pub frame_skip: usize = 2,
     }
 }
 

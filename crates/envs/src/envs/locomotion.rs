@@ -22,11 +22,10 @@ pub struct Common {
 
 /// A planar walker: its registration, shared options and health check.
 pub trait Locomotion:
-    Clone
+    tb_util::settings::Settings
+    + Clone
     + std::fmt::Debug
-    + Default
     + PartialEq
-    + serde::Serialize
     + serde::de::DeserializeOwned
     + Send
     + Sync

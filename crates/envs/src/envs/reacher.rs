@@ -1,10 +1,7 @@
 //! Reacher-v5: a two-link arm that learns to put its fingertip on a random target.
 //!
-//! | constructor argument | default | meaning |
-//! |---|---|---|
-//! | `reward_dist_weight` | 1.0 | weight of the fingertip-target distance |
-//! | `reward_control_weight` | 1.0 | weight of `sum(a²)` |
-//! | `frame_skip` | 2 | MuJoCo steps (0.01 s each) per env step |
+//! Constructor arguments: [`ReacherConfig`] (`transfer-bench envs Reacher-v5` lists them
+//! with their defaults).
 //!
 //! Episodes are truncated after 50 steps (Gymnasium's registration).
 //!
@@ -17,7 +14,6 @@
 use mujoco_rs::prelude::{MjModel, MjtObjBase};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 use crate::changes::{Param, Segment};
 use crate::mujoco_env::Task;
@@ -25,21 +21,16 @@ use crate::noise;
 use crate::numpy;
 use crate::sim::Sim;
 
-/// Constructor options of Reacher-v5, with Gymnasium's defaults.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ReacherConfig {
-    /// Weight of the fingertip-target distance in the reward.
-    pub reward_dist_weight: f64,
-    /// Weight of the control cost `sum(a²)`.
-    pub reward_control_weight: f64,
-    /// MuJoCo steps per env step.
-    pub frame_skip: usize,
-}
-
-impl Default for ReacherConfig {
-    fn default() -> Self {
-        Self { reward_dist_weight: 1.0, reward_control_weight: 1.0, frame_skip: 2 }
+tb_util::settings! {
+    /// Constructor options of Reacher-v5, with Gymnasium's defaults.
+    #[serde(deny_unknown_fields)]
+    pub struct ReacherConfig {
+        /// Weight of the fingertip-target distance.
+        pub reward_dist_weight: f64 = 1.0,
+        /// Weight of `sum(a²)`.
+        pub reward_control_weight: f64 = 1.0,
+        /// MuJoCo steps (0.01 s each) per env step.
+        pub frame_skip: usize = 2,
     }
 }
 

@@ -1,19 +1,13 @@
 //! Swimmer-v5: a three-link robot in a viscous fluid that learns to swim forward.
 //!
-//! | constructor argument | default | meaning |
-//! |---|---|---|
-//! | `forward_reward_weight` | 1.0 | weight of the forward velocity |
-//! | `ctrl_cost_weight` | 1e-4 | weight of `sum(a²)` |
-//! | `reset_noise_scale` | 0.1 | qpos and qvel start at init + U(-s, s) |
-//! | `exclude_current_positions_from_observation` | true | drop x and y from the observation |
-//! | `frame_skip` | 4 | MuJoCo steps (0.01 s each) per env step |
+//! Constructor arguments: [`SwimmerConfig`] (`transfer-bench envs Swimmer-v5` lists them
+//! with their defaults).
 //!
 //! Observation (8): `qpos[2:]`, `qvel`. Action (2): torques in [-1, 1].
 //! Reward: `forward_reward_weight·ẋ − ctrl_cost_weight·Σa²`. Never terminates.
 
 use mujoco_rs::prelude::MjModel;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 use super::locomotion::step_x_velocity;
 use crate::changes::Param;
@@ -22,31 +16,20 @@ use crate::noise;
 use crate::numpy;
 use crate::sim::Sim;
 
-/// Constructor options of Swimmer-v5, with Gymnasium's defaults.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SwimmerConfig {
-    /// Weight of the forward velocity in the reward.
-    pub forward_reward_weight: f64,
-    /// Weight of the control cost `sum(a²)`.
-    pub ctrl_cost_weight: f64,
-    /// Scale of the uniform reset noise on qpos and qvel.
-    pub reset_noise_scale: f64,
-    /// Drop the x and y position from the observation.
-    pub exclude_current_positions_from_observation: bool,
-    /// MuJoCo steps per env step.
-    pub frame_skip: usize,
-}
-
-impl Default for SwimmerConfig {
-    fn default() -> Self {
-        Self {
-            forward_reward_weight: 1.0,
-            ctrl_cost_weight: 1e-4,
-            reset_noise_scale: 0.1,
-            exclude_current_positions_from_observation: true,
-            frame_skip: 4,
-        }
+tb_util::settings! {
+    /// Constructor options of Swimmer-v5, with Gymnasium's defaults.
+    #[serde(deny_unknown_fields)]
+    pub struct SwimmerConfig {
+        /// Weight of the forward velocity.
+        pub forward_reward_weight: f64 = 1.0,
+        /// Weight of `sum(a²)`.
+        pub ctrl_cost_weight: f64 = 1e-4,
+        /// qpos and qvel start at init + U(-s, s).
+        pub reset_noise_scale: f64 = 0.1,
+        /// Drop x and y from the observation.
+        pub exclude_current_positions_from_observation: bool = true,
+        /// MuJoCo steps (0.01 s each) per env step.
+        pub frame_skip: usize = 4,
     }
 }
 
