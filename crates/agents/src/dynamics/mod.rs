@@ -26,7 +26,7 @@ pub const MAX_LOGVAR: f32 = 0.5;
 /// Soft lower bound of a member's log-variance.
 pub const MIN_LOGVAR: f32 = -10.0;
 
-crate::hyperparameters! {
+tb_util::settings! {
     /// How the ensemble is built and fitted.
     pub struct DynamicsConfig {
         /// Number of members.

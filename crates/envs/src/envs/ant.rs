@@ -1,7 +1,7 @@
 //! Ant-v5: a four-legged robot that learns to walk forward.
 //!
-//! Constructor arguments: [`AntConfig`] (`transfer-bench envs Ant-v5` lists them
-//! with their defaults).
+//! Constructor arguments: [`AntConfig`] (`transfer-bench envs Ant-v5` lists them with their
+//! defaults).
 //!
 //! Observation (105): `qpos[2:]`, `qvel`, `clip(cfrc_ext[1:])` (13 bodies × 6). Action (8):
 //! torques in [-1, 1]. Reward: `forward_reward_weight·ẋ + healthy_reward·healthy −

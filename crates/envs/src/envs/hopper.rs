@@ -1,7 +1,7 @@
 //! Hopper-v5: a one-legged robot that learns to hop forward.
 //!
-//! Constructor arguments: [`HopperConfig`] (`transfer-bench envs Hopper-v5` lists them
-//! with their defaults).
+//! Constructor arguments: [`HopperConfig`] (`transfer-bench envs Hopper-v5` lists them with their
+//! defaults).
 //!
 //! Observation (11): `qpos[1:]`, `clip(qvel, ±10)`. Action (3): torques in [-1, 1].
 //! Reward: `forward_reward_weight·ẋ + healthy_reward·healthy − ctrl_cost_weight·Σa²`.

@@ -1,7 +1,7 @@
 //! InvertedDoublePendulum-v5: a cart balancing two poles, one on top of the other.
 //!
-//! Constructor arguments: [`InvertedDoublePendulumConfig`] (`transfer-bench envs InvertedDoublePendulum-v5` lists them
-//! with their defaults).
+//! Constructor arguments: [`InvertedDoublePendulumConfig`] (`transfer-bench envs
+//! InvertedDoublePendulum-v5` lists them with their defaults).
 //!
 //! Observation (9): cart x, sin and cos of both hinge angles, `clip(qvel, ±10)`,
 //! `clip(qfrc_constraint[0], ±10)`. Action (1): cart force in [-1, 1].

@@ -1,7 +1,7 @@
 //! InvertedPendulum-v5: a cart on a rail balancing a pole.
 //!
-//! Constructor arguments: [`InvertedPendulumConfig`] (`transfer-bench envs InvertedPendulum-v5` lists them
-//! with their defaults).
+//! Constructor arguments: [`InvertedPendulumConfig`] (`transfer-bench envs InvertedPendulum-v5`
+//! lists them with their defaults).
 //!
 //! Observation (4): `qpos` (cart x, pole angle), `qvel`. Action (1): cart force in [-3, 3].
 //! Reward: 1 per step. Terminates when an observation is non-finite or |angle| > 0.2.

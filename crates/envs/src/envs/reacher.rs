@@ -1,7 +1,7 @@
 //! Reacher-v5: a two-link arm that learns to put its fingertip on a random target.
 //!
-//! Constructor arguments: [`ReacherConfig`] (`transfer-bench envs Reacher-v5` lists them
-//! with their defaults).
+//! Constructor arguments: [`ReacherConfig`] (`transfer-bench envs Reacher-v5` lists them with their
+//! defaults).
 //!
 //! Episodes are truncated after 50 steps (Gymnasium's registration).
 //!

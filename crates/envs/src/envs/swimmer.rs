@@ -1,7 +1,7 @@
 //! Swimmer-v5: a three-link robot in a viscous fluid that learns to swim forward.
 //!
-//! Constructor arguments: [`SwimmerConfig`] (`transfer-bench envs Swimmer-v5` lists them
-//! with their defaults).
+//! Constructor arguments: [`SwimmerConfig`] (`transfer-bench envs Swimmer-v5` lists them with their
+//! defaults).
 //!
 //! Observation (8): `qpos[2:]`, `qvel`. Action (2): torques in [-1, 1].
 //! Reward: `forward_reward_weight·ẋ − ctrl_cost_weight·Σa²`. Never terminates.

@@ -1,7 +1,7 @@
 //! Walker2d-v5: a two-legged robot that learns to walk forward.
 //!
-//! Constructor arguments: [`Walker2dConfig`] (`transfer-bench envs Walker2d-v5` lists them
-//! with their defaults).
+//! Constructor arguments: [`Walker2dConfig`] (`transfer-bench envs Walker2d-v5` lists them with
+//! their defaults).
 //!
 //! Observation (17): `qpos[1:]`, `clip(qvel, ±10)`. Action (6): torques in [-1, 1].
 //! Reward: `forward_reward_weight·ẋ + healthy_reward·healthy − ctrl_cost_weight·Σa²`.
