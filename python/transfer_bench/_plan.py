@@ -71,7 +71,8 @@ class Run:
 
     id: str
     experiment: str
-    kind: Kind
+    #: A built-in kind, or the name of one registered in Rust (``tb_bench::kinds::register``).
+    kind: Kind | str
     condition: str
     algorithm: str
     seed: int

@@ -51,7 +51,7 @@ impl TransferOptions {
 
 /// `"l1, l2"` -> `["l1", "l2"]` (empty items dropped).
 pub fn split_patterns(list: &str) -> Vec<String> {
-    list.split(',').map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect()
+    tb_util::list::split(list)
 }
 
 /// One layer copy: source layer `src` into destination layer `dst` (equal, or `dst` the

@@ -9,11 +9,12 @@
 
 use std::path::Path;
 
+use crate::kinds::{DynamicsChange, ExperimentKind};
 use tb_agents::checkpoint::load_saved_agent;
 use tb_envs::make;
 use tb_report::clips::{Clip, ClipIndex, ClipPanel, Skipped, CLIPS_DIR, INDEX_FILE};
 use tb_results::plan::EnvRef;
-use tb_results::{Kind, RunPlan, Status, Store};
+use tb_results::{RunPlan, Status, Store};
 
 use crate::node::changes;
 use crate::saved::{find, SavedPhase};
@@ -145,7 +146,7 @@ fn panels_of<'a>(run: &'a RunPlan, saved: &'a [SavedPhase]) -> Vec<Show<'a>> {
         policy: &saved[policy],
         env: &run.phases[env].env,
     };
-    if run.kind == Kind::DynamicsChange && run.phases.len() == 2 {
+    if run.kind == DynamicsChange::kind() && run.phases.len() == 2 {
         return vec![
             show("before the change".into(), 0, 0),
             show("the change, no training".into(), 0, 1),

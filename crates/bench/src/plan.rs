@@ -12,14 +12,12 @@ use tb_agents::{check_transfer, AgentConfig};
 use tb_results::plan::{
     DetectionPlan, EnvRef, Kind, Node, PhasePlan, Plan, Role, RunPlan, Track, TransferSpec, Watch,
 };
-use tb_results::LoopConfig;
+use tb_results::{Comparison, LoopConfig};
 
 use crate::limits;
-use crate::spec::{changes_text, ChainPhase, ExperimentKind, Spec};
+use crate::spec::Spec;
 use crate::train::max_action;
 use crate::BenchError;
-
-mod detect;
 
 /// A plan with the typed agent config of each algorithm (what runs build agents from).
 #[derive(Debug, Clone)]
@@ -74,7 +72,8 @@ fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-fn hash(v: &Value) -> String {
+/// The SHA-256 of `v`'s JSON text, in hex.
+pub(crate) fn hash(v: &Value) -> String {
     hex(&Sha256::digest(v.to_string().as_bytes()))
 }
 
@@ -94,8 +93,8 @@ fn slug(s: &str) -> String {
 }
 
 /// A phase to add, its steps unscaled.
-#[derive(Clone)]
-struct PhaseSpec {
+#[derive(Debug, Clone)]
+pub struct PhaseSpec {
     name: String,
     env: EnvRef,
     steps: u64,
@@ -107,36 +106,40 @@ struct PhaseSpec {
 
 impl PhaseSpec {
     /// `steps` of training on `env`, continuing the previous phase's agent.
-    fn new(name: &str, env: &EnvRef, steps: u64) -> Self {
+    pub fn new(name: &str, env: &EnvRef, steps: u64) -> Self {
         PhaseSpec { name: name.into(), env: env.clone(), steps, transfer_in: None, watch: None }
     }
 
     /// With transfer `t` into a fresh agent first.
-    fn after(self, t: &TransferSpec) -> Self {
+    pub fn after(self, t: &TransferSpec) -> Self {
         PhaseSpec { transfer_in: Some(t.clone()), ..self }
     }
 
     /// Watched by `w`.
-    fn watched(self, w: Watch) -> Self {
+    pub fn watched(self, w: Watch) -> Self {
         PhaseSpec { watch: Some(w), ..self }
     }
 }
 
-/// A run to add: its phases, and its role with `reference` naming a condition of the same
-/// experiment (resolved to the run of the same algorithm and seed). A `detect_change` run's
-/// `detection` is completed from its phases: the watch starts at the second phase, and a
-/// change run's change comes at the last.
-struct RunSpec<'a> {
-    experiment: &'a str,
-    kind: Kind,
-    condition: String,
-    role: Role,
-    reference: Option<String>,
-    phases: Vec<PhaseSpec>,
-    detection: Option<DetectionPlan>,
+/// A run to add to the experiment being compiled, for every algorithm and seed.
+pub struct RunSpec {
+    /// Its condition within the experiment (a label, part of the run id).
+    pub condition: String,
+    /// What it is for; the role's reference is filled from `reference`, and its
+    /// `strong_offset` from the phases.
+    pub role: Role,
+    /// The condition of the same experiment this run is compared with (resolved to the run
+    /// of the same algorithm and seed).
+    pub reference: Option<String>,
+    /// Its phases in order.
+    pub phases: Vec<PhaseSpec>,
+    /// A `detect_change` run's detection, completed from its phases: the watch starts at the
+    /// second phase, and a change run's change comes at the last.
+    pub detection: Option<DetectionPlan>,
 }
 
-struct Builder<'a> {
+/// The plan being built: the kinds add their experiments' runs to it.
+pub struct Builder<'a> {
     spec: &'a Spec,
     scale: f64,
     loop_config: LoopConfig,
@@ -144,6 +147,9 @@ struct Builder<'a> {
     runs: Vec<RunPlan>,
     nodes: BTreeMap<String, Node>,
     order: Vec<String>,
+    /// The experiment being compiled, and its kind.
+    experiment: String,
+    kind: Kind,
 }
 
 fn run_id(experiment: &str, condition: &str, algo: &str, seed: u64) -> String {
@@ -151,27 +157,49 @@ fn run_id(experiment: &str, condition: &str, algo: &str, seed: u64) -> String {
 }
 
 impl Builder<'_> {
-    fn run(&mut self, r: RunSpec) -> Result<(), BenchError> {
+    /// The spec compiled.
+    pub fn spec(&self) -> &Spec {
+        self.spec
+    }
+
+    /// The name of the experiment being compiled.
+    pub fn experiment(&self) -> &str {
+        &self.experiment
+    }
+
+    /// `steps` at the plan's scale (as every phase's steps are).
+    pub fn scaled(&self, steps: u64) -> u64 {
+        scaled(steps, self.scale)
+    }
+
+    /// The loop settings at the plan's scale.
+    pub fn loop_config(&self) -> &LoopConfig {
+        &self.loop_config
+    }
+
+    /// Adds the runs of `r` for every algorithm and seed.
+    pub fn run(&mut self, r: RunSpec) -> Result<(), BenchError> {
         let seeds = self.spec.seeds.clone();
         self.run_seeds(r, &seeds)
     }
 
     /// Adds the runs of `r` for every algorithm and each of `seeds`.
-    fn run_seeds(&mut self, r: RunSpec, seeds: &[u64]) -> Result<(), BenchError> {
+    pub fn run_seeds(&mut self, r: RunSpec, seeds: &[u64]) -> Result<(), BenchError> {
         // Built-in algorithms with their configs, then external ones (configs of their own).
         let mut algos: Vec<(String, Value)> =
             self.agents.iter().map(|a| (a.algorithm().to_string(), a.to_json())).collect();
         algos.extend(self.spec.external.iter().map(|n| (n.clone(), json!({"external": true}))));
         for (algo, config) in &algos {
             for &seed in seeds {
-                let id = run_id(r.experiment, &r.condition, algo, seed);
+                let id = run_id(&self.experiment, &r.condition, algo, seed);
                 let phases = self.phase_nodes(&r, algo, config, seed, &id);
                 if self.runs.iter().any(|r| r.id == id) {
                     return Err(BenchError::invalid(format!(
                         "two runs would share the id `{id}`: rename an experiment"
                     )));
                 }
-                let run = run_plan(&r, id, algo, config, seed, phases);
+                let run =
+                    run_plan(&r, (&self.experiment, &self.kind), id, (algo, config, seed), phases);
                 self.runs.push(run);
             }
         }
@@ -246,14 +274,13 @@ impl Builder<'_> {
 /// algorithm and seed, and a detection plan completed from the phases.
 fn run_plan(
     r: &RunSpec,
+    (experiment, kind): (&str, &Kind),
     id: String,
-    algo: &str,
-    config: &Value,
-    seed: u64,
+    (algo, config, seed): (&str, &Value, u64),
     phases: Vec<PhasePlan>,
 ) -> RunPlan {
     let mut role = r.role.clone();
-    let reference = r.reference.as_ref().map(|c| run_id(r.experiment, c, algo, seed));
+    let reference = r.reference.as_ref().map(|c| run_id(experiment, c, algo, seed));
     match &mut role {
         Role::Transfer { reference: slot, phase, strong_offset }
         | Role::Change { reference: slot, phase, strong_offset, .. } => {
@@ -274,8 +301,8 @@ fn run_plan(
     });
     RunPlan {
         id,
-        experiment: r.experiment.to_string(),
-        kind: r.kind,
+        experiment: experiment.to_string(),
+        kind: kind.clone(),
         condition: r.condition.clone(),
         role,
         algo: algo.to_string(),
@@ -312,15 +339,23 @@ pub fn compile(spec: &Spec, scale: f64) -> Result<Compiled, BenchError> {
         runs: Vec::new(),
         nodes: BTreeMap::new(),
         order: Vec::new(),
+        experiment: String::new(),
+        kind: Kind::new(""),
     };
     for e in &spec.experiments {
-        let n = e.name.as_str();
-        match &e.kind {
-            ExperimentKind::Baseline { env, steps } => b.baseline(n, env, *steps)?,
-            ExperimentKind::MultiTask { .. } => b.multi_task(n, &e.kind)?,
-            ExperimentKind::DynamicsChange { .. } => b.dynamics_change(n, &e.kind)?,
-            ExperimentKind::Chain { phases } => b.chain(n, phases)?,
-            ExperimentKind::DetectChange(d) => b.detect_change(n, d)?,
+        (b.experiment, b.kind) = (e.name.clone(), Kind::new(e.kind.name()));
+        let first = b.runs.len();
+        e.kind.compile(&mut b)?;
+        let declared = e.kind.comparison();
+        let given = Comparison::of(b.runs[first..].iter().map(|r| &r.role));
+        if given != Some(declared) {
+            let given = given.map_or("both transfer and change", Comparison::name);
+            return Err(BenchError::invalid(format!(
+                "experiment `{}`: kind `{}` compares `{}`, but the roles of its runs give {given}",
+                e.name,
+                e.kind.name(),
+                declared.name()
+            )));
         }
     }
     b.finish()
@@ -331,7 +366,7 @@ impl Builder<'_> {
     fn finish(self) -> Result<Compiled, BenchError> {
         let (spec, scale) = (self.spec, self.scale);
         let nodes: Vec<Node> = self.order.iter().map(|id| self.nodes[id].clone()).collect();
-        check_bounds(&nodes, &self.runs, &self.loop_config, scale)?;
+        check_bounds(&nodes, scale)?;
         check_claim_conditions(&spec.claims, &self.runs)?;
         let mut plan = Plan {
             name: spec.name.clone(),
@@ -365,140 +400,6 @@ impl Builder<'_> {
         let compiled = Compiled { plan, agents: self.agents };
         check_transfers(&compiled)?;
         Ok(compiled)
-    }
-
-    /// A `baseline` experiment: one phase from scratch.
-    fn baseline(&mut self, n: &str, env: &EnvRef, steps: u64) -> Result<(), BenchError> {
-        self.run(RunSpec {
-            experiment: n,
-            kind: Kind::Baseline,
-            condition: "baseline".into(),
-            role: Role::Solo,
-            reference: None,
-            phases: vec![PhaseSpec::new("train", env, steps)],
-            detection: None,
-        })
-    }
-
-    /// A `multi_task` experiment: source, transfer, target, and the from-scratch baseline on
-    /// the target (unless its steps are 0).
-    fn multi_task(&mut self, n: &str, kind: &ExperimentKind) -> Result<(), BenchError> {
-        let ExperimentKind::MultiTask {
-            source,
-            target,
-            source_steps,
-            target_steps,
-            transfer,
-            baseline_steps,
-        } = kind
-        else {
-            unreachable!("called for multi_task experiments")
-        };
-        let has_baseline = *baseline_steps > 0;
-        self.run(RunSpec {
-            experiment: n,
-            kind: Kind::MultiTask,
-            condition: "transfer".into(),
-            role: Role::Transfer { phase: 1, reference: None, strong_offset: 0 },
-            reference: has_baseline.then(|| "baseline".into()),
-            phases: vec![
-                PhaseSpec::new("source", source, *source_steps),
-                PhaseSpec::new("target", target, *target_steps).after(transfer),
-            ],
-            detection: None,
-        })?;
-        if has_baseline {
-            self.run(RunSpec {
-                experiment: n,
-                kind: Kind::MultiTask,
-                condition: "baseline".into(),
-                role: Role::Reference,
-                reference: None,
-                phases: vec![PhaseSpec::new("baseline", target, *baseline_steps)],
-                detection: None,
-            })?;
-        }
-        Ok(())
-    }
-
-    /// A `dynamics_change` experiment: per change, training before it, the transfer, training
-    /// after it, and (with `baseline`) the changed env from scratch.
-    fn dynamics_change(&mut self, n: &str, kind: &ExperimentKind) -> Result<(), BenchError> {
-        let ExperimentKind::DynamicsChange {
-            env,
-            alternatives,
-            pre_steps,
-            post_steps,
-            transfer,
-            threshold_k,
-            baseline,
-        } = kind
-        else {
-            unreachable!("called for dynamics_change experiments")
-        };
-        for alt in alternatives {
-            let mut changed = env.clone();
-            changed.changes.extend(alt.iter().map(ToString::to_string));
-            let cond = changes_text(alt);
-            let scratch = format!("scratch:{cond}");
-            self.run(RunSpec {
-                experiment: n,
-                kind: Kind::DynamicsChange,
-                condition: cond.clone(),
-                role: Role::Change {
-                    phase: 1,
-                    threshold_phase: 0,
-                    threshold_k: *threshold_k,
-                    reference: None,
-                    strong_offset: 0,
-                },
-                reference: baseline.then(|| scratch.clone()),
-                phases: vec![
-                    PhaseSpec::new("pre", env, *pre_steps),
-                    PhaseSpec::new("post", &changed, *post_steps).after(transfer),
-                ],
-                detection: None,
-            })?;
-            if *baseline {
-                self.run(RunSpec {
-                    experiment: n,
-                    kind: Kind::DynamicsChange,
-                    condition: scratch,
-                    role: Role::Reference,
-                    reference: None,
-                    phases: vec![PhaseSpec::new("scratch", &changed, *post_steps)],
-                    detection: None,
-                })?;
-            }
-        }
-        Ok(())
-    }
-
-    /// A `chain` experiment: its phases in order, each transfer into the phase after it.
-    fn chain(&mut self, n: &str, phases: &[ChainPhase]) -> Result<(), BenchError> {
-        let mut out = Vec::new();
-        let mut pending: Option<&TransferSpec> = None;
-        for p in phases {
-            match p {
-                ChainPhase::Train { name, env, steps } => {
-                    let phase = PhaseSpec::new(name, env, *steps);
-                    out.push(match pending.take() {
-                        Some(t) => phase.after(t),
-                        None => phase,
-                    })
-                }
-                ChainPhase::Transfer(t) => pending = Some(t),
-            }
-        }
-        self.run(RunSpec {
-            experiment: n,
-            kind: Kind::Chain,
-            condition: "chain".into(),
-            role: Role::Solo,
-            reference: None,
-            phases: out,
-            detection: None,
-        })
     }
 }
 
@@ -538,14 +439,9 @@ fn check_claim_conditions(
     }
 }
 
-/// Every scaled phase within [`limits::MAX_STEPS`], the plan within [`limits::MAX_NODES`]
-/// phases, and every threshold over evaluations that exist.
-fn check_bounds(
-    nodes: &[Node],
-    runs: &[RunPlan],
-    loop_config: &LoopConfig,
-    scale: f64,
-) -> Result<(), BenchError> {
+/// Every scaled phase within [`limits::MAX_STEPS`], and the plan within
+/// [`limits::MAX_NODES`] phases.
+fn check_bounds(nodes: &[Node], scale: f64) -> Result<(), BenchError> {
     let mut problems = Vec::new();
     if nodes.len() > limits::MAX_NODES {
         problems.push(format!("{} training phases: at most {}", nodes.len(), limits::MAX_NODES));
@@ -558,24 +454,6 @@ fn check_bounds(
             n.steps,
             limits::MAX_STEPS
         ));
-    }
-    for r in runs {
-        // A detect_change run's threshold phase is cut at a random change step, and its
-        // threshold reads the phases before it too: only the dynamics change's is fixed.
-        if r.kind != Kind::DynamicsChange {
-            continue;
-        }
-        if let Role::Change { threshold_phase, threshold_k, .. } = &r.role {
-            let steps = r.phases[*threshold_phase].steps;
-            let evals = tb_results::complete::eval_count(steps, loop_config.eval_every);
-            if *threshold_k as u64 > evals {
-                problems.push(format!(
-                    "experiment `{}`: threshold_k = {threshold_k}, but the phase before the change has {evals} evaluations ({steps} steps, one every {} and at step 0); give at most {evals}",
-                    r.experiment, loop_config.eval_every
-                ));
-                break;
-            }
-        }
     }
     if problems.is_empty() {
         Ok(())

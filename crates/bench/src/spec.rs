@@ -4,104 +4,44 @@
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use tb_agents::registry;
-use tb_agents::transfer::{select_layers, split_patterns};
 use tb_agents::AgentConfig;
-use tb_envs::Change;
 use tb_results::settings::{Settings, STUCK_TOLERANCE_GONE};
-
-use crate::limits;
-use crate::spec_lines::Lines;
-
-mod claims;
-mod detect;
-use crate::BenchError;
-pub use detect::{default_watch, DetectChange, DETECTORS};
 use tb_results::{LoopConfig, MetricsConfig};
 
+use crate::kinds::{self, AnyKind, ExperimentKind};
+use crate::limits;
+pub(crate) use crate::spec_check::join;
+pub use crate::spec_check::{changes_text, Check, Table};
+use crate::spec_lines::Lines;
+use crate::BenchError;
+
+mod claims;
+
+pub use crate::kinds::detect_change::{default_watch, DETECTORS};
 pub use tb_results::plan::{BufferMode, EnvRef, OptimizerMode, TransferSpec};
 
-/// Changes in canonical form joined with `;`.
-pub fn changes_text(changes: &[Change]) -> String {
-    changes.iter().map(ToString::to_string).collect::<Vec<_>>().join(";")
-}
-
-/// One phase of a `chain` experiment.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum ChainPhase {
-    /// Train on an env.
-    Train {
-        /// Phase name.
-        name: String,
-        /// The env.
-        env: EnvRef,
-        /// Env steps.
-        steps: u64,
-    },
-    /// Copy layers into a fresh agent for the next train phase.
-    Transfer(TransferSpec),
-}
-
-/// What an experiment does.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum ExperimentKind {
-    /// Train from scratch.
-    Baseline {
-        /// The env.
-        env: EnvRef,
-        /// Env steps.
-        steps: u64,
-    },
-    /// Source task, transfer, target task; plus a from-scratch baseline on the target.
-    MultiTask {
-        /// Source env.
-        source: EnvRef,
-        /// Target env.
-        target: EnvRef,
-        /// Steps on the source.
-        source_steps: u64,
-        /// Steps on the target after the transfer.
-        target_steps: u64,
-        /// The transfer.
-        transfer: TransferSpec,
-        /// Steps of the baseline on the target (0: none).
-        baseline_steps: u64,
-    },
-    /// Train, change the physics, transfer, train on.
-    DynamicsChange {
-        /// Env (with base changes) before the change.
-        env: EnvRef,
-        /// Alternative change lists, one run each.
-        alternatives: Vec<Vec<Change>>,
-        /// Steps before the change.
-        pre_steps: u64,
-        /// Steps after.
-        post_steps: u64,
-        /// The transfer.
-        transfer: TransferSpec,
-        /// Threshold = mean of the last k evaluations before the change.
-        threshold_k: usize,
-        /// Also train from scratch on each changed env for `post_steps`.
-        baseline: bool,
-    },
-    /// Explicit phases.
-    Chain {
-        /// Phases in order; starts with a train phase.
-        phases: Vec<ChainPhase>,
-    },
-    /// Train, change the physics at a step the agent is not told, detect it, transfer.
-    DetectChange(DetectChange),
-}
-
 /// One experiment of a spec.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone)]
 pub struct Experiment {
     /// Unique name.
     pub name: String,
-    /// What it does.
-    pub kind: ExperimentKind,
+    /// What it does: one of the [`kinds`](crate::kinds).
+    pub kind: Box<dyn AnyKind>,
+}
+
+impl PartialEq for Experiment {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name && self.kind.same(other.kind.as_ref())
+    }
+}
+
+impl Experiment {
+    /// The settings of this experiment if it is of kind `K`.
+    pub fn get<K: ExperimentKind>(&self) -> Option<&K> {
+        self.kind.as_any().downcast_ref()
+    }
 }
 
 /// A validated spec.
@@ -125,280 +65,6 @@ pub struct Spec {
     pub report: MetricsConfig,
     /// What the report is to judge (`[[claim]]`).
     pub claims: Vec<tb_results::Claim>,
-}
-
-/// Collects problems while walking the document.
-struct Check<'a> {
-    lines: &'a Lines,
-    problems: Vec<(usize, String)>,
-    /// (algorithm, its layer names), to check transfer patterns against.
-    layers: Vec<(&'static str, Vec<String>)>,
-}
-
-type Table = toml::Table;
-
-impl Check<'_> {
-    fn problem(&mut self, path: &str, msg: impl Into<String>) {
-        let line = self.lines.get(path).unwrap_or(0);
-        self.problems.push((line, format!("`{path}`: {}", msg.into())));
-    }
-
-    fn keys(&mut self, t: &Table, path: &str, valid: &[&str]) {
-        for k in t.keys() {
-            if !valid.contains(&k.as_str()) {
-                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
-                self.problem(&p, format!("unknown key; valid keys here: {}", valid.join(", ")));
-            }
-        }
-    }
-
-    fn string(
-        &mut self,
-        t: &Table,
-        path: &str,
-        key: &str,
-        default: Option<&str>,
-    ) -> Option<String> {
-        let p = join(path, key);
-        match t.get(key) {
-            None => match default {
-                Some(d) => Some(d.to_string()),
-                None => {
-                    self.problem(&p, "missing (required)");
-                    None
-                }
-            },
-            Some(toml::Value::String(s)) => Some(s.clone()),
-            Some(v) => {
-                self.problem(&p, format!("expected a string, found {}", v.type_str()));
-                None
-            }
-        }
-    }
-
-    /// A required string that becomes a path (see [`tb_util::id`]).
-    fn id(&mut self, t: &Table, path: &str, key: &str, default: Option<&str>) -> Option<String> {
-        let name = self.string(t, path, key, default)?;
-        match tb_util::id::check(&name) {
-            Ok(()) => Some(name),
-            Err(e) => {
-                self.problem(&join(path, key), e);
-                None
-            }
-        }
-    }
-
-    /// A count of env steps: at least 1 (a phase of 0 steps, e.g. a transfer from an
-    /// untrained source, is almost surely a typo), or 0 where `zero_means` says what it means.
-    fn steps(
-        &mut self,
-        t: &Table,
-        path: &str,
-        key: &str,
-        default: Option<u64>,
-        zero_means: Option<&str>,
-    ) -> Option<u64> {
-        let p = join(path, key);
-        match t.get(key) {
-            None if default.is_some() => default,
-            None => {
-                self.problem(&p, "missing (required): a number of env steps");
-                None
-            }
-            Some(toml::Value::Integer(0)) if zero_means.is_some() => Some(0),
-            Some(toml::Value::Integer(n)) if *n >= 1 => match limits::check_steps(key, *n as u64) {
-                Ok(()) => Some(*n as u64),
-                Err(e) => {
-                    self.problem(&p, e);
-                    None
-                }
-            },
-            Some(v) => {
-                let zero = zero_means.map_or(String::new(), |m| format!(" (or 0: {m})"));
-                self.problem(&p, format!("expected a positive integer{zero}, found {v}"));
-                None
-            }
-        }
-    }
-
-    fn boolean(&mut self, t: &Table, path: &str, key: &str, default: bool) -> bool {
-        match t.get(key) {
-            None => default,
-            Some(toml::Value::Boolean(b)) => *b,
-            Some(v) => {
-                self.problem(&join(path, key), format!("expected true or false, found {v}"));
-                default
-            }
-        }
-    }
-
-    fn env(&mut self, t: &Table, path: &str, key: &str, changes_key: &str) -> Option<EnvRef> {
-        let id = self.string(t, path, key, None)?;
-        let changes = self.change_list(t.get(changes_key), &join(path, changes_key))?;
-        self.check_env(&id, &changes, &join(path, key), &join(path, changes_key))
-    }
-
-    /// Checks env `id` with `changes`; env problems point at `path`, change problems at
-    /// `changes_path`.
-    fn check_env(
-        &mut self,
-        id: &str,
-        changes: &[Change],
-        path: &str,
-        changes_path: &str,
-    ) -> Option<EnvRef> {
-        // Compiling and stepping the model catches what only MuJoCo can tell (a negative mass,
-        // an empty range, unstable physics) before any training.
-        let checked = tb_envs::validate(id, changes).and_then(|()| physics(id, changes));
-        match checked {
-            Ok(()) => Some(EnvRef {
-                id: id.to_string(),
-                changes: changes.iter().map(ToString::to_string).collect(),
-            }),
-            Err(e) => {
-                let at = if matches!(
-                    e,
-                    tb_envs::EnvError::InvalidChanges { .. }
-                        | tb_envs::EnvError::GymChanges { .. }
-                        | tb_envs::EnvError::Mujoco { .. }
-                        | tb_envs::EnvError::Unstable { .. }
-                ) && !changes.is_empty()
-                {
-                    changes_path
-                } else {
-                    path
-                };
-                self.problem(at, e.to_string());
-                None
-            }
-        }
-    }
-
-    fn change_list(&mut self, v: Option<&toml::Value>, path: &str) -> Option<Vec<Change>> {
-        let Some(v) = v else { return Some(Vec::new()) };
-        let Some(items) = v.as_array() else {
-            self.problem(path, "expected an array of change strings, e.g. [\"pole.mass*=3\"]");
-            return None;
-        };
-        let mut out = Vec::new();
-        let mut ok = true;
-        for (i, item) in items.iter().enumerate() {
-            match item.as_str().map(str::parse::<Change>) {
-                Some(Ok(c)) => out.push(c),
-                Some(Err(e)) => {
-                    self.problem(&format!("{path}[{i}]"), e.to_string());
-                    ok = false;
-                }
-                None => {
-                    self.problem(
-                        &format!("{path}[{i}]"),
-                        "expected a change string, e.g. \"pole.mass*=3\"",
-                    );
-                    ok = false;
-                }
-            }
-        }
-        ok.then_some(out)
-    }
-
-    /// The `changes` key of a change experiment: alternatives, each a change string or a list
-    /// of them, each checked on `env` with the `base_changes`.
-    fn alternatives(&mut self, t: &Table, path: &str, env: Option<&EnvRef>) -> Vec<Vec<Change>> {
-        let c = self;
-        let mut alternatives = Vec::new();
-        match t.get("changes").and_then(|v| v.as_array()) {
-            Some(items) if !items.is_empty() => {
-                for (i, item) in items.iter().enumerate() {
-                    let p = format!("{path}.changes[{i}]");
-                    let list = match item {
-                        toml::Value::String(_) => c.change_list(Some(&toml::Value::Array(vec![item.clone()])), &p),
-                        _ => c.change_list(Some(item), &p),
-                    };
-                    if list.as_ref().is_some_and(Vec::is_empty) {
-                        c.problem(&p, "an empty list of changes: give at least one, e.g. [\"pole.mass*=3\"]");
-                        continue;
-                    }
-                    if let Some(j) = list.as_ref().and_then(|l| alternatives.iter().position(|a| a == l)) {
-                        c.problem(&p, format!("the same changes as `{path}.changes[{j}]`"));
-                        continue;
-                    }
-                    if let (Some(list), Some(env)) = (list, &env) {
-                        // The base changes are valid (env is Some): parsing them again reports nothing.
-                        let mut all = c.change_list(t.get("base_changes"), &join(path, "base_changes")).unwrap_or_default();
-                        all.extend(list.iter().cloned());
-                        c.check_env(&env.id, &all, &p, &p);
-                        alternatives.push(list);
-                    }
-                }
-            }
-            _ => c.problem(&join(path, "changes"), "missing: a list of alternatives, e.g. [\"pole.mass*=3\", [\"pole.mass*=4\", \"gravity=-4.9\"]]"),
-        }
-        alternatives
-    }
-
-    fn transfer(
-        &mut self,
-        t: &Table,
-        path: &str,
-        layers_key: &str,
-        default_layers: &str,
-    ) -> TransferSpec {
-        let layers = self.string(t, path, layers_key, Some(default_layers)).unwrap_or_default();
-        // One grammar, the agents crate's, asked of each algorithm's own layer names.
-        let patterns = split_patterns(&layers);
-        let errors: Vec<String> = self
-            .layers
-            .iter()
-            .filter_map(|(algo, names)| {
-                select_layers(&patterns, names).err().map(|e| format!("{algo}: {e}"))
-            })
-            .collect();
-        for e in errors {
-            self.problem(&join(path, layers_key), e);
-        }
-        let buffer = match self.string(t, path, "buffer", Some("clear")).as_deref() {
-            Some("keep") => BufferMode::Keep,
-            Some("clear") | None => BufferMode::Clear,
-            Some(other) => {
-                self.problem(&join(path, "buffer"), format!("`{other}`; valid: clear, keep"));
-                BufferMode::Clear
-            }
-        };
-        let optimizer = match self.string(t, path, "optimizer", Some("reset")).as_deref() {
-            Some("keep") => OptimizerMode::Keep,
-            Some("reset") | None => OptimizerMode::Reset,
-            Some(other) => {
-                self.problem(&join(path, "optimizer"), format!("`{other}`; valid: reset, keep"));
-                OptimizerMode::Reset
-            }
-        };
-        TransferSpec { layers, targets: self.boolean(t, path, "targets", true), buffer, optimizer }
-    }
-}
-
-/// [`tb_envs::check_physics`], once per env and changes in a process (specs name the same
-/// env many times, and the fuzz test parses thousands of specs).
-fn physics(id: &str, changes: &[Change]) -> Result<(), tb_envs::EnvError> {
-    use std::collections::HashMap;
-    use std::sync::Mutex;
-    static SEEN: Mutex<Option<HashMap<String, Result<(), tb_envs::EnvError>>>> = Mutex::new(None);
-    let key = format!("{id}[{}]", changes_text(changes));
-    if let Some(r) =
-        SEEN.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert_default().get(&key)
-    {
-        return r.clone();
-    }
-    let r = tb_envs::check_physics(id, changes);
-    SEEN.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert_default().insert(key, r.clone());
-    r
-}
-
-fn join(path: &str, key: &str) -> String {
-    if path.is_empty() {
-        key.to_string()
-    } else {
-        format!("{path}.{key}")
-    }
 }
 
 const TOP_KEYS: &[&str] = &[
@@ -806,187 +472,15 @@ fn parse_loop(c: &mut Check, v: Option<&toml::Value>) -> LoopConfig {
     }
 }
 
-const KINDS: &str = "baseline, multi_task, dynamics_change, chain, detect_change";
-
 fn parse_experiment(c: &mut Check, t: &Table, path: &str) -> Option<Experiment> {
     // Names become file names (plots/NAME_curves.png), run ids and HTML ids.
     let name = c.id(t, path, "name", None);
     let kind = c.string(t, path, "kind", None)?;
-    let kind = match kind.as_str() {
-        "baseline" => parse_baseline(c, t, path)?,
-        "multi_task" => parse_multi_task(c, t, path)?,
-        "dynamics_change" => parse_dynamics_change(c, t, path)?,
-        "detect_change" => ExperimentKind::DetectChange(detect::parse(c, t, path)?),
-        "chain" => {
-            c.keys(t, path, &["name", "kind", "phases"]);
-            ExperimentKind::Chain { phases: parse_chain(c, t, path)? }
-        }
-        other => {
-            c.problem(&join(path, "kind"), format!("`{other}`; valid: {KINDS}"));
-            return None;
-        }
-    };
-    Some(Experiment { name: name?, kind })
-}
-
-/// The keys of a transfer's settings, beside its layers.
-const TRANSFER_KEYS: [&str; 3] = ["targets", "buffer", "optimizer"];
-
-fn parse_baseline(c: &mut Check, t: &Table, path: &str) -> Option<ExperimentKind> {
-    c.keys(t, path, &["name", "kind", "env", "changes", "steps"]);
-    let env = c.env(t, path, "env", "changes");
-    let steps = c.steps(t, path, "steps", None, None);
-    Some(ExperimentKind::Baseline { env: env?, steps: steps? })
-}
-
-fn parse_multi_task(c: &mut Check, t: &Table, path: &str) -> Option<ExperimentKind> {
-    let mut valid = vec![
-        "name",
-        "kind",
-        "source",
-        "source_changes",
-        "target",
-        "target_changes",
-        "source_steps",
-        "target_steps",
-        "transfer",
-        "baseline_steps",
-    ];
-    valid.extend(TRANSFER_KEYS);
-    c.keys(t, path, &valid);
-    let source = c.env(t, path, "source", "source_changes");
-    let target = c.env(t, path, "target", "target_changes");
-    let source_steps = c.steps(t, path, "source_steps", None, None);
-    let target_steps = c.steps(t, path, "target_steps", None, None);
-    let transfer = c.transfer(t, path, "transfer", "l2");
-    let baseline_steps = c.steps(
-        t,
-        path,
-        "baseline_steps",
-        Some(source_steps.unwrap_or(0) + target_steps.unwrap_or(0)),
-        Some("no baseline"),
-    );
-    if let (Some(s), Some(tg)) = (&source, &target) {
-        if transfer.buffer == BufferMode::Keep && s.id != tg.id {
-            c.problem(
-                &join(path, "buffer"),
-                "`keep` needs the same env (observation sizes) in source and target; use `clear`",
-            );
-        }
-    }
-    Some(ExperimentKind::MultiTask {
-        source: source?,
-        target: target?,
-        source_steps: source_steps?,
-        target_steps: target_steps?,
-        transfer,
-        baseline_steps: baseline_steps?,
-    })
-}
-
-fn parse_dynamics_change(c: &mut Check, t: &Table, path: &str) -> Option<ExperimentKind> {
-    let mut valid = vec![
-        "name",
-        "kind",
-        "env",
-        "base_changes",
-        "changes",
-        "pre_steps",
-        "post_steps",
-        "transfer",
-        "threshold_k",
-        "baseline",
-    ];
-    valid.extend(TRANSFER_KEYS);
-    c.keys(t, path, &valid);
-    let env = c.env(t, path, "env", "base_changes");
-    let alternatives = c.alternatives(t, path, env.as_ref());
-    let pre_steps = c.steps(t, path, "pre_steps", None, None);
-    let post_steps = c.steps(t, path, "post_steps", None, None);
-    let transfer = c.transfer(t, path, "transfer", "l1,l2");
-    let threshold_k = c.steps(t, path, "threshold_k", Some(3), None).unwrap_or(3) as usize;
-    let baseline = c.boolean(t, path, "baseline", false);
-    Some(ExperimentKind::DynamicsChange {
-        env: env?,
-        alternatives,
-        pre_steps: pre_steps?,
-        post_steps: post_steps?,
-        transfer,
-        threshold_k,
-        baseline,
-    })
-}
-
-fn parse_chain(c: &mut Check, t: &Table, path: &str) -> Option<Vec<ChainPhase>> {
-    let p = join(path, "phases");
-    let Some(items) = t.get("phases").and_then(|v| v.as_array()) else {
-        c.problem(
-            &p,
-            "missing: [[experiment.phases]] tables with kind = \"train\" or \"transfer\"",
-        );
+    let Some(entry) = kinds::find(&kind) else {
+        let valid = kinds::names().join(", ");
+        c.problem(&join(path, "kind"), format!("`{kind}`; valid: {valid}"));
         return None;
     };
-    let mut phases = Vec::new();
-    let mut ok = true;
-    for (i, item) in items.iter().enumerate() {
-        let path = format!("{p}[{i}]");
-        let Some(t) = item.as_table() else {
-            c.problem(&path, "expected a table");
-            ok = false;
-            continue;
-        };
-        match c.string(t, &path, "kind", None).as_deref() {
-            Some("train") => {
-                c.keys(t, &path, &["kind", "name", "env", "changes", "steps"]);
-                // A phase's name is a checkpoint link's (runs/<run>/checkpoints/<phase>) and
-                // tells the phases apart in evals.csv: an id, unique in its chain.
-                let name = c.id(t, &path, "name", Some(&format!("train{}", i + 1)));
-                let taken = phases.iter().any(
-                    |p| matches!(p, ChainPhase::Train { name: n, .. } if Some(n) == name.as_ref()),
-                );
-                if taken {
-                    let n = name.clone().unwrap_or_default();
-                    c.problem(
-                        &join(&path, "name"),
-                        format!("`{n}` names another phase of this chain"),
-                    );
-                    ok = false;
-                }
-                let Some(name) = name else {
-                    ok = false;
-                    continue;
-                };
-                match (c.env(t, &path, "env", "changes"), c.steps(t, &path, "steps", None, None)) {
-                    (Some(env), Some(steps)) => phases.push(ChainPhase::Train { name, env, steps }),
-                    _ => ok = false,
-                }
-            }
-            Some("transfer") => {
-                c.keys(t, &path, &["kind", "layers", "targets", "buffer", "optimizer"]);
-                phases.push(ChainPhase::Transfer(c.transfer(t, &path, "layers", "l2")));
-            }
-            Some(other) => {
-                c.problem(&join(&path, "kind"), format!("`{other}`; valid: train, transfer"));
-                ok = false;
-            }
-            None => ok = false,
-        }
-    }
-    if ok && !matches!(phases.first(), Some(ChainPhase::Train { .. })) {
-        c.problem(&p, "a chain starts with a train phase");
-        ok = false;
-    }
-    if ok
-        && phases
-            .windows(2)
-            .any(|w| matches!((&w[0], &w[1]), (ChainPhase::Transfer(_), ChainPhase::Transfer(_))))
-    {
-        c.problem(&p, "two transfers in a row");
-        ok = false;
-    }
-    if ok && matches!(phases.last(), Some(ChainPhase::Transfer(_))) {
-        c.problem(&p, "a chain ends with a train phase");
-        ok = false;
-    }
-    ok.then_some(phases)
+    let kind = entry.parse(c, t, path)?;
+    Some(Experiment { name: name?, kind })
 }

@@ -83,7 +83,7 @@ fn strong_transfer_offsets_count_source_steps() {
     let plan = compile(&preset("fig2a.toml"), 1.0).unwrap().plan;
     let run = plan.runs.iter().find(|r| r.condition == "transfer").unwrap();
     assert_eq!(run.phases[1].step_offset, 50_000);
-    assert_eq!(run.phases[1].transfer_in.as_ref().unwrap().layers, "l2");
+    assert_eq!(run.phases[1].transfer_in.as_ref().unwrap().layers.as_str(), "l2");
 }
 
 #[test]

@@ -6,7 +6,9 @@ use std::path::Path;
 
 use tb_detect::metrics::{run_detection, RunDetection, Stream};
 use tb_results::train_log::RunTrainRow;
-use tb_results::{Convention, EvalRow, Plan, ResultsError, Role, RunPlan, Status, Store};
+use tb_results::{
+    Comparison, Convention, EvalRow, Plan, ResultsError, Role, RunPlan, Status, Store,
+};
 
 use crate::curve::Curve;
 use crate::metrics::{dynamics_change, multi_task, MetricsConfig, RunMetrics};
@@ -59,7 +61,7 @@ impl RunData {
     }
 
     /// The phase the run's result is read from (the target / post / only phase).
-    pub fn last_phase(&self) -> &str {
+    pub fn evaluated_phase(&self) -> &str {
         &self.plan.evaluated_phase().name
     }
 
@@ -190,6 +192,11 @@ impl ReportData {
         self.runs.iter().filter(move |r| r.plan.experiment == experiment)
     }
 
+    /// What the report measures in `experiment`, from its runs' roles.
+    pub fn comparison(&self, experiment: &str) -> Option<Comparison> {
+        Comparison::of(self.experiment_runs(experiment).map(|r| &r.plan.role))
+    }
+
     /// Experiment names in plan order.
     pub fn experiments(&self) -> Vec<String> {
         let mut v: Vec<String> = Vec::new();
@@ -225,7 +232,7 @@ impl ReportData {
     /// Whether the multi-task baseline `run` is compared with ended stuck.
     pub fn baseline_stuck(&self, run: &RunData) -> bool {
         matches!(run.plan.role, Role::Transfer { .. })
-            && self.reference_of(run).is_some_and(|b| b.stuck_in(b.last_phase()).is_some())
+            && self.reference_of(run).is_some_and(|b| b.stuck_in(b.evaluated_phase()).is_some())
     }
 
     /// What ended stuck for `run`: its own phases, and `baseline` when its multi-task
@@ -287,7 +294,7 @@ impl ReportData {
             Role::Transfer { phase, strong_offset, .. } => {
                 if let Some(b) = self.reference_of(run) {
                     let target = run.curve(&p.phases[*phase].name);
-                    let base = b.curve(b.last_phase());
+                    let base = b.curve(b.evaluated_phase());
                     let s = *strong_offset as f64;
                     if !target.is_empty() && !base.is_empty() {
                         out.extend(values(
@@ -305,7 +312,7 @@ impl ReportData {
                 let pre = run.curve(&p.phases[*threshold_phase].name);
                 let post = run.curve(&p.phases[*phase].name);
                 if let (Some(th), false) = (pre.last_mean(*threshold_k), post.is_empty()) {
-                    let scratch = self.reference_of(run).map(|s| s.curve(s.last_phase()));
+                    let scratch = self.reference_of(run).map(|s| s.curve(s.evaluated_phase()));
                     let s = *strong_offset as f64;
                     for (conv, strong) in [(Convention::Weak, false), (Convention::Strong, true)] {
                         let m = dynamics_change(&post, th, scratch.as_ref(), s, strong, cfg);
@@ -328,7 +335,7 @@ impl ReportData {
                 }
             }
             _ => {
-                let last = run.curve(run.last_phase());
+                let last = run.curve(run.evaluated_phase());
                 let m = RunMetrics {
                     asymptotic: last.last_mean(cfg.asymptote_k),
                     jumpstart: last.first(),

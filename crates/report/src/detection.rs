@@ -46,7 +46,7 @@ pub struct DetectionRow {
 
 /// The return of the last evaluation and the mean of all evaluations of `run`'s last phase.
 fn end_and_area(run: &RunData) -> Option<(f64, f64)> {
-    let c = run.curve(run.last_phase());
+    let c = run.curve(run.evaluated_phase());
     let last = c.last_mean(1)?;
     let area = c.points.iter().map(|p| p.value).sum::<f64>() / c.points.len() as f64;
     Some((last, area))

@@ -7,7 +7,7 @@ use crate::data::{ReportData, RunData, Summary};
 use crate::format::number as num;
 use crate::plot::{color, Figure, Panel, Rule, Series};
 use crate::stats;
-use tb_results::{Convention, Kind, Role, Status};
+use tb_results::{Comparison, Convention, Role, Status};
 
 /// A line and its band.
 pub(crate) type LineBand = (Vec<(f64, f64)>, Vec<(f64, f64, f64)>);
@@ -90,7 +90,7 @@ fn references<'a>(data: &'a ReportData, runs: &[&RunData]) -> Vec<&'a RunData> {
 /// Thin lines for the stuck and diverged runs among `runs`, on their evaluated phase.
 fn flagged(series: &mut Vec<Series>, runs: &[&RunData], col: &str) {
     for r in runs {
-        flagged_phase(series, std::slice::from_ref(r), r.last_phase(), col);
+        flagged_phase(series, std::slice::from_ref(r), r.evaluated_phase(), col);
     }
 }
 
@@ -160,7 +160,7 @@ pub fn condition_colors(data: &ReportData, runs: &[&RunData]) -> BTreeMap<String
 pub(crate) fn curves_figure(data: &ReportData, exp: &str) -> Figure {
     let runs: Vec<&RunData> = data.experiment_runs(exp).collect();
     let colors = condition_colors(data, &runs);
-    let kind = runs.first().map(|r| r.plan.kind);
+    let comparison = data.comparison(exp);
     let mut panels = Vec::new();
     for (ai, algo) in algorithms(&runs).iter().enumerate() {
         let mut p = Panel {
@@ -169,11 +169,9 @@ pub(crate) fn curves_figure(data: &ReportData, exp: &str) -> Figure {
             y_label: "evaluation return".into(),
             ..Default::default()
         };
-        match kind {
-            Some(Kind::MultiTask) => multi_task_curves(&mut p, data, &runs, algo, ai),
-            Some(Kind::DynamicsChange | Kind::DetectChange) => {
-                change_curves(&mut p, data, &runs, algo, &colors)
-            }
+        match comparison {
+            Some(Comparison::Transfer) => multi_task_curves(&mut p, data, &runs, algo, ai),
+            Some(Comparison::Change) => change_curves(&mut p, data, &runs, algo, &colors),
             _ => chain_curves(&mut p, &runs, algo),
         }
         panels.push(p);
@@ -220,7 +218,7 @@ fn multi_task_curves(p: &mut Panel, data: &ReportData, runs: &[&RunData], algo: 
     ));
     p.series.extend(mean_and_seeds(
         &tr,
-        |r| r.last_phase().to_string(),
+        |r| r.evaluated_phase().to_string(),
         Series {
             label: format!("{algo} transfer (n={})", tr.len()),
             color: col.clone(),
@@ -230,7 +228,7 @@ fn multi_task_curves(p: &mut Panel, data: &ReportData, runs: &[&RunData], algo: 
     ));
     p.series.extend(mean_and_seeds(
         &bl,
-        |r| r.last_phase().to_string(),
+        |r| r.evaluated_phase().to_string(),
         Series {
             label: format!("{algo} baseline, from scratch (n={})", bl.len()),
             color: "#444444".into(),
@@ -271,7 +269,7 @@ fn change_curves(
     for c in &conds {
         let g = group(runs, c, algo);
         let (line, band) =
-            mean_band(&g.iter().map(|r| points(r, r.last_phase(), true)).collect::<Vec<_>>());
+            mean_band(&g.iter().map(|r| points(r, r.evaluated_phase(), true)).collect::<Vec<_>>());
         let col = color(colors[c]);
         p.series.push(Series {
             label: format!("{c} (n={})", g.len()),
@@ -286,7 +284,7 @@ fn change_curves(
         if !sc.is_empty() {
             p.series.extend(mean_and_seeds(
                 &sc,
-                |r| r.last_phase().to_string(),
+                |r| r.evaluated_phase().to_string(),
                 Series {
                     label: format!("{c} from scratch"),
                     color: col,
@@ -384,15 +382,14 @@ pub(crate) fn aggregate_figure(
     data: &ReportData,
     summaries: &[Summary],
     exp: &str,
-    kind: Option<Kind>,
 ) -> Option<Figure> {
-    let wanted: &[(Convention, &str, &str)] = match kind {
-        Some(Kind::MultiTask) => &[
+    let wanted: &[(Convention, &str, &str)] = match data.comparison(exp) {
+        Some(Comparison::Transfer) => &[
             (Convention::Strong, "jumpstart", "jumpstart (strong)"),
             (Convention::Strong, "asymptotic", "asymptotic (strong)"),
             (Convention::Strong, "transfer_ratio", "transfer ratio (strong)"),
         ],
-        Some(Kind::DynamicsChange | Kind::DetectChange) => &[
+        Some(Comparison::Change) => &[
             (Convention::Weak, "jumpstart", "jumpstart vs threshold"),
             (Convention::Weak, "asymptotic", "asymptotic vs threshold"),
             (Convention::Weak, "time_to_threshold", "steps to threshold"),

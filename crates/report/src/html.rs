@@ -9,12 +9,12 @@ use crate::render::RenderedFigure;
 use crate::sections;
 use crate::stats;
 use tb_results::store::versions;
-use tb_results::{Convention, Kind, Status};
+use tb_results::{Comparison, Convention, Status};
 
-/// (convention, metric, column title) per experiment kind.
-fn columns(kind: Option<Kind>) -> Vec<(Convention, &'static str, &'static str)> {
-    match kind {
-        Some(Kind::MultiTask) => vec![
+/// (convention, metric, column title) per comparison.
+fn columns(comparison: Option<Comparison>) -> Vec<(Convention, &'static str, &'static str)> {
+    match comparison {
+        Some(Comparison::Transfer) => vec![
             (Convention::Strong, "jumpstart", "jumpstart (strong)"),
             (Convention::Strong, "asymptotic", "asymptotic (strong)"),
             (Convention::Strong, "time_to_threshold", "time to threshold (strong)"),
@@ -24,7 +24,7 @@ fn columns(kind: Option<Kind>) -> Vec<(Convention, &'static str, &'static str)> 
             (Convention::Weak, "time_to_threshold", "time to threshold (weak)"),
             (Convention::Weak, "transfer_ratio", "transfer ratio (weak)"),
         ],
-        Some(Kind::DynamicsChange | Kind::DetectChange) => vec![
+        Some(Comparison::Change) => vec![
             (Convention::Weak, "threshold", "threshold (spec: last k pre-change evals)"),
             (Convention::Weak, "jumpstart", "jumpstart"),
             (Convention::Weak, "asymptotic", "asymptotic"),
@@ -50,9 +50,8 @@ type Table = (String, String, Vec<String>, Vec<Vec<String>>);
 fn tables(data: &ReportData, sums: &[Summary]) -> Vec<Table> {
     let mut out = Vec::new();
     for exp in data.experiments() {
-        let kind = data.experiment_runs(&exp).next().map(|r| r.plan.kind);
-        let cols = columns(kind);
-        let kind = kind.map_or("", Kind::name).to_string();
+        let cols = columns(data.comparison(&exp));
+        let kind = data.experiment_runs(&exp).next().map_or("", |r| r.plan.kind.name()).to_string();
         let mut header = vec![
             "condition".to_string(),
             "algorithm".into(),

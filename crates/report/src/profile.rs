@@ -34,7 +34,7 @@ pub fn finals(data: &ReportData, exp: &str) -> Vec<Finals> {
                     data.experiment_runs(exp)
                         .filter(|r| r.plan.condition == *c && r.plan.algo == *a)
                         .filter(|r| data.exclusion(r).is_none())
-                        .filter_map(|r| r.curve(r.last_phase()).last_mean(k))
+                        .filter_map(|r| r.curve(r.evaluated_phase()).last_mean(k))
                         .collect::<Vec<f64>>()
                 })
                 .collect();

@@ -56,8 +56,7 @@ pub fn all(data: &ReportData) -> Result<Vec<RenderedFigure>, ResultsError> {
         for (name, caption, f) in crate::detection::figures(data, &exp) {
             out.push(RenderedFigure::new(&exp, name, caption, &f)?);
         }
-        let kind = data.experiment_runs(&exp).next().map(|r| r.plan.kind);
-        if let Some(f) = crate::figures::aggregate_figure(data, &summaries, &exp, kind) {
+        if let Some(f) = crate::figures::aggregate_figure(data, &summaries, &exp) {
             let caption =
                 format!("Transfer metrics of `{exp}` per condition and algorithm: {METRICS}");
             out.push(fig("metrics", caption, &f)?);

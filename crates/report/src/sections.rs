@@ -42,7 +42,7 @@ pub fn runs_html(data: &ReportData) -> String {
         "<table class=\"runs\"><tr><th>run</th><th>condition</th><th>algorithm</th><th>seed</th><th>status</th><th>final return (last {k} evals)</th><th>files</th></tr>"
     );
     for r in &data.runs {
-        let fin = r.curve(r.last_phase()).last_mean(k).map_or("–".into(), num);
+        let fin = r.curve(r.evaluated_phase()).last_mean(k).map_or("–".into(), num);
         let id = esc(&r.plan.id);
         let _ = write!(
             h,
@@ -62,7 +62,7 @@ pub fn runs_markdown(data: &ReportData) -> String {
     let k = data.metrics_config.asymptote_k;
     let mut m = format!("| run | condition | algorithm | seed | status | final return (last {k} evals) | files |\n|---|---|---|---|---|---|---|\n");
     for r in &data.runs {
-        let fin = r.curve(r.last_phase()).last_mean(k).map_or("–".into(), num);
+        let fin = r.curve(r.evaluated_phase()).last_mean(k).map_or("–".into(), num);
         let id = &r.plan.id;
         let _ = writeln!(
             m,

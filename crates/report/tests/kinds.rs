@@ -92,7 +92,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
         run(
             "mt.t",
             "mt",
-            Kind::MultiTask,
+            Kind::new("multi_task"),
             "transfer",
             Role::Transfer { phase: 1, reference: Some("mt.b".into()), strong_offset: 100 },
             vec![phase("source", &src, 0), phase("target", &tgt, 100)],
@@ -100,7 +100,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
         run(
             "mt.b",
             "mt",
-            Kind::MultiTask,
+            Kind::new("multi_task"),
             "baseline",
             Role::Reference,
             vec![phase("baseline", &base, 0)],
@@ -109,7 +109,7 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
         run(
             "dc.c",
             "dc",
-            Kind::DynamicsChange,
+            Kind::new("dynamics_change"),
             "heavier",
             Role::Change {
                 phase: 1,
@@ -123,16 +123,23 @@ fn report(dir: &Path) -> BTreeMap<(String, String, String, String), Option<f64>>
         run(
             "dc.s",
             "dc",
-            Kind::DynamicsChange,
+            Kind::new("dynamics_change"),
             "from scratch",
             Role::Reference,
             vec![phase("scratch", &scratch, 0)],
         ),
-        run("bl.r", "bl", Kind::Baseline, "baseline", Role::Solo, vec![phase("train", &solo, 0)]),
+        run(
+            "bl.r",
+            "bl",
+            Kind::new("baseline"),
+            "baseline",
+            Role::Solo,
+            vec![phase("train", &solo, 0)],
+        ),
         run(
             "ch.r",
             "ch",
-            Kind::Chain,
+            Kind::new("chain"),
             "chain",
             Role::Solo,
             vec![phase("a", &ca, 0), phase("b", &cb, 10)],

@@ -36,6 +36,6 @@ pub use complete::Damage;
 pub use convention::Convention;
 pub use error::ResultsError;
 pub use evals::{Eval, EvalRow};
-pub use plan::{Kind, Node, PhasePlan, Plan, Role, RunPlan};
+pub use plan::{Comparison, Kind, Node, PhasePlan, Plan, Role, RunPlan};
 pub use settings::{LoopConfig, MetricsConfig, UpdateSchedule};
 pub use store::{NodeStatus, Status, Store};

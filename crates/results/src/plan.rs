@@ -2,9 +2,12 @@
 //! pairings as data, the tree of training nodes, and the loop and report settings. The report
 //! reads nothing else.
 
+use std::borrow::Cow;
+
 use serde::{Deserialize, Serialize};
 
 use crate::settings::{LoopConfig, MetricsConfig};
+use crate::Convention;
 
 /// An env with dynamics changes (canonical text, e.g. `pole.mass*=3`).
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -51,11 +54,54 @@ pub enum OptimizerMode {
     Keep,
 }
 
+/// A transfer's layer patterns (`l2`, `l1,l2`, `actor.l3`), split once. Files hold the text
+/// as the spec gave it, so that node ids, which hash it, stay what they were.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Layers {
+    text: String,
+    patterns: Vec<String>,
+}
+
+impl Layers {
+    /// The patterns of comma-separated `text` (blanks around them ignored).
+    pub fn parse(text: &str) -> Self {
+        Layers { text: text.to_string(), patterns: tb_util::list::split(text) }
+    }
+
+    /// The patterns in order.
+    pub fn patterns(&self) -> &[String] {
+        &self.patterns
+    }
+
+    /// The text as given.
+    pub fn as_str(&self) -> &str {
+        &self.text
+    }
+}
+
+impl std::fmt::Display for Layers {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+impl Serialize for Layers {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.text)
+    }
+}
+
+impl<'de> Deserialize<'de> for Layers {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(Layers::parse(&String::deserialize(d)?))
+    }
+}
+
 /// A layer transfer into a fresh agent.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct TransferSpec {
-    /// Layer patterns, comma-separated (`l2`, `l1,l2`, `actor.l3`).
-    pub layers: String,
+    /// The layers copied.
+    pub layers: Layers,
     /// Whether target networks receive the copy too.
     pub targets: bool,
     /// Replay buffer handling.
@@ -64,32 +110,96 @@ pub struct TransferSpec {
     pub optimizer: OptimizerMode,
 }
 
-/// The experiment kinds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Kind {
-    /// Train from scratch.
-    Baseline,
-    /// Source task, transfer, target task, against a from-scratch baseline.
-    MultiTask,
-    /// Train, change the physics, transfer, train on, against the performance before.
-    DynamicsChange,
-    /// Explicit phases.
-    Chain,
-    /// Train, change the physics at a step the agent is not told, detect the change from the
-    /// agent's experience, transfer at the alarm.
-    DetectChange,
-}
+/// An experiment kind's name, as the spec's `kind` gives it (`multi_task`). Kinds are
+/// plug-ins (`tb_bench::kinds`), so the name is open; what the report measures follows from
+/// the roles of the runs (see [`Comparison`]).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Kind(Cow<'static, str>);
 
 impl Kind {
+    /// The kind named `name`.
+    pub const fn new(name: &'static str) -> Self {
+        Kind(Cow::Borrowed(name))
+    }
+
     /// The spec's name of the kind (`multi_task`).
+    pub fn name(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::fmt::Display for Kind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// What the report measures in an experiment, decided by the roles of its runs: every kind
+/// that gives its runs these roles gets these tables, figures and claims.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Comparison {
+    /// A transferred run against a from-scratch reference: some run has [`Role::Transfer`].
+    Transfer,
+    /// Runs after a change against the performance before it: some run has [`Role::Change`].
+    Change,
+    /// Each run's own learning curve: every run is [`Role::Solo`] or [`Role::Reference`].
+    Curves,
+}
+
+impl Comparison {
+    /// The comparison of an experiment whose runs have `roles`; `None` when they mix
+    /// transfer and change runs, which no table reads.
+    pub fn of<'a>(roles: impl IntoIterator<Item = &'a Role>) -> Option<Self> {
+        let mut out = Comparison::Curves;
+        for role in roles {
+            let this = match role {
+                Role::Transfer { .. } => Comparison::Transfer,
+                Role::Change { .. } => Comparison::Change,
+                Role::Solo | Role::Reference => continue,
+            };
+            if out != Comparison::Curves && out != this {
+                return None;
+            }
+            out = this;
+        }
+        Some(out)
+    }
+
+    /// Its name in messages (`transfer`).
     pub fn name(self) -> &'static str {
         match self {
-            Kind::Baseline => "baseline",
-            Kind::MultiTask => "multi_task",
-            Kind::DynamicsChange => "dynamics_change",
-            Kind::Chain => "chain",
-            Kind::DetectChange => "detect_change",
+            Comparison::Transfer => "transfer",
+            Comparison::Change => "change",
+            Comparison::Curves => "curves",
+        }
+    }
+
+    /// The metrics a claim may name.
+    pub fn metrics(self) -> &'static [&'static str] {
+        match self {
+            Comparison::Transfer => {
+                &["jumpstart", "asymptotic", "time_to_threshold", "area", "transfer_ratio"]
+            }
+            Comparison::Change => &[
+                "jumpstart",
+                "asymptotic",
+                "time_to_threshold",
+                "area",
+                "transfer_ratio",
+                "jumpstart_paper",
+                "asymptotic_paper",
+                "time_to_threshold_paper",
+            ],
+            Comparison::Curves => &["jumpstart", "asymptotic", "area"],
+        }
+    }
+
+    /// The conventions its metrics come in.
+    pub fn conventions(self) -> &'static [Convention] {
+        match self {
+            Comparison::Transfer | Comparison::Change => &[Convention::Weak, Convention::Strong],
+            Comparison::Curves => &[Convention::Final],
         }
     }
 }

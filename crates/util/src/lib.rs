@@ -5,6 +5,7 @@
 //! - [`fs`]: atomic writes (unique temp file, fsync of file and directory, rename), atomic
 //!   directory replacement, and cleaning the temp files a killed process left behind.
 //! - [`id`]: the one rule for names that become paths (specs, experiments, phases).
+//! - [`list`]: the one reading of a spec's comma-separated lists (layer patterns).
 //! - [`rng`]: the seeded, serialisable generator and the few samplers the agents and the
 //!   statistics use, written here so that numbers depend only on this crate and the ChaCha
 //!   stream, never on another crate's version.
@@ -24,6 +25,7 @@
 
 pub mod fs;
 pub mod id;
+pub mod list;
 pub mod rng;
 pub mod settings;
 

@@ -3,29 +3,9 @@
 //! which names the conditions.
 
 use tb_results::claims::{ClaimKind, CLAIM_FIELDS};
-use tb_results::{Claim, Convention};
+use tb_results::{Claim, Comparison, Convention};
 
-use super::{Check, Experiment, ExperimentKind};
-
-/// The metrics a claim may name, per kind of experiment.
-fn metrics(kind: &ExperimentKind) -> &'static [&'static str] {
-    match kind {
-        ExperimentKind::MultiTask { .. } => {
-            &["jumpstart", "asymptotic", "time_to_threshold", "area", "transfer_ratio"]
-        }
-        ExperimentKind::DynamicsChange { .. } | ExperimentKind::DetectChange(_) => &[
-            "jumpstart",
-            "asymptotic",
-            "time_to_threshold",
-            "area",
-            "transfer_ratio",
-            "jumpstart_paper",
-            "asymptotic_paper",
-            "time_to_threshold_paper",
-        ],
-        _ => &["jumpstart", "asymptotic", "area"],
-    }
-}
+use super::{Check, Experiment};
 
 /// The `[[claim]]` tables of `doc`, each checked; bad ones are reported and left out.
 pub(super) fn parse(
@@ -96,16 +76,15 @@ fn check(
             );
         }
     }
-    check_kind(c, claim, &at, &exp.kind);
+    check_kind(c, claim, &at, exp.kind.comparison());
     check_unused(c, claim, &at);
-    check_convention(c, claim, &at, &exp.kind);
+    check_convention(c, claim, &at, exp.kind.comparison());
 }
 
 /// What the claim's kind needs: a dynamics change and one condition for `recovers`/`fails`,
 /// a metric of the experiment's kind for the others.
-fn check_kind(c: &mut Check, claim: &Claim, at: &dyn Fn(&str) -> String, kind: &ExperimentKind) {
-    let dynamics =
-        matches!(kind, ExperimentKind::DynamicsChange { .. } | ExperimentKind::DetectChange(_));
+fn check_kind(c: &mut Check, claim: &Claim, at: &dyn Fn(&str) -> String, kind: Comparison) {
+    let dynamics = kind == Comparison::Change;
     match claim.kind {
         ClaimKind::Recovers | ClaimKind::Fails => {
             if !dynamics {
@@ -125,7 +104,7 @@ fn check_kind(c: &mut Check, claim: &Claim, at: &dyn Fn(&str) -> String, kind: &
             }
         }
         ClaimKind::Positive | ClaimKind::Negative | ClaimKind::Beats => {
-            let valid = metrics(kind);
+            let valid = kind.metrics();
             match &claim.metric {
                 None => c.problem(&at("metric"), format!("missing; valid: {}", valid.join(", "))),
                 Some(m) if !valid.contains(&m.as_str()) => c.problem(
@@ -172,14 +151,9 @@ fn check_convention(
     c: &mut Check,
     claim: &mut Claim,
     at: &dyn Fn(&str) -> String,
-    kind: &ExperimentKind,
+    kind: Comparison,
 ) {
-    let conventions: &[Convention] = match kind {
-        ExperimentKind::MultiTask { .. }
-        | ExperimentKind::DynamicsChange { .. }
-        | ExperimentKind::DetectChange(_) => &[Convention::Weak, Convention::Strong],
-        _ => &[Convention::Final],
-    };
+    let conventions = kind.conventions();
     if conventions == [Convention::Final] && claim.convention == Convention::Weak {
         claim.convention = Convention::Final;
     }

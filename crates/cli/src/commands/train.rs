@@ -5,9 +5,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use serde_json::Value;
+use tb_bench::kinds::Baseline;
 use tb_bench::plan;
 use tb_bench::settings::Settings;
-use tb_bench::spec::{EnvRef, Experiment, ExperimentKind, Spec};
+use tb_bench::spec::{EnvRef, Experiment, Spec};
 use tb_results::{Plan, Store};
 
 use super::experiment::{execute, Execution};
@@ -149,13 +150,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         loop_config: settings.loop_config.clone(),
         experiments: vec![Experiment {
             name: "train".into(),
-            kind: ExperimentKind::Baseline {
+            kind: Box::new(Baseline {
                 env: EnvRef {
                     id: a.env.clone(),
                     changes: changes.iter().map(ToString::to_string).collect(),
                 },
                 steps: a.steps,
-            },
+            }),
         }],
         report: Default::default(),
         claims: Vec::new(),

@@ -7,14 +7,24 @@ use tb_detect::RuleConfig;
 use tb_results::plan::{ScoreSource, Track, TransferSpec, Watch};
 use tb_util::settings::Settings;
 
-use super::{join, Check, Table};
-use crate::spec::{Change, EnvRef};
+use tb_results::Comparison;
+
+use super::ExperimentKind;
+use crate::plan::Builder;
+use tb_envs::Change;
+use tb_results::plan::EnvRef;
+
+use crate::spec_check::{join, Check, Table};
+use crate::BenchError;
+
+mod compile;
+pub use compile::change_step;
 
 /// The detectors, in report order.
 pub const DETECTORS: &[&str] = &["oracle", "cusum", "mbcd", "bocpd", "page_hinkley"];
 
 /// A `detect_change` experiment, validated.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DetectChange {
     /// The env (with base changes) before the change.
     pub env: EnvRef,
@@ -31,6 +41,21 @@ pub struct DetectChange {
     pub controls: bool,
     /// Threshold = mean of the last k evaluations before the change.
     pub threshold_k: usize,
+}
+
+impl ExperimentKind for DetectChange {
+    const NAME: &'static str = "detect_change";
+    const ABOUT: &'static str = "change the physics at a step the agent is not told; detect it";
+    const KEYS: &'static [&'static str] = KEYS;
+    const COMPARISON: Comparison = Comparison::Change;
+
+    fn parse(c: &mut Check, t: &Table, path: &str) -> Option<Self> {
+        parse(c, t, path)
+    }
+
+    fn compile(&self, plan: &mut Builder) -> Result<(), BenchError> {
+        compile::compile(self, plan)
+    }
 }
 
 const KEYS: &[&str] = &[
@@ -336,8 +361,7 @@ impl Check<'_> {
 }
 
 /// Parses the keys of a `detect_change` experiment.
-pub(super) fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange> {
-    c.keys(t, path, KEYS);
+fn parse(c: &mut Check, t: &Table, path: &str) -> Option<DetectChange> {
     let env = c.env(t, path, "env", "base_changes");
     let alternatives = c.alternatives(t, path, env.as_ref());
     let pre_steps = c.pre_range(t, path);
