@@ -387,87 +387,24 @@ impl Sac {
         s: &mut Sample,
         step: bool,
     ) -> (f64, f64, ActionStats) {
-        let na = self.core.act_dim();
         let alpha = self.alpha() as f32;
         self.sample(state, b, eps, s);
-        let n = b as f32;
         let [c1, c2] = &mut self.critics;
         let (q1, q2) =
             (c1.q_then_action_grad(state, &s.action), c2.q_then_action_grad(state, &s.action));
-        let mut loss = 0.0f64;
-        // d loss / d Q_k per row: -1/b to the smaller (split on a tie, as torch.min).
-        let (mut w1, mut w2) = (vec![0.0f32; b], vec![0.0f32; b]);
-        for i in 0..b {
-            let (a, c) = (q1.q()[i], q2.q()[i]);
-            loss += (alpha * s.log_prob[i] - nan_min(a, c)) as f64;
-            let (x, y) = if a < c {
-                (1.0, 0.0)
-            } else if a > c {
-                (0.0, 1.0)
-            } else {
-                (0.5, 0.5)
-            };
-            w1[i] = -x / n;
-            w2[i] = -y / n;
-        }
-        let loss = loss / b as f64;
+        let (loss, w1, w2) = min_q_loss(q1.q(), q2.q(), &s.log_prob, alpha, b);
         s.g1.clear();
         s.g1.extend_from_slice(q1.action_grad(&w1));
-        let (g1, g2) = (&s.g1, q2.action_grad(&w2));
+        let g2 = q2.action_grad(&w2);
         // The squashed action's saturation and d(-mean min Q)/da = g1 + g2 (the entropy term
         // is left out: dQ/da is what the actor learns from the critic).
         s.dq.clear();
-        s.dq.extend(g1.iter().zip(g2).map(|(a, c)| a + c));
+        s.dq.extend(s.g1.iter().zip(g2).map(|(a, c)| a + c));
         let action_stats = ActionStats::measure(&s.action, self.core.scale(), &s.dq);
-        // Back through a = scale * y, y = tanh(x), x = mu + std * eps, std = exp(log_std),
-        // log_std = lo + 0.5 (hi - lo) (t + 1), t = tanh(raw); with log pi's own terms:
-        // -log(std) and -log(scale (1 - y^2) + 1e-6) (the Gaussian term's gradient is 0).
         let half_range = 0.5 * (self.config.log_std_max - self.config.log_std_min) as f32;
-        let (d_mu, d_raw) = (&mut s.d_mu, &mut s.d_raw);
-        d_mu.resize(b * na, 0.0);
-        d_raw.resize(b * na, 0.0);
-        let a_n = alpha / n;
-        for i in 0..b {
-            for j in 0..na {
-                let k = i * na + j;
-                let (y, scale) = (s.y[k], self.core.scale()[j]);
-                let d_y = (g1[k] + g2[k]) * scale
-                    + a_n * (2.0 * y * scale) / (scale * (1.0 - y * y) + 1e-6);
-                let d_x = d_y * (1.0 - y * y);
-                let std = s.log_std[k].exp();
-                let d_log_std = d_x * eps[k] * std - a_n;
-                d_mu[k] = d_x;
-                d_raw[k] = d_log_std * half_range * (1.0 - s.t[k] * s.t[k]);
-            }
-        }
-        let p = &mut self.policy;
-        let hdim = p.trunk.output_dim();
-        let d_h = &mut s.d_h;
-        d_h.clear();
-        d_h.resize(b * hdim, 0.0);
-        // dL/dh feature by feature, as the trunk's deltas hold it (the same sums as by rows).
-        for (head, grad) in [(&mut p.mean, &s.d_mu), (&mut p.log_std, &s.d_raw)] {
-            head.output_grad_mut().copy_from_slice(grad);
-            head.backward_to_cols(true, 0..hdim);
-            for (d, g) in d_h.iter_mut().zip(head.input_grad_cols(hdim)) {
-                *d += g;
-            }
-        }
-        let grad_sq = p.mean.grad_sq_norm() + p.log_std.grad_sq_norm();
-        p.trunk.output_grad_cols_mut().copy_from_slice(d_h);
-        if step {
-            for (head, adam) in
-                [(&mut p.mean, &mut p.mean_adam), (&mut p.log_std, &mut p.log_std_adam)]
-            {
-                let (params, grads) = head.params_and_grads();
-                adam.step(params, grads);
-            }
-            p.trunk.backward_step_from_cols(&mut p.trunk_adam);
-        } else {
-            p.trunk.backward_from_cols(true);
-        }
-        let grad_sq = grad_sq + p.trunk.grad_sq_norm();
-        (loss, grad_sq.sqrt(), action_stats)
+        squash_backward(s, (b, g2, eps), self.core.scale(), (alpha / b as f32, half_range));
+        let grad_norm = self.policy.backward(s, b, step);
+        (loss, grad_norm, action_stats)
     }
 
     fn net_params(&self) -> Vec<Param<'_>> {
@@ -492,6 +429,96 @@ impl Sac {
             }),
         });
         v
+    }
+}
+
+/// The actor's loss, mean(alpha log pi - min(Q1, Q2)) over the `b` rows, and d loss / d Q_k
+/// per row: -1/b to the smaller (split on a tie, as torch.min).
+fn min_q_loss(
+    q1: &[f32],
+    q2: &[f32],
+    log_prob: &[f32],
+    alpha: f32,
+    b: usize,
+) -> (f64, Vec<f32>, Vec<f32>) {
+    let n = b as f32;
+    let mut loss = 0.0f64;
+    let (mut w1, mut w2) = (vec![0.0f32; b], vec![0.0f32; b]);
+    for i in 0..b {
+        let (a, c) = (q1[i], q2[i]);
+        loss += (alpha * log_prob[i] - nan_min(a, c)) as f64;
+        let (x, y) = if a < c {
+            (1.0, 0.0)
+        } else if a > c {
+            (0.0, 1.0)
+        } else {
+            (0.5, 0.5)
+        };
+        w1[i] = -x / n;
+        w2[i] = -y / n;
+    }
+    (loss / b as f64, w1, w2)
+}
+
+/// The heads' output gradients (`s.d_mu`, `s.d_raw`) from the critics' action gradients
+/// (`s.g1`, `g2`): back through a = scale * y, y = tanh(x), x = mu + std * eps,
+/// std = exp(log_std), log_std = lo + 0.5 (hi - lo) (t + 1), t = tanh(raw); with log pi's own
+/// terms, -log(std) and -log(scale (1 - y^2) + 1e-6) (the Gaussian term's gradient is 0).
+/// `a_n` is alpha / b, `half_range` is 0.5 (hi - lo).
+fn squash_backward(
+    s: &mut Sample,
+    (b, g2, eps): (usize, &[f32], &[f32]),
+    scales: &[f32],
+    (a_n, half_range): (f32, f32),
+) {
+    let na = scales.len();
+    s.d_mu.resize(b * na, 0.0);
+    s.d_raw.resize(b * na, 0.0);
+    for i in 0..b {
+        for (j, &scale) in scales.iter().enumerate() {
+            let k = i * na + j;
+            let y = s.y[k];
+            let d_y = (s.g1[k] + g2[k]) * scale
+                + a_n * (2.0 * y * scale) / (scale * (1.0 - y * y) + 1e-6);
+            let d_x = d_y * (1.0 - y * y);
+            let std = s.log_std[k].exp();
+            let d_log_std = d_x * eps[k] * std - a_n;
+            s.d_mu[k] = d_x;
+            s.d_raw[k] = d_log_std * half_range * (1.0 - s.t[k] * s.t[k]);
+        }
+    }
+}
+
+impl Policy {
+    /// Back from the heads' output gradients (`s.d_mu`, `s.d_raw`, `b` rows) through the
+    /// trunk; with `step`, Adam steps every tensor. The gradient's norm.
+    fn backward(&mut self, s: &mut Sample, b: usize, step: bool) -> f64 {
+        let hdim = self.trunk.output_dim();
+        let d_h = &mut s.d_h;
+        d_h.clear();
+        d_h.resize(b * hdim, 0.0);
+        // dL/dh feature by feature, as the trunk's deltas hold it (the same sums as by rows).
+        for (head, grad) in [(&mut self.mean, &s.d_mu), (&mut self.log_std, &s.d_raw)] {
+            head.output_grad_mut().copy_from_slice(grad);
+            head.backward_to_cols(true, 0..hdim);
+            for (d, g) in d_h.iter_mut().zip(head.input_grad_cols(hdim)) {
+                *d += g;
+            }
+        }
+        let grad_sq = self.mean.grad_sq_norm() + self.log_std.grad_sq_norm();
+        self.trunk.output_grad_cols_mut().copy_from_slice(d_h);
+        if step {
+            for (head, adam) in
+                [(&mut self.mean, &mut self.mean_adam), (&mut self.log_std, &mut self.log_std_adam)]
+            {
+                let (params, grads) = head.params_and_grads();
+                adam.step(params, grads);
+            }
+            self.trunk.backward_step_from_cols(&mut self.trunk_adam);
+        } else {
+            self.trunk.backward_from_cols(true);
+        }
+        (grad_sq + self.trunk.grad_sq_norm()).sqrt()
     }
 }
 

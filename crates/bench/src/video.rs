@@ -128,25 +128,7 @@ pub fn record(
     out: &Path,
 ) -> Result<ClipSummary, BenchError> {
     let format = Format::of(out)?;
-    if panels.is_empty() || opts.episodes == 0 {
-        return Err(BenchError::Invalid("a clip needs at least one panel and one episode".into()));
-    }
-    if !(opts.fps > 0.0 && opts.fps.is_finite()) {
-        return Err(BenchError::Invalid(format!("fps {}: give a positive number", opts.fps)));
-    }
-    for p in panels.iter() {
-        let (obs, act) = (p.env.observation_space().dim(), p.env.action_space().dim());
-        let agent = &p.agent;
-        if (obs, act) != (agent.obs_dim(), agent.max_action().len()) {
-            return Err(BenchError::Invalid(format!(
-                "the policy ({}) acts on observations of {} and {} action(s); {} has {obs} and {act}",
-                agent.algorithm(),
-                agent.obs_dim(),
-                agent.max_action().len(),
-                p.label
-            )));
-        }
-    }
+    check(panels, opts)?;
     let period = frame_steps(panels[0].env.dt(), opts.fps) as f64 * panels[0].env.dt();
     let max_frames = opts.max_seconds.map(|t| ((t / period).ceil() as usize).max(1));
     let steps: Vec<usize> =
@@ -206,6 +188,30 @@ pub fn record(
     }
     let panels = playing.into_iter().map(|s| s.summary).collect();
     Ok(ClipSummary { frames, frame_seconds, panels })
+}
+
+/// A clip has panels, episodes and a frame rate, and each panel's policy fits its env.
+fn check(panels: &[Panel], opts: &ClipOptions) -> Result<(), BenchError> {
+    if panels.is_empty() || opts.episodes == 0 {
+        return Err(BenchError::Invalid("a clip needs at least one panel and one episode".into()));
+    }
+    if !(opts.fps > 0.0 && opts.fps.is_finite()) {
+        return Err(BenchError::Invalid(format!("fps {}: give a positive number", opts.fps)));
+    }
+    for p in panels {
+        let (obs, act) = (p.env.observation_space().dim(), p.env.action_space().dim());
+        let agent = &p.agent;
+        if (obs, act) != (agent.obs_dim(), agent.max_action().len()) {
+            return Err(BenchError::Invalid(format!(
+                "the policy ({}) acts on observations of {} and {} action(s); {} has {obs} and {act}",
+                agent.algorithm(),
+                agent.obs_dim(),
+                agent.max_action().len(),
+                p.label
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn caption(opts: &ClipOptions, s: &Playing) -> String {
