@@ -2,6 +2,8 @@
 //! run and report like TD3 does; its layer names are what transfer patterns are checked
 //! against, before any training.
 
+mod common;
+
 use std::path::Path;
 use std::sync::Once;
 
@@ -9,9 +11,7 @@ use tb_agents::params::{OptimStateMut, Param, ParamMut};
 use tb_agents::rng::{standard_normal, uniform};
 use tb_agents::{Agent, Algorithm, Batch, CommonConfig, Core, OffPolicy, Result, TrainStats};
 use tb_bench::plan;
-use tb_bench::runner::{self, RunOptions};
 use tb_bench::spec::Spec;
-use tb_results::Store;
 
 tb_agents::hyperparameters! {
     /// A linear policy that random-walks its weights: not a learner, a plug-in to test with.
@@ -195,15 +195,7 @@ fn a_registered_algorithm_runs_end_to_end_beside_td3() {
     assert_eq!(spec.agents[0].algorithm(), "random_walk");
     assert_eq!(spec.agents[0].get::<WalkConfig>().unwrap().step_size, 0.02);
     let compiled = plan::compile(&spec, 1.0).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let store = Store::new(dir.path());
-    let _lock = runner::lock(&store.dir, None).unwrap();
-    runner::prepare(&store, &compiled.plan, &text, false, None).unwrap();
-    let opts = RunOptions { jobs: 2, progress: false, stop: Default::default(), only: None };
-    let summary = runner::run(&compiled, &store, &opts).unwrap();
-    assert_eq!((summary.done, summary.failed.len()), (compiled.plan.nodes.len(), 0), "{summary:?}");
-    let files = tb_report::write_report(dir.path()).unwrap();
-    assert_eq!(files.unfinished, 0);
+    let (dir, store, files) = common::run_and_report(&compiled, &text);
     let metrics = std::fs::read_to_string(dir.path().join("metrics.csv")).unwrap();
     for algo in ["random_walk", "td3"] {
         assert!(

@@ -2,15 +2,15 @@
 //! report like the v5 envs do: one file (its model, its task, its parameters) and one
 //! `register` line. docs/architecture.md ("Adding an env") shows the same env.
 
+mod common;
+
 use std::path::Path;
 use std::sync::Once;
 
 use tb_bench::plan;
-use tb_bench::runner::{self, RunOptions};
 use tb_bench::spec::Spec;
 use tb_envs::sim::Sim;
 use tb_envs::{noise, ChaCha8Rng, MjModel, Param, Task};
-use tb_results::Store;
 
 // Slider-v0: a block on a rail, pushed by a motor, rewarded for standing at x = 1.
 tb_envs::settings! {
@@ -131,15 +131,7 @@ fn a_registered_env_runs_a_dynamics_change_end_to_end() {
     let text = SPEC.replace("CHANGE", "block.mass*=4");
     let spec = Spec::parse(&text).unwrap();
     let compiled = plan::compile(&spec, 1.0).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let store = Store::new(dir.path());
-    let _lock = runner::lock(&store.dir, None).unwrap();
-    runner::prepare(&store, &compiled.plan, &text, false, None).unwrap();
-    let opts = RunOptions { jobs: 2, progress: false, stop: Default::default(), only: None };
-    let summary = runner::run(&compiled, &store, &opts).unwrap();
-    assert_eq!((summary.done, summary.failed.len()), (compiled.plan.nodes.len(), 0), "{summary:?}");
-    let files = tb_report::write_report(dir.path()).unwrap();
-    assert_eq!(files.unfinished, 0);
+    let (dir, _, _) = common::run_and_report(&compiled, &text);
     let metrics = std::fs::read_to_string(dir.path().join("metrics.csv")).unwrap();
     assert!(metrics.contains("heavier,block.mass*=4,td3,0,weak,jumpstart"), "{metrics}");
 }

@@ -3,16 +3,17 @@
 //! against what it compares, and the report shows its transfer metrics with no report code
 //! of its own.
 
+mod common;
+
 use std::path::Path;
 use std::sync::Once;
 
 use tb_bench::kinds::{self, ExperimentKind};
 use tb_bench::plan::{self, Builder, PhaseSpec, RunSpec};
-use tb_bench::runner::{self, RunOptions};
 use tb_bench::spec::{Check, Spec, Table};
 use tb_bench::BenchError;
 use tb_results::plan::{EnvRef, Role, TransferSpec};
-use tb_results::{Comparison, Store};
+use tb_results::Comparison;
 
 /// The primacy-bias experiment (Nikishin et al., 2022): train, then reset the layers not
 /// listed (copy the rest into a fresh agent, keep the buffer if asked), train on; against
@@ -148,15 +149,7 @@ fn a_registered_kind_runs_end_to_end_and_is_reported_by_its_roles() {
     // 800 steps from scratch.
     assert_eq!(compiled.plan.nodes.len(), 3);
 
-    let dir = tempfile::tempdir().unwrap();
-    let store = Store::new(dir.path());
-    let _lock = runner::lock(&store.dir, None).unwrap();
-    runner::prepare(&store, &compiled.plan, &text, false, None).unwrap();
-    let opts = RunOptions { jobs: 2, progress: false, stop: Default::default(), only: None };
-    let summary = runner::run(&compiled, &store, &opts).unwrap();
-    assert_eq!((summary.done, summary.failed.len()), (3, 0), "{summary:?}");
-    let files = tb_report::write_report(dir.path()).unwrap();
-    assert_eq!(files.unfinished, 0);
+    let (dir, _, files) = common::run_and_report(&compiled, &text);
     let metrics = std::fs::read_to_string(dir.path().join("metrics.csv")).unwrap();
     for convention in ["weak", "strong"] {
         assert!(
