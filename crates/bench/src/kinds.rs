@@ -26,15 +26,10 @@ pub use detect_change::DetectChange;
 pub use dynamics_change::DynamicsChange;
 pub use multi_task::MultiTask;
 
-/// The keys of a transfer's settings, beside its layers.
-pub const TRANSFER_KEYS: [&str; 3] = ["targets", "buffer", "optimizer"];
-
 /// An experiment kind: what a `[[experiment]]` table with `kind = NAME` means.
 pub trait ExperimentKind: Debug + Clone + PartialEq + Send + Sync + 'static {
     /// The spec's `kind`.
     const NAME: &'static str;
-    /// One line for listings.
-    const ABOUT: &'static str;
     /// Every key of its table, `name` and `kind` first (the unknown-key check lists them).
     const KEYS: &'static [&'static str];
     /// What the report measures; its runs' roles must agree (the plan checks).
@@ -96,13 +91,11 @@ impl Clone for Box<dyn AnyKind> {
     }
 }
 
-/// A registered kind: its name, line and parser.
+/// A registered kind: its name, keys and parser.
 #[derive(Clone, Copy)]
 pub struct KindEntry {
     /// The spec's `kind`.
     pub name: &'static str,
-    /// One line for listings.
-    pub about: &'static str,
     /// Every key of its table.
     pub keys: &'static [&'static str],
     parse: fn(&mut Check, &Table, &str) -> Option<Box<dyn AnyKind>>,
@@ -120,7 +113,6 @@ impl KindEntry {
 pub fn entry<K: ExperimentKind>() -> KindEntry {
     KindEntry {
         name: K::NAME,
-        about: K::ABOUT,
         keys: K::KEYS,
         parse: |c, t, path| K::parse(c, t, path).map(|k| Box::new(k) as Box<dyn AnyKind>),
     }

@@ -28,7 +28,6 @@ struct Reset {
 
 impl ExperimentKind for Reset {
     const NAME: &'static str = "reset";
-    const ABOUT: &'static str = "train, reset some layers, train on; against scratch";
     const KEYS: &'static [&'static str] =
         &["name", "kind", "env", "before", "after", "keep", "targets", "buffer", "optimizer"];
     const COMPARISON: Comparison = Comparison::Transfer;
@@ -68,7 +67,6 @@ struct Mislabelled(EnvRef);
 
 impl ExperimentKind for Mislabelled {
     const NAME: &'static str = "mislabelled";
-    const ABOUT: &'static str = "a test kind whose runs contradict its comparison";
     const KEYS: &'static [&'static str] = &["name", "kind", "env"];
     const COMPARISON: Comparison = Comparison::Change;
 

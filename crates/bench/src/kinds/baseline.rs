@@ -19,7 +19,6 @@ pub struct Baseline {
 
 impl ExperimentKind for Baseline {
     const NAME: &'static str = "baseline";
-    const ABOUT: &'static str = "train from scratch on one env";
     const KEYS: &'static [&'static str] = &["name", "kind", "env", "changes", "steps"];
     const COMPARISON: Comparison = Comparison::Curves;
 

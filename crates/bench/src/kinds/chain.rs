@@ -34,7 +34,6 @@ pub struct Chain {
 
 impl ExperimentKind for Chain {
     const NAME: &'static str = "chain";
-    const ABOUT: &'static str = "explicit train and transfer phases";
     const KEYS: &'static [&'static str] = &["name", "kind", "phases"];
     const COMPARISON: Comparison = Comparison::Curves;
 

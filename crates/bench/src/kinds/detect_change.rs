@@ -45,7 +45,6 @@ pub struct DetectChange {
 
 impl ExperimentKind for DetectChange {
     const NAME: &'static str = "detect_change";
-    const ABOUT: &'static str = "change the physics at a step the agent is not told; detect it";
     const KEYS: &'static [&'static str] = KEYS;
     const COMPARISON: Comparison = Comparison::Change;
 

@@ -31,7 +31,6 @@ pub struct DynamicsChange {
 
 impl ExperimentKind for DynamicsChange {
     const NAME: &'static str = "dynamics_change";
-    const ABOUT: &'static str = "train, change the physics, transfer, train on";
     const KEYS: &'static [&'static str] = &[
         "name",
         "kind",

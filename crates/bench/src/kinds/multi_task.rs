@@ -28,7 +28,6 @@ pub struct MultiTask {
 
 impl ExperimentKind for MultiTask {
     const NAME: &'static str = "multi_task";
-    const ABOUT: &'static str = "source task, transfer, target task; against a baseline";
     const KEYS: &'static [&'static str] = &[
         "name",
         "kind",
