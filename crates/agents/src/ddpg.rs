@@ -113,7 +113,7 @@ impl ActorCriticAlgorithm for Ddpg {
         let (actor_loss, dq_da) = critic.net.neg_mean_action_grad(state, pi);
         finite(it, "actor_loss", actor_loss)?;
         actor.backward_step(dq_da, actor_optimizer);
-        let action_stats = ActionStats::measure(actor.last_actions(b), actor.max_action(), dq_da);
+        let action_stats = ActionStats::measure(actor.last_actions(b), actor.scale(), dq_da);
         let actor_grad_norm = actor.net.grad_sq_norm().sqrt();
 
         self.ac.soft_update_targets();

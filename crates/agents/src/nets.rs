@@ -9,8 +9,7 @@ use crate::rng::Rng;
 pub struct Actor {
     /// The underlying network (`tanh` output, before scaling).
     pub net: Mlp,
-    bounds: Vec<f64>, // max_action as given
-    max_action: Vec<f32>,
+    scale: Vec<f32>,  // max_action rounded to f32: what tanh is scaled by
     action: Vec<f32>, // scaled output, [cap x act]
     grad: Vec<f32>,   // scratch for dLoss/d tanh-output
 }
@@ -31,33 +30,26 @@ impl Actor {
         let cap = batch_capacity.max(1) * max_action.len();
         Actor {
             net,
-            bounds: max_action.to_vec(),
-            max_action: max_action.iter().map(|&m| m as f32).collect(),
+            scale: max_action.iter().map(|&m| m as f32).collect(),
             action: vec![0.0; cap],
             grad: vec![0.0; cap],
         }
     }
 
-    /// `max_action` per dimension, as f32 (what the network computes with).
-    pub fn max_action(&self) -> &[f32] {
-        &self.max_action
-    }
-
-    /// `max_action` per dimension, exactly as given.
-    pub fn bounds(&self) -> &[f64] {
-        &self.bounds
+    /// `max_action` per dimension rounded to f32: the scale of the `tanh` output.
+    pub fn scale(&self) -> &[f32] {
+        &self.scale
     }
 
     /// Actions for `batch` observations (`[batch x obs_dim]`), `[batch x act_dim]`.
     pub fn forward(&mut self, obs: &[f32], batch: usize) -> &[f32] {
-        let na = self.max_action.len();
+        let na = self.scale.len();
         if self.action.len() < batch * na {
             self.action.resize(batch * na, 0.0);
             self.grad.resize(batch * na, 0.0);
         }
         let t = self.net.forward(obs, batch);
-        for (a, (t, m)) in self.action.iter_mut().zip(t.iter().zip(self.max_action.iter().cycle()))
-        {
+        for (a, (t, m)) in self.action.iter_mut().zip(t.iter().zip(self.scale.iter().cycle())) {
             *a = m * t;
         }
         &self.action[..batch * na]
@@ -65,7 +57,7 @@ impl Actor {
 
     /// The actions of the last [`Actor::forward`] of `batch` rows, `[batch x act_dim]`.
     pub fn last_actions(&self, batch: usize) -> &[f32] {
-        &self.action[..batch * self.max_action.len()]
+        &self.action[..batch * self.scale.len()]
     }
 
     /// Parameter gradients of a loss whose gradient w.r.t. the last forward's actions is
@@ -85,8 +77,7 @@ impl Actor {
     fn seed(&mut self, grad_action: &[f32]) {
         let g = self.net.output_grad_mut();
         assert_eq!(g.len(), grad_action.len(), "actor backward: gradient length");
-        for (g, (d, m)) in g.iter_mut().zip(grad_action.iter().zip(self.max_action.iter().cycle()))
-        {
+        for (g, (d, m)) in g.iter_mut().zip(grad_action.iter().zip(self.scale.iter().cycle())) {
             *g = d * m;
         }
     }

@@ -120,7 +120,7 @@ impl ActorCriticAlgorithm for Td3 {
 
         // Target policy smoothing: a' = clip(pi'(s') + clip(N(0, sigma), -c, c), -max, max).
         let pi_next = actor_target.forward(next_state, b);
-        let max = actor.max_action().iter().cycle();
+        let max = actor.scale().iter().cycle();
         let per_dim = self.noise_sd.iter().zip(&self.noise_clip).cycle();
         for ((a, &pi), (m, (sd, clip))) in
             self.next_action.iter_mut().zip(pi_next).zip(max.zip(per_dim))
@@ -155,7 +155,7 @@ impl ActorCriticAlgorithm for Td3 {
             finite(it, "actor_loss", loss)?;
             actor.backward_step(dq_da, actor_optimizer);
             let acts = actor.last_actions(b);
-            action_stats = Some(ActionStats::measure(acts, actor.max_action(), dq_da));
+            action_stats = Some(ActionStats::measure(acts, actor.scale(), dq_da));
             actor_loss = Some(loss);
             actor_grad_norm = Some(actor.net.grad_sq_norm().sqrt());
             self.ac.soft_update_targets();

@@ -277,9 +277,10 @@ fn reopen(store: &Store, d: &tb_results::Damage) -> Result<(), BenchError> {
     Ok(store.set_node_status(&d.node, &s)?)
 }
 
-/// Where a node stands in this invocation.
+/// Where a node stands in this invocation's schedule. Unlike the stored [`Status`], it knows
+/// the jobs of this process, the other shards' nodes and external algorithms' nodes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum State {
+enum Turn {
     /// To be trained (not started, or resumable from its checkpoint).
     Waiting,
     /// Being trained by a job.
@@ -315,7 +316,7 @@ enum Next<'a> {
 /// blocked, nothing new once stopping.
 struct Scheduler<'a> {
     plan: &'a Plan,
-    state: BTreeMap<&'a str, State>,
+    state: BTreeMap<&'a str, Turn>,
 }
 
 impl<'a> Scheduler<'a> {
@@ -329,21 +330,21 @@ impl<'a> Scheduler<'a> {
         let mut state = BTreeMap::new();
         for n in &plan.nodes {
             if only.is_some_and(|o| !o.contains(&n.id)) {
-                state.insert(n.id.as_str(), State::Elsewhere);
+                state.insert(n.id.as_str(), Turn::Elsewhere);
                 continue;
             }
             if plan.is_external(&n.algo) {
-                state.insert(n.id.as_str(), State::External);
+                state.insert(n.id.as_str(), Turn::External);
                 continue;
             }
             if let Some(d) = store.damage(plan, n)? {
                 reopen(store, &d)?;
             }
             let s = match store.node_status(&n.id)?.status {
-                Status::Done => State::Done,
-                Status::Diverged => State::Diverged,
+                Status::Done => Turn::Done,
+                Status::Diverged => Turn::Diverged,
                 Status::Pending | Status::Running | Status::Failed | Status::Blocked => {
-                    State::Waiting
+                    Turn::Waiting
                 }
             };
             state.insert(n.id.as_str(), s);
@@ -358,12 +359,10 @@ impl<'a> Scheduler<'a> {
         // Nodes are ordered parents first, so one pass reaches every descendant.
         for n in &self.plan.nodes {
             if let Some(p) = &n.parent {
-                let bad = matches!(
-                    self.state[p.as_str()],
-                    State::Diverged | State::Failed | State::Blocked
-                );
-                if bad && self.state[n.id.as_str()] == State::Waiting {
-                    self.state.insert(&n.id, State::Blocked);
+                let bad =
+                    matches!(self.state[p.as_str()], Turn::Diverged | Turn::Failed | Turn::Blocked);
+                if bad && self.state[n.id.as_str()] == Turn::Waiting {
+                    self.state.insert(&n.id, Turn::Blocked);
                 }
             }
         }
@@ -372,22 +371,22 @@ impl<'a> Scheduler<'a> {
     fn next(&mut self, stopping: bool) -> Next<'a> {
         if !stopping {
             let ready = self.plan.nodes.iter().find(|n| {
-                self.state[n.id.as_str()] == State::Waiting
-                    && n.parent.as_ref().is_none_or(|p| self.state[p.as_str()] == State::Done)
+                self.state[n.id.as_str()] == Turn::Waiting
+                    && n.parent.as_ref().is_none_or(|p| self.state[p.as_str()] == Turn::Done)
             });
             if let Some(n) = ready {
-                self.state.insert(&n.id, State::Running);
+                self.state.insert(&n.id, Turn::Running);
                 return Next::Run(n);
             }
         }
-        if self.state.values().any(|s| *s == State::Running) {
+        if self.state.values().any(|s| *s == Turn::Running) {
             Next::Wait
         } else {
             Next::Finished
         }
     }
 
-    fn finish(&mut self, id: &'a str, state: State) {
+    fn finish(&mut self, id: &'a str, state: Turn) {
         self.state.insert(id, state);
         self.block_descendants();
     }
@@ -438,7 +437,7 @@ pub fn run(
         store,
         opts,
         progress: Progress::new(opts.progress, &plan.name, total_steps, done_steps),
-        phases_done: AtomicUsize::new(sched.state.values().filter(|s| **s == State::Done).count()),
+        phases_done: AtomicUsize::new(sched.state.values().filter(|s| **s == Turn::Done).count()),
         phases: nodes.len(),
         shared: (Mutex::new(sched), Condvar::new()),
         failures: Mutex::default(),
@@ -456,17 +455,17 @@ pub fn run(
         RunSummary { wall_s: started.elapsed().as_secs_f64(), failed, ..Default::default() };
     for n in &plan.nodes {
         match sched.state[n.id.as_str()] {
-            State::Done => summary.done += 1,
-            State::Diverged => summary.diverged += 1,
-            State::Failed => {}
-            State::Blocked => {
+            Turn::Done => summary.done += 1,
+            Turn::Diverged => summary.diverged += 1,
+            Turn::Failed => {}
+            Turn::Blocked => {
                 summary.blocked += 1;
                 let s = store.node_status(&n.id)?;
                 store.set_node_status(&n.id, &NodeStatus { status: Status::Blocked, ..s })?;
             }
-            State::Waiting | State::Running | State::Stopped => summary.unfinished += 1,
-            State::Elsewhere => summary.elsewhere += 1,
-            State::External => summary.external += 1,
+            Turn::Waiting | Turn::Running | Turn::Stopped => summary.unfinished += 1,
+            Turn::Elsewhere => summary.elsewhere += 1,
+            Turn::External => summary.external += 1,
         }
     }
     for run in &runs {
@@ -510,7 +509,7 @@ impl<'a> Jobs<'a> {
         }
     }
 
-    fn finish(&self, id: &'a str, state: State) {
+    fn finish(&self, id: &'a str, state: Turn) {
         let (lock, cvar) = &self.shared;
         lock.lock().unwrap_or_else(|e| e.into_inner()).finish(id, state);
         cvar.notify_all();
@@ -532,14 +531,14 @@ impl<'a> Jobs<'a> {
                 let label = job_label(plan, node);
                 self.progress
                     .println(format!("{label}: being trained by another process; skipped"));
-                return self.finish(&node.id, State::Stopped);
+                return self.finish(&node.id, Turn::Stopped);
             }
             Err(e) => Err(BenchError::invalid(e.to_string())),
             Ok(Some(_)) => {
                 // Another split of this folder may have ended it since it was read.
                 match store.node_status(&node.id).map(|s| s.status) {
-                    Ok(Status::Done) => return self.finish(&node.id, State::Done),
-                    Ok(Status::Diverged) => return self.finish(&node.id, State::Diverged),
+                    Ok(Status::Done) => return self.finish(&node.id, Turn::Done),
+                    Ok(Status::Diverged) => return self.finish(&node.id, Turn::Diverged),
                     _ => {}
                 }
                 self.train(node)
@@ -548,10 +547,10 @@ impl<'a> Jobs<'a> {
         let state = match result {
             Ok(Outcome::Done) => {
                 self.count_done(1);
-                State::Done
+                Turn::Done
             }
-            Ok(Outcome::Diverged { .. }) => State::Diverged,
-            Ok(Outcome::Stopped) => State::Stopped,
+            Ok(Outcome::Diverged { .. }) => Turn::Diverged,
+            Ok(Outcome::Stopped) => Turn::Stopped,
             Err(e) => {
                 let msg = e.to_string();
                 if let Ok(mut s) = store.node_status(&node.id) {
@@ -563,7 +562,7 @@ impl<'a> Jobs<'a> {
                     .lock()
                     .unwrap_or_else(|e| e.into_inner())
                     .push((node.id.clone(), msg));
-                State::Failed
+                Turn::Failed
             }
         };
         for run in plan.runs.iter().filter(|r| node.runs.contains(&r.id)) {
@@ -660,21 +659,21 @@ mod tests {
         ]);
         let mut s = Scheduler {
             plan: &p,
-            state: p.nodes.iter().map(|n| (n.id.as_str(), State::Waiting)).collect(),
+            state: p.nodes.iter().map(|n| (n.id.as_str(), Turn::Waiting)).collect(),
         };
         let Next::Run(first) = s.next(false) else { panic!() };
         assert_eq!(first.id, "a");
         let Next::Run(second) = s.next(false) else { panic!() };
         assert_eq!(second.id, "d", "b waits for a");
         assert!(matches!(s.next(false), Next::Wait));
-        s.finish("a", State::Diverged);
-        assert_eq!((s.state["b"], s.state["c"]), (State::Blocked, State::Blocked));
-        s.finish("d", State::Stopped);
+        s.finish("a", Turn::Diverged);
+        assert_eq!((s.state["b"], s.state["c"]), (Turn::Blocked, Turn::Blocked));
+        s.finish("d", Turn::Stopped);
         assert!(matches!(s.next(false), Next::Finished));
         // Stopping: nothing new starts even if something is ready.
         let mut s = Scheduler {
             plan: &p,
-            state: p.nodes.iter().map(|n| (n.id.as_str(), State::Waiting)).collect(),
+            state: p.nodes.iter().map(|n| (n.id.as_str(), Turn::Waiting)).collect(),
         };
         assert!(matches!(s.next(true), Next::Finished));
     }
