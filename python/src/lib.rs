@@ -164,8 +164,7 @@ impl NativeEnv {
 
     /// The changed model as MuJoCo XML (for rendering with the `mujoco` package).
     fn model_xml(&self) -> PyResult<String> {
-        tb_envs::model::changed_xml(self.config.id(), &self.config.model_path(), &self.changes)
-            .map_err(runtime_error)
+        tb_envs::changed_xml(&self.config, &self.changes).map_err(runtime_error)
     }
 }
 

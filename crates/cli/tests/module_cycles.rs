@@ -5,12 +5,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Pairs that still use each other, with the reason they are kept.
-const KEPT: &[(&str, &str, &str)] = &[(
-    "envs",
-    "changes <-> registry",
-    "an env's entry lists its changeable parameters (changes::Param), and applying a change \
-     looks that list up by env id",
-)];
+const KEPT: &[(&str, &str, &str)] = &[];
 
 /// Each top-level module of the crate at `src` with the top-level modules it names.
 fn uses(src: &Path) -> BTreeMap<String, BTreeSet<String>> {

@@ -77,12 +77,14 @@ pub fn validate(id: &str, changes: &[Change]) -> Result<(), EnvError> {
     if gym::is_gym(id) {
         return gym::GymEnv::new(id, changes).map(|_| ());
     }
-    model::read_and_validate(id, &registry::find(id)?.model_path(), changes).map(|_| ())
+    let e = registry::find(id)?;
+    model::read_and_validate(id, &e.model_path(), &e.params(), changes).map(|_| ())
 }
 
 /// The compiled MuJoCo model of env `id` with `changes` applied.
 pub fn compile_model(id: &str, changes: &[Change]) -> Result<MjModel, EnvError> {
-    model::compile(id, &registry::find(id)?.model_path(), changes)
+    let e = registry::find(id)?;
+    model::compile(id, &e.model_path(), &e.params(), changes)
 }
 
 /// Each named parameter of env `id` with its value once `changes` are applied (the defaults
@@ -156,8 +158,16 @@ pub fn non_finite(obs: &[f64], reward: f64) -> Option<String> {
     bad(reward).then(|| format!("reward = {reward:e}"))
 }
 
+/// The model of the env with options `config` once `changes` are applied, as MuJoCo XML (to
+/// render it elsewhere, e.g. with the `mujoco` Python package).
+pub fn changed_xml(config: &EnvConfig, changes: &[Change]) -> Result<String, EnvError> {
+    let params = registry::find(config.id())?.params();
+    model::changed_xml(config.id(), &config.model_path(), &params, changes)
+}
+
 /// Makes an env from its options and `changes`.
 pub fn make_with(config: &EnvConfig, changes: &[Change]) -> Result<Box<dyn Env>, EnvError> {
-    let m = model::compile(config.id(), &config.model_path(), changes)?;
+    let params = registry::find(config.id())?.params();
+    let m = model::compile(config.id(), &config.model_path(), &params, changes)?;
     Ok(config.build(m))
 }

@@ -9,7 +9,7 @@ use mujoco_rs::prelude::{
     set_log_handler, MjLogMessage, MjModel, MjSpec, MjtLogLevel, MjtLogTopic,
 };
 
-use crate::changes::{apply_changes, validate_changes, Change};
+use crate::changes::{apply_changes, validate_changes, Change, Param};
 use crate::EnvError;
 
 /// The folder holding Gymnasium's model files: `$TRANSFER_BENCH_ASSETS` at run time, else the
@@ -21,31 +21,47 @@ pub fn assets_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("vendor/gymnasium/assets"))
 }
 
-/// Reads the model file `path` and checks `changes` against it (no MuJoCo call).
-pub fn read_and_validate(id: &str, path: &Path, changes: &[Change]) -> Result<String, EnvError> {
+/// Reads the model file `path` of env `id` (named parameters `params`) and checks `changes`
+/// against it (no MuJoCo call).
+pub fn read_and_validate(
+    id: &str,
+    path: &Path,
+    params: &[Param],
+    changes: &[Change],
+) -> Result<String, EnvError> {
     let xml = std::fs::read_to_string(path)
         .map_err(|_| EnvError::MissingAsset { path: path.display().to_string() })?;
-    validate_changes(id, &xml, changes)?;
+    validate_changes(id, params, &xml, changes)?;
     Ok(xml)
 }
 
 /// The spec of `path` with `changes` applied in order.
-fn changed_spec(id: &str, path: &Path, changes: &[Change]) -> Result<MjSpec, EnvError> {
+fn changed_spec(
+    id: &str,
+    path: &Path,
+    params: &[Param],
+    changes: &[Change],
+) -> Result<MjSpec, EnvError> {
     route_mujoco_log();
-    read_and_validate(id, path, changes)?;
+    read_and_validate(id, path, params, changes)?;
     let mut spec = MjSpec::from_xml(path).map_err(|e| EnvError::Mujoco {
         action: "parse",
         what: format!("{} ({id})", path.display()),
         message: e.to_string(),
     })?;
-    apply_changes(&mut spec, id, changes)?;
+    apply_changes(&mut spec, id, params, changes)?;
     Ok(spec)
 }
 
 /// The model of `path` with `changes` applied, as MuJoCo XML (to render it elsewhere, e.g.
 /// with the `mujoco` Python package).
-pub fn changed_xml(id: &str, path: &Path, changes: &[Change]) -> Result<String, EnvError> {
-    let mut spec = changed_spec(id, path, changes)?;
+pub fn changed_xml(
+    id: &str,
+    path: &Path,
+    params: &[Param],
+    changes: &[Change],
+) -> Result<String, EnvError> {
+    let mut spec = changed_spec(id, path, params, changes)?;
     // Saving needs a compiled spec.
     compile_spec(id, path, changes, &mut spec)?;
     let save = |size| spec.save_xml_string(size);
@@ -63,8 +79,13 @@ pub fn changed_xml(id: &str, path: &Path, changes: &[Change]) -> Result<String, 
 }
 
 /// Parses `path`, applies `changes` in order to the spec and compiles it.
-pub fn compile(id: &str, path: &Path, changes: &[Change]) -> Result<MjModel, EnvError> {
-    let mut spec = changed_spec(id, path, changes)?;
+pub fn compile(
+    id: &str,
+    path: &Path,
+    params: &[Param],
+    changes: &[Change],
+) -> Result<MjModel, EnvError> {
+    let mut spec = changed_spec(id, path, params, changes)?;
     compile_spec(id, path, changes, &mut spec)
 }
 

@@ -72,6 +72,17 @@ fn errors_list_every_problem_and_the_valid_parameters() {
 }
 
 #[test]
+fn a_change_the_model_refuses_lists_the_valid_parameters_too() {
+    // Refused while applying (it depends on the model's value), not while validating.
+    let e = make("InvertedPendulum-v5", &changes(&["hinge.damping+=-2"])).err().expect("accepted");
+    let msg = e.to_string();
+    for needle in ["would make `damping` -1", "valid parameters of InvertedPendulum-v5: pole.mass"]
+    {
+        assert!(msg.contains(needle), "{needle} missing from:\n{msg}");
+    }
+}
+
+#[test]
 fn pole_mass_scales_mass_and_inertia_of_that_body_only() {
     let (a, b) = (
         model_with("InvertedPendulum-v5", &[]),

@@ -79,41 +79,59 @@ fn check_attr(
     }
 }
 
-/// Checks `changes` for env `id` whose model is the MJCF text `xml`, without calling MuJoCo.
-/// Every problem is reported, each naming its change.
-pub fn validate_changes(id: &str, xml: &str, changes: &[Change]) -> Result<(), EnvError> {
-    let params = crate::registry::find(id)?.params();
+/// Checks `changes` for env `id` (named parameters `params`) whose model is the MJCF text
+/// `xml`, without calling MuJoCo. Every problem is reported, each naming its change.
+pub fn validate_changes(
+    id: &str,
+    params: &[Param],
+    xml: &str,
+    changes: &[Change],
+) -> Result<(), EnvError> {
     let names = ElementNames::from_xml(xml).map_err(|message| EnvError::Mujoco {
         action: "parse",
         what: format!("the model of {id}"),
         message,
     })?;
-    let problems: Vec<String> = changes.iter().filter_map(|c| check(c, &params, &names)).collect();
+    let problems: Vec<String> = changes.iter().filter_map(|c| check(c, params, &names)).collect();
     if problems.is_empty() {
         Ok(())
     } else {
-        Err(EnvError::InvalidChanges {
-            env: id.to_string(),
-            problems,
-            valid: valid_params(&params),
-        })
+        Err(EnvError::InvalidChanges { env: id.to_string(), problems, valid: valid_params(params) })
     }
 }
 
+/// A change the model's current values refuse; [`apply_changes`] fills in the valid names.
 fn invalid(id: &str, change: &Change, msg: String) -> EnvError {
-    let valid = crate::registry::find(id).map(|e| valid_params(&e.params())).unwrap_or_default();
     EnvError::InvalidChanges {
         env: id.to_string(),
         problems: vec![format!("`{change}`: {msg}")],
-        valid,
+        valid: String::new(),
     }
 }
 
-/// Applies `changes` in order to `spec` (the model of env `id`). Call
-/// [`validate_changes`] first; this re-checks what depends on the model's current values
+/// Applies `changes` in order to `spec` (the model of env `id`, named parameters `params`).
+/// Call [`validate_changes`] first; this re-checks what depends on the model's current values
 /// (a `+=` that would make a mass negative) before writing anything MuJoCo could refuse.
-pub fn apply_changes(spec: &mut MjSpec, id: &str, changes: &[Change]) -> Result<(), EnvError> {
-    let params = crate::registry::find(id)?.params();
+pub fn apply_changes(
+    spec: &mut MjSpec,
+    id: &str,
+    params: &[Param],
+    changes: &[Change],
+) -> Result<(), EnvError> {
+    apply_each(spec, id, params, changes).map_err(|e| match e {
+        EnvError::InvalidChanges { env, problems, .. } => {
+            EnvError::InvalidChanges { env, problems, valid: valid_params(params) }
+        }
+        e => e,
+    })
+}
+
+fn apply_each(
+    spec: &mut MjSpec,
+    id: &str,
+    params: &[Param],
+    changes: &[Change],
+) -> Result<(), EnvError> {
     for change in changes {
         match &change.target {
             Target::Param(name) => {
