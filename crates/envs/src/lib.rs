@@ -161,13 +161,11 @@ pub fn non_finite(obs: &[f64], reward: f64) -> Option<String> {
 /// The model of the env with options `config` once `changes` are applied, as MuJoCo XML (to
 /// render it elsewhere, e.g. with the `mujoco` Python package).
 pub fn changed_xml(config: &EnvConfig, changes: &[Change]) -> Result<String, EnvError> {
-    let params = registry::find(config.id())?.params();
-    model::changed_xml(config.id(), &config.model_path(), &params, changes)
+    model::changed_xml(config.id(), &config.model_path(), &config.params(), changes)
 }
 
 /// Makes an env from its options and `changes`.
 pub fn make_with(config: &EnvConfig, changes: &[Change]) -> Result<Box<dyn Env>, EnvError> {
-    let params = registry::find(config.id())?.params();
-    let m = model::compile(config.id(), &config.model_path(), &params, changes)?;
+    let m = model::compile(config.id(), &config.model_path(), &config.params(), changes)?;
     Ok(config.build(m))
 }

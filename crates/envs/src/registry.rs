@@ -234,6 +234,11 @@ impl EnvConfig {
         self.entry().model_path()
     }
 
+    /// The named parameters changes may target.
+    pub fn params(&self) -> Vec<Param> {
+        self.entry().params()
+    }
+
     /// The env on a compiled model of it.
     pub(crate) fn build(&self, model: MjModel) -> Box<dyn Env> {
         self.0.build(model)
