@@ -336,6 +336,11 @@ impl ReportData {
             }
             _ => {
                 let last = run.curve(run.evaluated_phase());
+                // A run not evaluated yet has no metrics, as a transfer run without curves
+                // has none: it is not counted, and the report lists it as not done.
+                if last.is_empty() {
+                    return out;
+                }
                 let m = RunMetrics {
                     asymptotic: last.last_mean(cfg.asymptote_k),
                     jumpstart: last.first(),

@@ -43,6 +43,9 @@ fn columns(comparison: Option<Comparison>) -> Vec<(Convention, &'static str, &'s
     }
 }
 
+/// What an experiment's metrics table says while none of its runs has an evaluation.
+const NO_RUN_DONE: &str = "No run of this experiment has an evaluation yet, so it has no metrics.";
+
 /// Experiment, kind, header, rows.
 type Table = (String, String, Vec<String>, Vec<Vec<String>>);
 
@@ -300,7 +303,11 @@ fn experiment_html(
     for l in data.clips.skipped_lines(exp) {
         let _ = write!(h, "<p>{}</p>", prose(&l));
     }
-    h.push_str(&html_table(header, rows));
+    if rows.is_empty() {
+        let _ = write!(h, "<p>{NO_RUN_DONE}</p>");
+    } else {
+        h.push_str(&html_table(header, rows));
+    }
     for p in improvement(data, exp).into_iter().chain(crate::profile::iqm_lines(data, exp)) {
         let _ = write!(h, "<p>{}</p>", prose(&p));
     }
@@ -355,7 +362,11 @@ pub fn markdown(data: &ReportData, sums: &[Summary], figs: &[RenderedFigure]) ->
         for l in data.clips.skipped_lines(&exp) {
             let _ = writeln!(m, "{l}\n");
         }
-        m.push_str(&crate::format::markdown_table(&header, &rows));
+        if rows.is_empty() {
+            let _ = writeln!(m, "{NO_RUN_DONE}");
+        } else {
+            m.push_str(&crate::format::markdown_table(&header, &rows));
+        }
         for p in improvement(data, &exp).into_iter().chain(crate::profile::iqm_lines(data, &exp)) {
             let _ = writeln!(m, "\n{p}");
         }

@@ -44,9 +44,14 @@ pub fn runs_html(data: &ReportData) -> String {
     for r in &data.runs {
         let fin = r.curve(r.evaluated_phase()).last_mean(k).map_or("–".into(), num);
         let id = esc(&r.plan.id);
+        let files = if r.rows.is_empty() {
+            "–".to_string()
+        } else {
+            format!("<a href=\"runs/{id}/evals.csv\">evals.csv</a> <a href=\"runs/{id}/train.csv\">train.csv</a>")
+        };
         let _ = write!(
             h,
-            "<tr><td><code>{id}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{fin}</td><td><a href=\"runs/{id}/evals.csv\">evals.csv</a> <a href=\"runs/{id}/train.csv\">train.csv</a></td></tr>",
+            "<tr><td><code>{id}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{fin}</td><td>{files}</td></tr>",
             esc(&r.plan.condition),
             esc(&r.plan.algo),
             r.plan.seed,
@@ -64,9 +69,15 @@ pub fn runs_markdown(data: &ReportData) -> String {
     for r in &data.runs {
         let fin = r.curve(r.evaluated_phase()).last_mean(k).map_or("–".into(), num);
         let id = &r.plan.id;
+        // A run with no evaluation has no files to link (a pending run of a committed folder).
+        let files = if r.rows.is_empty() {
+            "–".to_string()
+        } else {
+            format!("[evals.csv](runs/{id}/evals.csv) [train.csv](runs/{id}/train.csv)")
+        };
         let _ = writeln!(
             m,
-            "| `{id}` | {} | {} | {} | {} | {fin} | [evals.csv](runs/{id}/evals.csv) [train.csv](runs/{id}/train.csv) |",
+            "| `{id}` | {} | {} | {} | {} | {fin} | {files} |",
             r.plan.condition,
             r.plan.algo,
             r.plan.seed,

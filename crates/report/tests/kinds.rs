@@ -257,3 +257,28 @@ fn a_corrupt_status_fails_the_report_with_the_file_named() {
     let e = tb_report::write_report(dir.path()).unwrap_err().to_string();
     assert!(e.contains("nodes/post/status.json"), "{e}");
 }
+
+#[test]
+fn a_run_not_yet_evaluated_is_not_counted_and_links_no_files() {
+    let dir = tempfile::tempdir().unwrap();
+    report(dir.path());
+    // The baseline experiment's one run has not started: no status, no evaluations.
+    std::fs::remove_dir_all(dir.path().join("nodes/solo")).unwrap();
+    let files = tb_report::write_report(dir.path()).unwrap();
+    assert_eq!((files.runs, files.unfinished), (6, 1));
+    let csv = std::fs::read_to_string(dir.path().join("metrics.csv")).unwrap();
+    assert!(!csv.lines().any(|l| l.starts_with("bl,")), "a pending run has metric rows:\n{csv}");
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    // No aggregate row counts it (it used to say n = 1 with no value)...
+    let bl = md.split("## Experiment `bl`").nth(1).unwrap().split("## Experiment").next().unwrap();
+    assert!(bl.contains("No run of this experiment has an evaluation yet"), "{bl}");
+    assert!(!bl.contains("| baseline | algo_a |"), "{bl}");
+    // ...the Runs table lists it as pending, with no links to files it does not have...
+    let row = md.lines().find(|l| l.starts_with("| `bl.r` |")).expect("bl.r in the Runs table");
+    assert!(row.contains("pending") && row.ends_with("| – | – |"), "{row}");
+    // ...and a run with evaluations keeps its links.
+    let done = md.lines().find(|l| l.starts_with("| `ch.r` |")).unwrap();
+    assert!(done.contains("[evals.csv](runs/ch.r/evals.csv)"), "{done}");
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(!html.contains("runs/bl.r/evals.csv") && html.contains("runs/ch.r/evals.csv"));
+}
