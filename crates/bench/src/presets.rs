@@ -17,6 +17,7 @@ macro_rules! preset {
 /// Every preset: its name (its path under experiments/ without `.toml`) and its text.
 pub const PRESETS: &[(&str, &str)] = &[
     preset!("detect/dev/foot_length"),
+    preset!("detect/dev/foot_length_full"),
     preset!("detect/dev/pole_mass"),
     preset!("detect/foot_length"),
     preset!("detect/pole_mass"),

@@ -40,16 +40,22 @@ pub struct DetectionRow {
     /// seed: mean over seeds with its 95% interval (change runs of other detectors).
     pub final_vs_oracle: Option<stats::Interval>,
     /// The mean evaluation return after the change (the area under the curve per
-    /// evaluation) minus the oracle's, likewise.
+    /// evaluation, the evaluation at the change step left out) minus the oracle's, likewise.
     pub area_vs_oracle: Option<stats::Interval>,
 }
 
-/// The return of the last evaluation and the mean of all evaluations of `run`'s last phase.
+/// The return of the last evaluation of `run`'s last phase, and the mean of its evaluations
+/// after the change step. The one at the change step is left out: it sees the oracle's agent
+/// just transferred and every other detector's not yet, and it stands for a whole evaluation
+/// interval, so a delay of tens of steps would be credited thousands of steps of the old policy.
 fn end_and_area(run: &RunData) -> Option<(f64, f64)> {
     let c = run.curve(run.evaluated_phase());
     let last = c.last_mean(1)?;
-    let area = c.points.iter().map(|p| p.value).sum::<f64>() / c.points.len() as f64;
-    Some((last, area))
+    let after: Vec<f64> = c.points.iter().filter(|p| p.phase_step > 0.0).map(|p| p.value).collect();
+    if after.is_empty() {
+        return None;
+    }
+    Some((last, after.iter().sum::<f64>() / after.len() as f64))
 }
 
 /// Per seed, `run`'s (final, area) minus the oracle's on the same algorithm, change and seed.
