@@ -8,6 +8,7 @@
 use tb_detect::metrics::{false_alarms_per_million, sweep};
 use tb_detect::RuleConfig;
 
+use crate::curve::Curve;
 use crate::data::{ReportData, RunData};
 use crate::format::number as num;
 use crate::plot::{color, Figure, Panel, Rule, Series};
@@ -44,18 +45,19 @@ pub struct DetectionRow {
     pub area_vs_oracle: Option<stats::Interval>,
 }
 
-/// The return of the last evaluation of `run`'s last phase, and the mean of its evaluations
-/// after the change step. The one at the change step is left out: it sees the oracle's agent
-/// just transferred and every other detector's not yet, and it stands for a whole evaluation
-/// interval, so a delay of tens of steps would be credited thousands of steps of the old policy.
+/// The return of the last evaluation of `run`'s last phase, and its [`area_after_change`].
 fn end_and_area(run: &RunData) -> Option<(f64, f64)> {
     let c = run.curve(run.evaluated_phase());
-    let last = c.last_mean(1)?;
+    Some((c.last_mean(1)?, area_after_change(&c)?))
+}
+
+/// The mean of a post-change curve's evaluations after the change step. The one at the change
+/// step is left out: it sees the oracle's agent just transferred and every other detector's
+/// not yet, and it stands for a whole evaluation interval, so a delay of tens of steps would
+/// be credited thousands of steps of the old policy.
+fn area_after_change(c: &Curve) -> Option<f64> {
     let after: Vec<f64> = c.points.iter().filter(|p| p.phase_step > 0.0).map(|p| p.value).collect();
-    if after.is_empty() {
-        return None;
-    }
-    Some((last, after.iter().sum::<f64>() / after.len() as f64))
+    (!after.is_empty()).then(|| stats::mean(&after))
 }
 
 /// Per seed, `run`'s (final, area) minus the oracle's on the same algorithm, change and seed.
@@ -380,4 +382,26 @@ fn score_panels(data: &ReportData, exp: &str, detector: &str) -> Vec<Panel> {
         panels.push(p);
     }
     panels
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::curve::Point;
+
+    fn curve(points: &[(f64, f64)]) -> Curve {
+        let points = points
+            .iter()
+            .map(|&(s, v)| Point { phase_step: s, global_step: 90_000.0 + s, value: v })
+            .collect();
+        Curve { points }
+    }
+
+    #[test]
+    fn the_area_leaves_out_the_evaluation_at_the_change_step() {
+        // The old policy's 1000 at the change step is not counted: (100 + 400 + 700) / 3.
+        let c = curve(&[(0.0, 1000.0), (5000.0, 100.0), (10_000.0, 400.0), (15_000.0, 700.0)]);
+        assert_eq!(area_after_change(&c), Some(400.0));
+        assert_eq!(area_after_change(&curve(&[(0.0, 1000.0)])), None);
+    }
 }
