@@ -1,9 +1,9 @@
 //! The detection section of a `detect_change` experiment: per detector, algorithm and change,
 //! the delay from the change to the first alarm after it (median with a 95% bootstrap
-//! interval, and the 90th percentile, a miss counting as the whole horizon), the misses, the
-//! false alarms per million steps watched, and the alarms after a detection (each a further
-//! transfer); the delay-versus-false-alarm curve of each detector from its threshold replayed
-//! on the recorded scores; and the score streams.
+//! interval, none for one run, and the 90th percentile, a miss counting as the whole
+//! horizon), the misses, the false alarms per million steps watched, and the alarms after a
+//! detection (each a further transfer); the delay-versus-false-alarm curve of each detector
+//! from its threshold replayed on the recorded scores; and the score streams.
 
 use tb_detect::metrics::{false_alarms_per_million, sweep};
 use tb_detect::RuleConfig;
@@ -43,6 +43,8 @@ pub struct DetectionRow {
     /// The mean evaluation return after the change (the area under the curve per
     /// evaluation, the evaluation at the change step left out) minus the oracle's, likewise.
     pub area_vs_oracle: Option<stats::Interval>,
+    /// Change runs compared with the oracle's on their seed (the n of the two above).
+    pub compared: usize,
 }
 
 /// The return of the last evaluation of `run`'s last phase, and its [`area_after_change`].
@@ -173,6 +175,7 @@ pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
                 later_alarms: outcomes.iter().map(|o| o.later_alarms).sum(),
                 final_vs_oracle: mean_interval(&finals, cfg),
                 area_vs_oracle: mean_interval(&areas, cfg),
+                compared: finals.len(),
             }
         })
         .collect()
@@ -199,12 +202,17 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
     let cells = rows
         .iter()
         .map(|r| {
-            let interval = |i: &Option<stats::Interval>| {
+            // One value has no interval: a bootstrap over one resamples it alone.
+            let interval = |i: &Option<stats::Interval>, n: usize| {
                 i.as_ref().map_or("–".into(), |m| {
-                    format!("{} [{}, {}]", num(m.point), num(m.lo), num(m.hi))
+                    if n < 2 {
+                        num(m.point)
+                    } else {
+                        format!("{} [{}, {}]", num(m.point), num(m.lo), num(m.hi))
+                    }
                 })
             };
-            let median = interval(&r.median);
+            let median = interval(&r.median, r.runs);
             let control = r.change == "control";
             vec![
                 r.detector.clone(),
@@ -217,8 +225,8 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
                 r.false_alarms.to_string(),
                 num(r.per_million),
                 if control { "–".into() } else { r.later_alarms.to_string() },
-                interval(&r.final_vs_oracle),
-                interval(&r.area_vs_oracle),
+                interval(&r.final_vs_oracle, r.compared),
+                interval(&r.area_vs_oracle, r.compared),
             ]
         })
         .collect();
@@ -403,5 +411,35 @@ mod tests {
         let c = curve(&[(0.0, 1000.0), (5000.0, 100.0), (10_000.0, 400.0), (15_000.0, 700.0)]);
         assert_eq!(area_after_change(&c), Some(400.0));
         assert_eq!(area_after_change(&curve(&[(0.0, 1000.0)])), None);
+    }
+
+    #[test]
+    fn a_row_of_one_run_gives_its_value_without_an_interval() {
+        let iv = |point| Some(stats::Interval { point, lo: point, hi: point });
+        let row = |runs, compared| DetectionRow {
+            detector: "mbcd".into(),
+            algorithm: "td3".into(),
+            change: "pole.mass*=3".into(),
+            runs,
+            median: iv(25.0),
+            p90: Some(25.0),
+            missed: 0,
+            false_alarms: 0,
+            per_million: 0.0,
+            later_alarms: 0,
+            final_vs_oracle: iv(-929.6),
+            area_vs_oracle: iv(26.0),
+            compared,
+        };
+        let (header, cells) = table(&[row(1, 1), row(2, 2), row(2, 1)]);
+        let col = |name: &str| header.iter().position(|h| h.starts_with(name)).unwrap();
+        let (delay, area) = (col("median delay"), col("area after change"));
+        assert_eq!(cells[0][delay], "25.0");
+        assert_eq!(cells[0][area], "26.0");
+        assert_eq!(cells[1][delay], "25.0 [25.0, 25.0]");
+        assert_eq!(cells[1][area], "26.0 [26.0, 26.0]");
+        // Two change runs, only one with an oracle run on its seed.
+        assert_eq!(cells[2][delay], "25.0 [25.0, 25.0]");
+        assert_eq!(cells[2][area], "26.0");
     }
 }
