@@ -30,8 +30,14 @@ fn script() -> std::io::Result<std::path::PathBuf> {
     Ok(path)
 }
 
+/// Each writer (process and call) has its own temporary file: threads of one process that
+/// start workers at once on a fresh machine would otherwise share one, and the second rename
+/// would find it gone.
 fn write_atomic(path: &std::path::Path, text: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!("{}.partial", std::process::id()));
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static CALLS: AtomicU64 = AtomicU64::new(0);
+    let n = CALLS.fetch_add(1, Ordering::Relaxed);
+    let tmp = path.with_extension(format!("{}-{n}.partial", std::process::id()));
     std::fs::write(&tmp, text)?;
     std::fs::rename(&tmp, path)
 }
@@ -201,5 +207,33 @@ impl Drop for Worker {
         }
         let _ = self.child.kill();
         let _ = self.child.wait();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn threads_writing_the_script_at_once_all_succeed() {
+        let dir = std::env::temp_dir().join(format!("tb-write-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("worker.py");
+        let handles: Vec<_> = (0..8)
+            .map(|_| {
+                let path = path.clone();
+                std::thread::spawn(move || {
+                    (0..50).map(|_| write_atomic(&path, "print(1)\n")).collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for r in h.join().unwrap() {
+                r.unwrap();
+            }
+        }
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "print(1)\n");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "a .partial file was left");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
