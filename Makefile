@@ -13,7 +13,7 @@ demo: setup
 	./target/release/transfer-bench run experiments/paper/fig4a.toml --scale 0.1
 
 test: setup
-	$(CARGO) test --workspace --release
+	$(CARGO) test --workspace --release --no-fail-fast
 	$(MAKE) test-python
 
 # The Python package: a venv with maturin and the test tools, the wheel built, given its
