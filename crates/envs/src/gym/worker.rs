@@ -25,21 +25,11 @@ fn script() -> std::io::Result<std::path::PathBuf> {
     let path = dir.join(format!("worker-{:016x}.py", h.finish()));
     if !path.exists() {
         std::fs::create_dir_all(&dir)?;
-        write_atomic(&path, &text)?;
+        // Each call has its own temporary file: threads starting workers at once on a fresh
+        // machine would otherwise race on one.
+        tb_util::fs::write_atomic(&path, text.as_bytes())?;
     }
     Ok(path)
-}
-
-/// Each writer (process and call) has its own temporary file: threads of one process that
-/// start workers at once on a fresh machine would otherwise share one, and the second rename
-/// would find it gone.
-fn write_atomic(path: &std::path::Path, text: &str) -> std::io::Result<()> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static CALLS: AtomicU64 = AtomicU64::new(0);
-    let n = CALLS.fetch_add(1, Ordering::Relaxed);
-    let tmp = path.with_extension(format!("{}-{n}.partial", std::process::id()));
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, path)
 }
 
 /// How much of the worker's stderr is kept for error messages.
@@ -212,7 +202,7 @@ impl Drop for Worker {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use tb_util::fs::write_atomic;
 
     #[test]
     fn threads_writing_the_script_at_once_all_succeed() {
@@ -223,7 +213,7 @@ mod tests {
             .map(|_| {
                 let path = path.clone();
                 std::thread::spawn(move || {
-                    (0..50).map(|_| write_atomic(&path, "print(1)\n")).collect::<Vec<_>>()
+                    (0..50).map(|_| write_atomic(&path, b"print(1)\n")).collect::<Vec<_>>()
                 })
             })
             .collect();
