@@ -143,7 +143,8 @@ fn detectors_find_a_large_change_and_a_killed_run_resumes_the_same() {
             && a.join("plots/pm_detection_scores.svg").exists()
     );
     let metrics = std::fs::read_to_string(a.join("metrics.csv")).unwrap();
-    for metric in ["delay", "false_alarms", "missed", "later_alarms"] {
+    for metric in ["delay", "false_alarms", "steps_to_first_false_alarm", "missed", "later_alarms"]
+    {
         assert!(metrics.contains(&format!(",detection,{metric},")), "no {metric} in {metrics}");
     }
 

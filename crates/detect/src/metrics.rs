@@ -22,6 +22,10 @@ pub struct RunDetection {
     /// Env steps watched before the change (the whole watch on a control run): the exposure
     /// that false alarms are counted over.
     pub steps_before_change: u64,
+    /// Env steps watched before the first false alarm, or all of `steps_before_change`
+    /// without one: the exposure of first false alarms, which no earlier alarm's transfer
+    /// has touched (later ones cluster after it, so a count of all of them is not Poisson).
+    pub steps_to_first_false_alarm: u64,
 }
 
 /// The outcome of a watch from step `start` to step `end` (exclusive) with alarms at `alarms`
@@ -33,7 +37,7 @@ pub struct RunDetection {
 /// // Watching 50k..150k, the change at 70k, alarms at 60k (false) and 70.9k (found).
 /// let d = run_detection(&[60_000, 70_900, 71_000], 50_000, 150_000, Some(70_000), 50_000);
 /// assert_eq!((d.delay, d.false_alarms, d.missed, d.steps_before_change), (Some(900), 1, false, 20_000));
-/// assert_eq!(d.later_alarms, 1);
+/// assert_eq!((d.later_alarms, d.steps_to_first_false_alarm), (1, 10_000));
 /// ```
 pub fn run_detection(
     alarms: &[u64],
@@ -42,6 +46,10 @@ pub fn run_detection(
     change: Option<u64>,
     horizon: u64,
 ) -> RunDetection {
+    // The watch up to the change (all of it on a control run) and its first alarm.
+    let until = change.unwrap_or(end);
+    let first = alarms.iter().find(|&&a| a < until).map_or(until, |&a| a.max(start));
+    let steps_to_first_false_alarm = first.saturating_sub(start);
     match change {
         None => RunDetection {
             delay: None,
@@ -49,6 +57,7 @@ pub fn run_detection(
             missed: false,
             later_alarms: 0,
             steps_before_change: end.saturating_sub(start),
+            steps_to_first_false_alarm,
         },
         Some(c) => {
             let delay = alarms.iter().find(|&&a| a >= c).map(|a| a - c).filter(|d| *d <= horizon);
@@ -59,6 +68,7 @@ pub fn run_detection(
                 missed: delay.is_none(),
                 later_alarms: if delay.is_some() { after - 1 } else { 0 },
                 steps_before_change: c.saturating_sub(start),
+                steps_to_first_false_alarm,
             }
         }
     }
@@ -186,12 +196,17 @@ mod tests {
         // No alarm at all.
         let d = run_detection(&[], 10, 1000, Some(100), 50);
         assert_eq!((d.delay, d.missed, d.steps_before_change), (None, true, 90));
-        // Control run: every alarm is false, over the whole watch.
-        let d = run_detection(&[5, 6], 10, 1010, None, 50);
+        assert_eq!(d.steps_to_first_false_alarm, 90);
+        // Control run: every alarm is false, over the whole watch; the first came 40 steps in.
+        let d = run_detection(&[50, 60], 10, 1010, None, 50);
         assert_eq!(
             (d.delay, d.false_alarms, d.missed, d.steps_before_change),
             (None, 2, false, 1000)
         );
+        assert_eq!(d.steps_to_first_false_alarm, 40);
+        // A false alarm before the change: the first-alarm exposure ends at it.
+        let d = run_detection(&[20, 160], 0, 1000, Some(100), 50);
+        assert_eq!(d.steps_to_first_false_alarm, 20);
     }
 
     #[test]

@@ -368,6 +368,7 @@ fn detection_values(run: &RunData) -> Vec<MetricValue> {
         (c, "delay", d.delay.map(|x| x as f64)),
         (c, "false_alarms", Some(d.false_alarms as f64)),
         (c, "steps_before_change", Some(d.steps_before_change as f64)),
+        (c, "steps_to_first_false_alarm", Some(d.steps_to_first_false_alarm as f64)),
     ];
     if run.plan.detection.as_ref().is_some_and(|d| d.change_step.is_some()) {
         v.push((c, "missed", Some(if d.missed { 1.0 } else { 0.0 })));

@@ -1,18 +1,23 @@
 //! The detection section of a `detect_change` experiment: per detector, algorithm and change,
-//! the delay from the change to the first alarm after it (median with a 95% bootstrap
-//! interval, none for one run, and the 90th percentile, a miss counting as the whole
-//! horizon), the misses, the false alarms per million steps watched, and the alarms after a
-//! detection (each a further transfer); the delay-versus-false-alarm curve of each detector
-//! from its threshold replayed on the recorded scores; and the score streams.
+//! the delay from the change to the first alarm after it (median with its distribution-free
+//! order-statistic interval, none for one run, and the 90th percentile, a miss counting as the
+//! whole horizon), the misses, the false alarms per million steps watched (with the exact
+//! Poisson interval), and the alarms after a detection (each a further transfer); the cost
+//! against the oracle (Student-t intervals of the mean, as the metrics table's); the
+//! delay-versus-false-alarm curve of each detector from its threshold replayed on the recorded
+//! scores; and the score streams. Every interval is one whose coverage holds at the few seeds
+//! a benchmark runs, or says what it covers (a median over 5 runs cannot reach 95%).
 
-use tb_detect::metrics::{false_alarms_per_million, sweep};
+use tb_detect::metrics::sweep;
 use tb_detect::RuleConfig;
 
 use crate::curve::Curve;
 use crate::data::{ReportData, RunData};
+use crate::exact::{median_interval, poisson_rate};
 use crate::format::number as num;
 use crate::plot::{color, Figure, Panel, Rule, Series};
 use crate::stats;
+use crate::student::mean_t_interval;
 
 /// One row of the detection table.
 #[derive(Debug, Clone)]
@@ -25,20 +30,26 @@ pub struct DetectionRow {
     pub change: String,
     /// Runs.
     pub runs: usize,
-    /// Median delay with its 95% interval (change runs).
-    pub median: Option<stats::Interval>,
+    /// Median delay with its order-statistic interval and that interval's coverage (change
+    /// runs): at least 95%, or less where there are too few runs to reach it.
+    pub median: Option<(stats::Interval, f64)>,
     /// 90th percentile delay.
     pub p90: Option<f64>,
     /// Change runs with no alarm within the horizon.
     pub missed: usize,
     /// False alarms (before the change, or anywhere on a control run).
     pub false_alarms: u64,
-    /// False alarms per million steps watched.
-    pub per_million: f64,
+    /// False alarms per million steps watched, with the exact Poisson 95% interval of the
+    /// rate (`None` when no step was watched before a change).
+    pub per_million: Option<stats::Interval>,
+    /// First false alarms per million steps watched until them: each run's first, over the
+    /// steps before it, with the exact Poisson interval. Later alarms cluster after a first
+    /// one's transfer, so only this rate has independent events behind its interval.
+    pub first_per_million: Option<stats::Interval>,
     /// Alarms after the detection, summed over the change runs (each one another transfer).
     pub later_alarms: u64,
     /// The return of the last evaluation after the change minus the oracle's on the same
-    /// seed: mean over seeds with its 95% interval (change runs of other detectors).
+    /// seed: mean over seeds with its 95% Student-t interval (change runs of other detectors).
     pub final_vs_oracle: Option<stats::Interval>,
     /// The mean evaluation return after the change (the area under the curve per
     /// evaluation, the evaluation at the change step left out) minus the oracle's, likewise.
@@ -78,18 +89,13 @@ fn against_oracle(data: &ReportData, exp: &str, run: &RunData) -> Option<(f64, f
     Some((f - of, a - oa))
 }
 
-fn mean_interval(x: &[f64], cfg: &crate::metrics::MetricsConfig) -> Option<stats::Interval> {
-    if x.is_empty() {
-        return None;
+/// The mean of `x` with its Student-t interval (the value alone, as a point, for one).
+fn mean_interval(x: &[f64]) -> Option<stats::Interval> {
+    match x {
+        [] => None,
+        [v] => Some(stats::Interval { point: *v, lo: *v, hi: *v }),
+        _ => mean_t_interval(x, stats::CONFIDENCE),
     }
-    let (lo, hi) = stats::stratified_bootstrap_ci(
-        &[x.to_vec()],
-        |s| stats::mean(&s[0]),
-        cfg.bootstrap_reps,
-        cfg.bootstrap_seed,
-        stats::CONFIDENCE,
-    );
-    Some(stats::Interval { point: stats::mean(x), lo, hi })
 }
 
 fn groups(data: &ReportData, exp: &str) -> Vec<(String, String, String)> {
@@ -126,7 +132,6 @@ fn in_group<'a>(
 
 /// The detection table of experiment `exp` (empty when it is not a `detect_change`).
 pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
-    let cfg = &data.metrics_config;
     groups(data, exp)
         .iter()
         .map(|key| {
@@ -151,17 +156,11 @@ pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
             let (median, p90) = if control || delays.is_empty() {
                 (None, None)
             } else {
-                let scores = vec![delays.clone()];
-                let point = stats::median(&delays);
-                let (lo, hi) = stats::stratified_bootstrap_ci(
-                    &scores,
-                    |s| stats::median(&s[0]),
-                    cfg.bootstrap_reps,
-                    cfg.bootstrap_seed,
-                    stats::CONFIDENCE,
-                );
-                (Some(stats::Interval { point, lo, hi }), Some(stats::quantile(&delays, 0.9)))
+                (median_interval(&delays, stats::CONFIDENCE), Some(stats::quantile(&delays, 0.9)))
             };
+            let watched: u64 = outcomes.iter().map(|o| o.steps_before_change).sum();
+            let until_first: u64 = outcomes.iter().map(|o| o.steps_to_first_false_alarm).sum();
+            let firsts = outcomes.iter().filter(|o| o.false_alarms > 0).count() as u64;
             DetectionRow {
                 detector: key.0.clone(),
                 algorithm: key.1.clone(),
@@ -171,10 +170,19 @@ pub fn rows(data: &ReportData, exp: &str) -> Vec<DetectionRow> {
                 p90,
                 missed: outcomes.iter().filter(|o| o.missed).count(),
                 false_alarms: outcomes.iter().map(|o| o.false_alarms).sum(),
-                per_million: false_alarms_per_million(&outcomes),
+                per_million: poisson_rate(
+                    outcomes.iter().map(|o| o.false_alarms).sum(),
+                    watched as f64 / 1e6,
+                    stats::CONFIDENCE,
+                ),
+                first_per_million: poisson_rate(
+                    firsts,
+                    until_first as f64 / 1e6,
+                    stats::CONFIDENCE,
+                ),
                 later_alarms: outcomes.iter().map(|o| o.later_alarms).sum(),
-                final_vs_oracle: mean_interval(&finals, cfg),
-                area_vs_oracle: mean_interval(&areas, cfg),
+                final_vs_oracle: mean_interval(&finals),
+                area_vs_oracle: mean_interval(&areas),
                 compared: finals.len(),
             }
         })
@@ -188,11 +196,12 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
         "algorithm",
         "change",
         "runs",
-        "median delay (steps) [95% CI]",
+        "median delay (steps) [95% CI, or its coverage]",
         "90th pct delay",
         "missed",
         "false alarms",
-        "false alarms / 1M steps",
+        "false alarms / 1M steps [95% CI]",
+        "first false alarms / 1M steps [95% CI]",
         "alarms after detection",
         "final return − oracle's [95% CI]",
         "area after change − oracle's [95% CI]",
@@ -212,7 +221,28 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
                     }
                 })
             };
-            let median = interval(&r.median, r.runs);
+            // The oracle alarms at the change by construction: its values have no spread.
+            let oracle = r.detector == "oracle";
+            let median = r.median.as_ref().map_or("–".into(), |(m, cover)| {
+                if r.runs < 2 || oracle {
+                    num(m.point)
+                } else if *cover < stats::CONFIDENCE {
+                    // Too few runs for 95%: the sample's range, with what it covers.
+                    format!(
+                        "{} [{}, {}] ({:.1}%)",
+                        num(m.point),
+                        num(m.lo),
+                        num(m.hi),
+                        100.0 * cover
+                    )
+                } else {
+                    format!("{} [{}, {}]", num(m.point), num(m.lo), num(m.hi))
+                }
+            });
+            let rate = |i: &Option<stats::Interval>| match i {
+                Some(i) if !oracle => format!("{} [{}, {}]", num(i.point), num(i.lo), num(i.hi)),
+                _ => "–".into(),
+            };
             let control = r.change == "control";
             vec![
                 r.detector.clone(),
@@ -223,7 +253,8 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
                 r.p90.map_or("–".into(), num),
                 if control { "–".into() } else { format!("{}/{}", r.missed, r.runs) },
                 r.false_alarms.to_string(),
-                num(r.per_million),
+                rate(&r.per_million),
+                rate(&r.first_per_million),
                 if control { "–".into() } else { r.later_alarms.to_string() },
                 interval(&r.final_vs_oracle, r.compared),
                 interval(&r.area_vs_oracle, r.compared),
@@ -417,23 +448,11 @@ mod tests {
     fn a_row_of_one_run_gives_its_value_without_an_interval() {
         let iv = |point| Some(stats::Interval { point, lo: point, hi: point });
         let row = |runs, compared| DetectionRow {
-            detector: "mbcd".into(),
-            algorithm: "td3".into(),
-            change: "pole.mass*=3".into(),
-            runs,
-            median: iv(25.0),
-            p90: Some(25.0),
-            missed: 0,
-            false_alarms: 0,
-            per_million: 0.0,
-            later_alarms: 0,
-            final_vs_oracle: iv(-929.6),
-            area_vs_oracle: iv(26.0),
-            compared,
+            median: iv(25.0).map(|i| (i, 0.96)),
+            ..row(runs, compared)
         };
         let (header, cells) = table(&[row(1, 1), row(2, 2), row(2, 1)]);
-        let col = |name: &str| header.iter().position(|h| h.starts_with(name)).unwrap();
-        let (delay, area) = (col("median delay"), col("area after change"));
+        let (delay, area) = (col(&header, "median delay"), col(&header, "area after change"));
         assert_eq!(cells[0][delay], "25.0");
         assert_eq!(cells[0][area], "26.0");
         assert_eq!(cells[1][delay], "25.0 [25.0, 25.0]");
@@ -441,5 +460,64 @@ mod tests {
         // Two change runs, only one with an oracle run on its seed.
         assert_eq!(cells[2][delay], "25.0 [25.0, 25.0]");
         assert_eq!(cells[2][area], "26.0");
+    }
+
+    fn row(runs: usize, compared: usize) -> DetectionRow {
+        let iv = |point| Some(stats::Interval { point, lo: point, hi: point });
+        DetectionRow {
+            detector: "mbcd".into(),
+            algorithm: "td3".into(),
+            change: "pole.mass*=3".into(),
+            runs,
+            median: None,
+            p90: Some(25.0),
+            missed: 0,
+            false_alarms: 0,
+            per_million: None,
+            first_per_million: None,
+            later_alarms: 0,
+            final_vs_oracle: iv(-929.6),
+            area_vs_oracle: iv(26.0),
+            compared,
+        }
+    }
+
+    fn col(header: &[String], name: &str) -> usize {
+        header.iter().position(|h| h.starts_with(name)).unwrap()
+    }
+
+    #[test]
+    fn a_median_below_95_percent_shows_its_coverage_and_rates_their_poisson_interval_not_the_oracles(
+    ) {
+        // 5 delays: the order-statistic interval is the range, which covers 93.75%.
+        let delays = [42.0, 25.0, 29.0, 28.0, 30.0];
+        let five = DetectionRow {
+            median: median_interval(&delays, stats::CONFIDENCE),
+            per_million: poisson_rate(3, 0.4, stats::CONFIDENCE),
+            first_per_million: poisson_rate(1, 0.36, stats::CONFIDENCE),
+            ..row(5, 5)
+        };
+        // 6 delays reach 96.9%, and show no coverage.
+        let six = DetectionRow {
+            median: median_interval(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], stats::CONFIDENCE),
+            ..row(6, 6)
+        };
+        let oracle = DetectionRow {
+            detector: "oracle".into(),
+            median: median_interval(&[0.0; 5], stats::CONFIDENCE),
+            per_million: poisson_rate(0, 0.4, stats::CONFIDENCE),
+            ..row(5, 0)
+        };
+        let (header, cells) = table(&[five, six, oracle]);
+        assert_eq!(cells[0][col(&header, "median delay")], "29.0 [25.0, 42.0] (93.8%)");
+        assert_eq!(cells[1][col(&header, "median delay")], "3.500 [1.000, 6.000]");
+        // 3 alarms in 400k steps: 7.5 per 1M, [0.6187, 8.767] / 0.4; 1 first in 360k steps,
+        // [0.02532, 5.572] / 0.36.
+        assert_eq!(cells[0][col(&header, "false alarms / 1M")], "7.500 [1.547, 21.9]");
+        assert_eq!(cells[0][col(&header, "first false alarms / 1M")], "2.778 [0.070, 15.5]");
+        assert_eq!(cells[1][col(&header, "false alarms / 1M")], "–");
+        // The oracle: its delay alone, no rate.
+        assert_eq!(cells[2][col(&header, "median delay")], "0.000");
+        assert_eq!(cells[2][col(&header, "false alarms / 1M")], "–");
     }
 }

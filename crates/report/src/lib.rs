@@ -20,6 +20,7 @@ mod data;
 mod detection;
 mod diagnostics;
 pub mod escape;
+pub mod exact;
 mod figures;
 pub mod format;
 mod html;

@@ -2,9 +2,11 @@
 //! at the seed counts RL papers run: 2,000 samples of n = 3, 5 and 10 from a normal and from a
 //! skewed distribution (gamma, shape 4) with a known mean. The percentile bootstrap (rliable's
 //! method) is printed beside the Student-t interval the report uses; docs/metrics.md quotes
-//! the table (`cargo test --release -p tb-report --test coverage -- --nocapture`).
+//! the table (`cargo test --release -p tb-report --test coverage -- --nocapture`). The
+//! detection table's intervals (`tb_report::exact`) are measured likewise.
 
-use tb_report::stats::{aggregate_mean, stratified_bootstrap_ci};
+use tb_report::exact::{median_interval, poisson_rate};
+use tb_report::stats::{aggregate_mean, aggregate_median, stratified_bootstrap_ci};
 use tb_report::student::mean_t_interval;
 use tb_util::rng::{self, Rng};
 
@@ -52,5 +54,59 @@ fn the_t_interval_covers_at_small_n_where_the_percentile_bootstrap_does_not() {
                 assert!(boot < 0.85, "{name}, n = 3: the percentile bootstrap covers {boot}");
             }
         }
+    }
+}
+
+/// A Poisson count of mean `mu`: the arrivals of a unit-rate process before time `mu`.
+fn poisson(g: &mut Rng, mu: f64) -> u64 {
+    let (mut t, mut k) = (0.0, 0);
+    loop {
+        t -= (1.0 - rng::uniform01(g)).ln();
+        if t > mu {
+            return k;
+        }
+        k += 1;
+    }
+}
+
+#[test]
+fn the_detection_tables_intervals_cover_what_they_say() {
+    // The median of a standard exponential is ln 2. The order-statistic interval covers it
+    // as often as its stated coverage (exactly, for a continuous distribution); the percentile
+    // bootstrap of the median, which the detection table used, less.
+    let truth = std::f64::consts::LN_2;
+    let mut g = rng::seeded(2024);
+    println!("| median, n | order statistics (stated) | order statistics | percentile bootstrap |");
+    println!("|---|---|---|---|");
+    for n in [5usize, 10, 15] {
+        let (mut hits, mut boot_hits, mut stated) = (0, 0, 0.0);
+        for k in 0..DRAWS {
+            let x: Vec<f64> = (0..n).map(|_| -(1.0 - rng::uniform01(&mut g)).ln()).collect();
+            let (i, cover) = median_interval(&x, 0.95).unwrap();
+            stated = cover;
+            hits += usize::from(i.lo <= truth && truth <= i.hi);
+            let (lo, hi) = stratified_bootstrap_ci(&[x], aggregate_median, REPS, k as u64, 0.95);
+            boot_hits += usize::from(lo <= truth && truth <= hi);
+        }
+        let (got, boot) = (hits as f64 / DRAWS as f64, boot_hits as f64 / DRAWS as f64);
+        println!("| {n} | {:.1}% | {:.1}% | {:.1}% |", 100.0 * stated, 100.0 * got, 100.0 * boot);
+        // One standard error of 2,000 draws is about 0.5% here.
+        assert!((got - stated).abs() < 0.025, "n = {n}: covers {got}, says {stated}");
+        assert!(boot < got, "n = {n}: the bootstrap covers {boot}, order statistics {got}");
+    }
+    // The exact Poisson interval covers the true rate at least 95% of the time, at the small
+    // counts of the control runs' false alarms.
+    println!("| Poisson mean | exact interval |");
+    println!("|---|---|");
+    for mu in [1.0, 3.0, 10.0, 30.0] {
+        let hits = (0..DRAWS)
+            .filter(|_| {
+                let i = poisson_rate(poisson(&mut g, mu), 0.4, 0.95).unwrap();
+                i.lo <= mu / 0.4 && mu / 0.4 <= i.hi
+            })
+            .count();
+        let got = hits as f64 / DRAWS as f64;
+        println!("| {mu} | {:.1}% |", 100.0 * got);
+        assert!(got >= 0.94, "mean {mu}: the exact interval covers {got}");
     }
 }
