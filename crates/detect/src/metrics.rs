@@ -1,6 +1,6 @@
 //! What a detector achieved on one run, from its alarm steps and the true change step, and the
 //! delay-versus-false-alarm curve of a threshold sweep. Pure functions; the statistics across
-//! seeds (medians with bootstrap intervals) are the report's.
+//! seeds (medians and rates with their intervals) are the report's.
 
 use serde::{Deserialize, Serialize};
 

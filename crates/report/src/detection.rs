@@ -5,8 +5,9 @@
 //! Poisson interval), and the alarms after a detection (each a further transfer); the cost
 //! against the oracle (Student-t intervals of the mean, as the metrics table's); the
 //! delay-versus-false-alarm curve of each detector from its threshold replayed on the recorded
-//! scores; and the score streams. Every interval is one whose coverage holds at the few seeds
-//! a benchmark runs, or says what it covers (a median over 5 runs cannot reach 95%).
+//! scores; and the score streams. The median's and the rates' intervals hold their coverage at
+//! the few seeds a benchmark runs, or say what they cover (a median over 5 runs cannot reach
+//! 95%); the t intervals assume a roughly normal cost across seeds.
 
 use tb_detect::metrics::sweep;
 use tb_detect::RuleConfig;
@@ -211,7 +212,7 @@ pub fn table(rows: &[DetectionRow]) -> (Vec<String>, Vec<Vec<String>>) {
     let cells = rows
         .iter()
         .map(|r| {
-            // One value has no interval: a bootstrap over one resamples it alone.
+            // One value has no interval.
             let interval = |i: &Option<stats::Interval>, n: usize| {
                 i.as_ref().map_or("–".into(), |m| {
                     if n < 2 {
@@ -487,20 +488,28 @@ mod tests {
     }
 
     #[test]
-    fn a_median_below_95_percent_shows_its_coverage_and_rates_their_poisson_interval_not_the_oracles(
-    ) {
-        // 5 delays: the order-statistic interval is the range, which covers 93.75%.
-        let delays = [42.0, 25.0, 29.0, 28.0, 30.0];
+    fn a_median_over_too_few_runs_for_95_percent_shows_its_coverage() {
+        // 5 delays: the order-statistic interval is the range, which covers 93.75%; 6 reach
+        // 96.9%, and show no coverage.
         let five = DetectionRow {
-            median: median_interval(&delays, stats::CONFIDENCE),
-            per_million: poisson_rate(3, 0.4, stats::CONFIDENCE),
-            first_per_million: poisson_rate(1, 0.36, stats::CONFIDENCE),
+            median: median_interval(&[42.0, 25.0, 29.0, 28.0, 30.0], stats::CONFIDENCE),
             ..row(5, 5)
         };
-        // 6 delays reach 96.9%, and show no coverage.
         let six = DetectionRow {
             median: median_interval(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], stats::CONFIDENCE),
             ..row(6, 6)
+        };
+        let (header, cells) = table(&[five, six]);
+        assert_eq!(cells[0][col(&header, "median delay")], "29.0 [25.0, 42.0] (93.8%)");
+        assert_eq!(cells[1][col(&header, "median delay")], "3.500 [1.000, 6.000]");
+    }
+
+    #[test]
+    fn rates_carry_their_poisson_interval_and_the_oracle_has_none() {
+        let rates = DetectionRow {
+            per_million: poisson_rate(3, 0.4, stats::CONFIDENCE),
+            first_per_million: poisson_rate(1, 0.36, stats::CONFIDENCE),
+            ..row(5, 5)
         };
         let oracle = DetectionRow {
             detector: "oracle".into(),
@@ -508,15 +517,14 @@ mod tests {
             per_million: poisson_rate(0, 0.4, stats::CONFIDENCE),
             ..row(5, 0)
         };
-        let (header, cells) = table(&[five, six, oracle]);
-        assert_eq!(cells[0][col(&header, "median delay")], "29.0 [25.0, 42.0] (93.8%)");
-        assert_eq!(cells[1][col(&header, "median delay")], "3.500 [1.000, 6.000]");
+        let (header, cells) = table(&[rates, row(5, 5), oracle]);
         // 3 alarms in 400k steps: 7.5 per 1M, [0.6187, 8.767] / 0.4; 1 first in 360k steps,
         // [0.02532, 5.572] / 0.36.
         assert_eq!(cells[0][col(&header, "false alarms / 1M")], "7.500 [1.547, 21.9]");
         assert_eq!(cells[0][col(&header, "first false alarms / 1M")], "2.778 [0.070, 15.5]");
+        // No steps watched before a change: no rate.
         assert_eq!(cells[1][col(&header, "false alarms / 1M")], "–");
-        // The oracle: its delay alone, no rate.
+        // The oracle alarms at the change by construction: its delay alone, no rate.
         assert_eq!(cells[2][col(&header, "median delay")], "0.000");
         assert_eq!(cells[2][col(&header, "false alarms / 1M")], "–");
     }

@@ -29,8 +29,12 @@ fn poisson_cdf(k: u64, mu: f64) -> f64 {
     (top + terms.iter().map(|t| (t - top).exp()).sum::<f64>().ln()).exp().min(1.0)
 }
 
-/// The `mu` in `[lo, hi]` at which the decreasing function `f` crosses `target`, by bisection.
+/// The `mu` in `[lo, hi]` at which the decreasing function `f` crosses `target`, by bisection;
+/// `hi` is doubled first until `f` is below `target` there.
 fn solve_decreasing(f: impl Fn(f64) -> f64, target: f64, mut lo: f64, mut hi: f64) -> f64 {
+    while f(hi) > target {
+        hi *= 2.0;
+    }
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
         if f(mid) > target {
@@ -71,17 +75,18 @@ pub fn poisson_rate(events: u64, exposure: f64, confidence: f64) -> Option<Inter
     Some(Interval { point: k / exposure, lo: lo / exposure, hi: hi / exposure })
 }
 
-/// `P(B < j)` for `B ~ Binomial(n, 1/2)`.
+/// `P(B < j)` for `B ~ Binomial(n, 1/2)`, each term `C(n, i) / 2^n` built in log space so that
+/// a large n does not overflow `2^n`.
 fn binomial_half_below(j: usize, n: usize) -> f64 {
-    let mut c = 1.0f64; // C(n, i), built up term by term
+    let mut ln_c = 0.0f64; // ln C(n, i)
     let mut sum = 0.0;
     for i in 0..j {
         if i > 0 {
-            c = c * (n - i + 1) as f64 / i as f64;
+            ln_c += ((n - i + 1) as f64 / i as f64).ln();
         }
-        sum += c;
+        sum += (ln_c - n as f64 * std::f64::consts::LN_2).exp();
     }
-    sum / 2f64.powi(n as i32)
+    sum
 }
 
 /// The median of `x` with its distribution-free interval `[x(j), x(n + 1 - j)]` (order
@@ -156,6 +161,11 @@ mod tests {
         let (i, cover) = median_interval(&x, 0.95).unwrap();
         assert_eq!((i.lo, i.hi), (4.0, 12.0));
         assert!((cover - (1.0 - 1152.0 / 32768.0)).abs() < 1e-15);
+        // n = 2000: no overflow of 2^n; the bounds sit about 1.96 sqrt(n) / 2 = 44 from the
+        // middle (j = 956, by exact binomial sums in Python).
+        let x: Vec<f64> = (1..=2000).map(f64::from).collect();
+        let (i, cover) = median_interval(&x, 0.95).unwrap();
+        assert!(i.lo == 956.0 && i.hi == 1045.0 && cover >= 0.95 && cover < 0.96, "{i:?} {cover}");
         // One run: its value, covering nothing.
         let (i, cover) = median_interval(&[7.0], 0.95).unwrap();
         assert_eq!((i.point, i.lo, i.hi, cover), (7.0, 7.0, 7.0, 0.0));

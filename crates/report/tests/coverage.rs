@@ -109,4 +109,27 @@ fn the_detection_tables_intervals_cover_what_they_say() {
         println!("| {mu} | {:.1}% |", 100.0 * got);
         assert!(got >= 0.94, "mean {mu}: the exact interval covers {got}");
     }
+    // First false alarms: 5 control runs of 80k watched steps, each alarming first after an
+    // exponential time (a constant hazard) or not at all; at most one event per run, over the
+    // steps until it. The same interval covers the hazard.
+    println!("| hazard per 1M steps | first alarms' interval |");
+    println!("|---|---|");
+    for per_million in [1.0, 10.0, 30.0, 100.0] {
+        let hazard = per_million / 1e6;
+        let hits = (0..DRAWS)
+            .filter(|_| {
+                let (mut events, mut exposure) = (0, 0.0);
+                for _ in 0..5 {
+                    let t = -(1.0 - rng::uniform01(&mut g)).ln() / hazard;
+                    events += u64::from(t < 80_000.0);
+                    exposure += t.min(80_000.0);
+                }
+                let i = poisson_rate(events, exposure / 1e6, 0.95).unwrap();
+                i.lo <= per_million && per_million <= i.hi
+            })
+            .count();
+        let got = hits as f64 / DRAWS as f64;
+        println!("| {per_million} | {:.1}% |", 100.0 * got);
+        assert!(got >= 0.94, "hazard {per_million} per 1M: the interval covers {got}");
+    }
 }
