@@ -165,7 +165,7 @@ mod tests {
         // middle (j = 956, by exact binomial sums in Python).
         let x: Vec<f64> = (1..=2000).map(f64::from).collect();
         let (i, cover) = median_interval(&x, 0.95).unwrap();
-        assert!(i.lo == 956.0 && i.hi == 1045.0 && cover >= 0.95 && cover < 0.96, "{i:?} {cover}");
+        assert!(i.lo == 956.0 && i.hi == 1045.0 && (0.95..0.96).contains(&cover), "{i:?} {cover}");
         // One run: its value, covering nothing.
         let (i, cover) = median_interval(&[7.0], 0.95).unwrap();
         assert_eq!((i.point, i.lo, i.hi, cover), (7.0, 7.0, 7.0, 0.0));
